@@ -1,0 +1,241 @@
+"""Closed-form Lagrangian dynamics of the gimbal on a static base, and its regressor (section 4).
+
+Equation of motion (paper section 4.3, eq. (5)):
+
+    D(q) q_ddot + C(q, q_dot) q_dot + F(q_dot) + g(q) = tau
+
+Both joint axes pass through the gimbal centre, which is fixed on a static base, so each link's
+kinetic energy is ``1/2 w_i^T J_i w_i`` with ``J_i`` the link inertia about the centre (parallel-axis
+theorem on the CAD inertia and the centre-of-mass offset) and ``w_i`` the link angular velocity in
+its own frame: ``w_1 = [0, -q1_dot, 0]``, ``w_2 = q1_dot a + q2_dot e_y``, ``a = [-s2, 0, c2]``. This
+gives (``s = sin q2``, ``c = cos q2``, ``J`` = ``J_2`` entries unless marked):
+
+    D11 = J1_yy + J_xx s^2 + J_zz c^2 - 2 J_xz s c,   D12 = -J_xy s + J_yz c,   D22 = J_yy
+
+For diagonal inertias and no imbalance this is the paper's ``D(q)``. ``C`` follows from the
+Christoffel symbols ``c_ijk = 1/2 (dD_ij/dq_k + dD_ik/dq_j - dD_jk/dq_i)`` (the paper prints
+``dD_ij/dq_k - 1/2 dD_jk/dq_i`` and mixes indices in its ``C`` matrix). With ``D11' = dD11/dq2`` and
+``D12' = dD12/dq2``:
+
+    C = [[ D11'/2 q2_dot,  D11'/2 q1_dot + D12' q2_dot ],
+         [ -D11'/2 q1_dot, 0                           ]]
+
+so that ``D_dot - 2 C`` is skew-symmetric. For the paper's diagonal inertias
+``D11' = (I2_xx - I2_zz) sin(2 q2)``, which is the paper's ``C`` with its typos corrected.
+
+Friction is Coulomb with a smooth sign plus viscous: ``F_i = F_c,i tanh(q_i_dot / v_s) + b_i
+q_i_dot``. Gravity enters through the first moments ``h_i = m_i c_i`` (mass imbalance):
+``V = -g_B . (R_01 h_1 + R_02 h_2)`` with ``g_B`` the gravity vector in the base frame.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .kinematics import link_transforms
+from .params import GimbalParams
+
+#: Names of the entries of the base-parameter vector ``pi`` (eq. (34)); see :func:`parameter_vector`.
+PARAMETER_NAMES = (
+    'J_az_el0_kgm2',      # J1_yy + J2_zz: azimuth inertia with the LOS along the azimuth axis
+    'J_az_el90_kgm2',     # J1_yy + J2_xx: azimuth inertia with the LOS perpendicular to it
+    'J2_xz_kgm2', 'J2_xy_kgm2', 'J2_yz_kgm2',
+    'J2_yy_kgm2',         # elevation-axis inertia
+    'h1_x_kgm', 'h1_y_kgm', 'h1_z_kgm',   # m1 c1 in frame 1
+    'h2_x_kgm', 'h2_y_kgm', 'h2_z_kgm',   # m2 c2 in frame 2
+    'fc_az_nm', 'fc_el_nm', 'b_az_nm_s_rad', 'b_el_nm_s_rad',
+)
+N_PARAMETERS = len(PARAMETER_NAMES)
+#: Indices of the inertia-like parameters that must stay positive.
+POSITIVE_PARAMETERS = (0, 1, 5)
+#: Indices of the friction parameters that must stay non-negative.
+NONNEGATIVE_PARAMETERS = (12, 13, 14, 15)
+#: Indices of the inertia parameters (diagonal-type) of the convergence claim.
+INERTIA_PARAMETERS = (0, 1, 5)
+
+
+def gravity_in_base(gravity_m_s2: float, rotation_world_from_base=None) -> np.ndarray:
+    """Gravity vector ``g_B = R_WB^T [0, 0, -g]`` in the base frame (m/s^2); world z is up."""
+    g_world = np.array([0.0, 0.0, -gravity_m_s2])
+    if rotation_world_from_base is None:
+        return g_world
+    return np.asarray(rotation_world_from_base).T @ g_world
+
+
+def smooth_sign(x, smoothing):
+    """Smooth sign ``tanh(x / smoothing)``, a differentiable stand-in for ``sgn(x)``."""
+    return np.tanh(np.asarray(x, dtype=float) / smoothing)
+
+
+def parameter_vector(params: GimbalParams) -> np.ndarray:
+    """Base-parameter vector ``pi`` (16,) of ``params`` such that ``Y pi`` is the dynamics (eq. 34).
+
+    Inertias are about the gimbal centre in the D-H link frames (kg m^2), first moments in kg m,
+    Coulomb levels in N m, viscous coefficients in N m s/rad, ordered as :data:`PARAMETER_NAMES`.
+    ``J1_yy`` and ``J2_zz`` (and ``J2_xx``) enter the dynamics only through the two sums kept
+    here, so ``pi`` is identifiable.
+    """
+    j1 = params.links[0].inertia_origin_kgm2
+    j2 = params.links[1].inertia_origin_kgm2
+    h1 = params.links[0].first_moment_kgm
+    h2 = params.links[1].first_moment_kgm
+    return np.array([
+        j1[1, 1] + j2[2, 2], j1[1, 1] + j2[0, 0], j2[0, 2], j2[0, 1], j2[1, 2], j2[1, 1],
+        h1[0], h1[1], h1[2], h2[0], h2[1], h2[2],
+        params.joints[0].coulomb_friction_nm, params.joints[1].coulomb_friction_nm,
+        params.joints[0].viscous_friction_nm_s_rad, params.joints[1].viscous_friction_nm_s_rad,
+    ])
+
+
+class ClosedFormDynamics:
+    """Closed-form ``D``, ``C``, ``F``, ``g`` of one parameter set (static base).
+
+    Parameters
+    ----------
+    params : GimbalParams
+        Physical parameters (the truth, or a controller's nominal model).
+    gravity_base_m_s2 : array_like (3,), optional
+        Gravity in the base frame; default ``[0, 0, -g]`` (upright base).
+    """
+
+    def __init__(self, params: GimbalParams, gravity_base_m_s2=None):
+        self.params = params
+        j1 = params.links[0].inertia_origin_kgm2
+        j2 = params.links[1].inertia_origin_kgm2
+        self._j1yy = float(j1[1, 1])
+        self._j2 = j2.copy()
+        self._h1 = params.links[0].first_moment_kgm.copy()
+        self._h2 = params.links[1].first_moment_kgm.copy()
+        self._fc = params.coulomb_friction_nm
+        self._b = params.viscous_friction_nm_s_rad
+        self._vs = params.friction_smoothing_rad_s
+        self.gravity_base = (gravity_in_base(params.gravity_m_s2) if gravity_base_m_s2 is None
+                             else np.asarray(gravity_base_m_s2, dtype=float))
+
+    def mass_matrix(self, q) -> np.ndarray:
+        """Inertia matrix ``D(q)`` (kg m^2), section 4.3; symmetric positive definite."""
+        s, c = math.sin(q[1]), math.cos(q[1])
+        j = self._j2
+        d11 = self._j1yy + j[0, 0] * s * s + j[2, 2] * c * c - 2.0 * j[0, 2] * s * c
+        d12 = -j[0, 1] * s + j[1, 2] * c
+        return np.array([[d11, d12], [d12, j[1, 1]]])
+
+    def _mass_matrix_derivatives(self, q2: float) -> tuple[float, float]:
+        """``(dD11/dq2, dD12/dq2)``; ``D`` does not depend on ``q1``."""
+        s, c = math.sin(q2), math.cos(q2)
+        j = self._j2
+        d11p = 2.0 * (j[0, 0] - j[2, 2]) * s * c - 2.0 * j[0, 2] * (c * c - s * s)
+        d12p = -j[0, 1] * c - j[1, 2] * s
+        return d11p, d12p
+
+    def mass_matrix_dot(self, q, qd) -> np.ndarray:
+        """``D_dot = dD/dq2 * q2_dot`` (kg m^2/s)."""
+        d11p, d12p = self._mass_matrix_derivatives(q[1])
+        return np.array([[d11p, d12p], [d12p, 0.0]]) * qd[1]
+
+    def coriolis_matrix(self, q, qd) -> np.ndarray:
+        """Coriolis/centrifugal matrix ``C(q, q_dot)`` from the Christoffel symbols (kg m^2/s)."""
+        d11p, d12p = self._mass_matrix_derivatives(q[1])
+        return np.array([[0.5 * d11p * qd[1], 0.5 * d11p * qd[0] + d12p * qd[1]],
+                         [-0.5 * d11p * qd[0], 0.0]])
+
+    def friction_torque(self, qd) -> np.ndarray:
+        """Friction ``F(q_dot) = F_c tanh(q_dot / v_s) + b q_dot`` (N m), on relative joint rates."""
+        qd = np.asarray(qd, dtype=float)
+        return self._fc * np.tanh(qd / self._vs) + self._b * qd
+
+    def gravity_torque(self, q, gravity_base_m_s2=None) -> np.ndarray:
+        """Gravity torque ``g(q) = dV/dq`` (N m) for gravity ``g_B`` in the base frame, eq. (4).
+
+        ``g_1 = -g_B . (z0 x (R_01 h_1 + R_02 h_2))``, ``g_2 = -g_B . (z1 x R_02 h_2)``.
+        """
+        gb = self.gravity_base if gravity_base_m_s2 is None else np.asarray(gravity_base_m_s2)
+        t01, t02 = link_transforms(q)
+        r01, r02 = t01[:3, :3], t02[:3, :3]
+        p2 = r02 @ self._h2
+        p = r01 @ self._h1 + p2
+        z0 = np.array([0.0, 0.0, 1.0])
+        z1 = r01[:, 2]
+        return np.array([-gb @ np.cross(z0, p), -gb @ np.cross(z1, p2)])
+
+    def potential_energy(self, q, gravity_base_m_s2=None) -> float:
+        """Gravitational potential ``V = -g_B . (R_01 h_1 + R_02 h_2)`` (J), eq. (4)."""
+        gb = self.gravity_base if gravity_base_m_s2 is None else np.asarray(gravity_base_m_s2)
+        t01, t02 = link_transforms(q)
+        return float(-gb @ (t01[:3, :3] @ self._h1 + t02[:3, :3] @ self._h2))
+
+    def kinetic_energy(self, q, qd) -> float:
+        """Kinetic energy ``K = 1/2 q_dot^T D(q) q_dot`` (J), eq. (3)."""
+        qd = np.asarray(qd, dtype=float)
+        return 0.5 * float(qd @ self.mass_matrix(q) @ qd)
+
+    def nonlinear_torque(self, q, qd) -> np.ndarray:
+        """``N(q, q_dot) = C(q, q_dot) q_dot + F(q_dot) + g(q)`` (N m), as in eq. (10)."""
+        return self.coriolis_matrix(q, qd) @ np.asarray(qd) + self.friction_torque(qd) \
+            + self.gravity_torque(q)
+
+    def inverse_dynamics(self, q, qd, qdd) -> np.ndarray:
+        """``tau = D(q) q_ddot + N(q, q_dot)`` (N m), eq. (5)-(6)."""
+        return self.mass_matrix(q) @ np.asarray(qdd) + self.nonlinear_torque(q, qd)
+
+    def forward_dynamics(self, q, qd, tau) -> np.ndarray:
+        """``q_ddot = D^-1 (tau - N)`` (rad/s^2) on a static base."""
+        return np.linalg.solve(self.mass_matrix(q), np.asarray(tau) - self.nonlinear_torque(q, qd))
+
+    def regressor_torque(self, q, qd, v, a) -> np.ndarray:
+        """``D(q) a + C(q, q_dot) v + F(q_dot) + g(q)`` (N m): what :func:`regressor` factors."""
+        return self.mass_matrix(q) @ np.asarray(a) + self.coriolis_matrix(q, qd) @ np.asarray(v) \
+            + self.friction_torque(qd) + self.gravity_torque(q)
+
+
+def regressor(q, qd, v, a, gravity_base_m_s2, friction_smoothing_rad_s: float,
+              out: np.ndarray | None = None) -> np.ndarray:
+    """Regressor ``Y(q, q_dot, v, a)`` (2x16) with ``Y pi = D a + C(q, q_dot) v + F(q_dot) + g``.
+
+    Paper eq. (34) (``v = q_dot``, ``a = q_ddot``) and the Slotine-Li form of eq. (38)
+    (``v = q_dot_r``, ``a = q_ddot_r``). Columns follow :data:`PARAMETER_NAMES`.
+
+    Parameters
+    ----------
+    q, qd : array_like (2,)
+        Joint angles (rad) and rates (rad/s).
+    v, a : array_like (2,)
+        Velocity-like (rad/s) and acceleration-like (rad/s^2) arguments.
+    gravity_base_m_s2 : array_like (3,)
+        Gravity vector in the base frame (m/s^2).
+    friction_smoothing_rad_s : float
+        Smooth-sign velocity scale (rad/s).
+    out : ndarray (2, 16), optional
+        Pre-allocated output (avoids an allocation per call at 1 kHz).
+    """
+    y = np.zeros((2, N_PARAMETERS)) if out is None else out
+    if out is not None:
+        y.fill(0.0)
+    s, c = math.sin(q[1]), math.cos(q[1])
+    s2, c2 = 2.0 * s * c, c * c - s * s
+    q1d, q2d = float(qd[0]), float(qd[1])
+    v1, v2 = float(v[0]), float(v[1])
+    a1, a2 = float(a[0]), float(a[1])
+    k1 = 0.5 * (q2d * v1 + q1d * v2)
+    k2 = -0.5 * q1d * v1
+    y[0, 0], y[1, 0] = c * c * a1 - s2 * k1, -s2 * k2
+    y[0, 1], y[1, 1] = s * s * a1 + s2 * k1, s2 * k2
+    y[0, 2], y[1, 2] = -2.0 * s * c * a1 - 2.0 * c2 * k1, -2.0 * c2 * k2
+    y[0, 3], y[1, 3] = -s * a2 - c * q2d * v2, -s * a1
+    y[0, 4], y[1, 4] = c * a2 - s * q2d * v2, c * a1
+    y[1, 5] = a2
+    # Gravity: g_i = -(R^T (g_B x z)) . h for each first moment h (scalar triple product).
+    t01, t02 = link_transforms(q)
+    r01, r02 = t01[:3, :3], t02[:3, :3]
+    gb = np.asarray(gravity_base_m_s2, dtype=float)
+    g_x_z0 = np.array([gb[1], -gb[0], 0.0])  # g_B x [0, 0, 1]
+    g_x_z1 = np.cross(gb, r01[:, 2])
+    y[0, 6:9] = -(r01.T @ g_x_z0)
+    y[0, 9:12] = -(r02.T @ g_x_z0)
+    y[1, 9:12] = -(r02.T @ g_x_z1)
+    y[0, 12] = math.tanh(q1d / friction_smoothing_rad_s)
+    y[1, 13] = math.tanh(q2d / friction_smoothing_rad_s)
+    y[0, 14] = q1d
+    y[1, 15] = q2d
+    return y

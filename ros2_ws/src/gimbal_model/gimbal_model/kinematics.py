@@ -1,0 +1,161 @@
+"""Gimbal kinematics (paper section 3): D-H forward kinematics, LOS, inverse kinematics, Jacobians.
+
+Frames: base frame B = D-H frame 0 (z = azimuth axis), frame 1 = outer (azimuth) link, frame 2 =
+inner (elevation) link whose z axis is the line of sight (LOS). ``theta1`` is the azimuth angle
+about base z, ``theta2`` the elevation joint angle, which is the polar angle of the LOS from the
+base z axis (spherical coordinates of section 3.3). The singularity is ``sin(theta2) = 0``: the
+LOS lies along the azimuth axis and the azimuth angle is undefined.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .errors import SingularityError
+
+TWO_PI = 2.0 * math.pi
+
+
+def rot_z(angle_rad: float) -> np.ndarray:
+    """Rotation matrix about z by ``angle_rad``."""
+    c, s = math.cos(angle_rad), math.sin(angle_rad)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def rot_x(angle_rad: float) -> np.ndarray:
+    """Rotation matrix about x by ``angle_rad``."""
+    c, s = math.cos(angle_rad), math.sin(angle_rad)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def dh_transform(theta_rad: float, d_m: float, a_m: float, alpha_rad: float) -> np.ndarray:
+    """Standard D-H link transform ``A_i = Rz(theta) Tz(d) Tx(a) Rx(alpha)`` (4x4).
+
+    Parameters
+    ----------
+    theta_rad, alpha_rad : float
+        Joint angle and link twist (rad).
+    d_m, a_m : float
+        Link offset and length (m).
+    """
+    ct, st = math.cos(theta_rad), math.sin(theta_rad)
+    ca, sa = math.cos(alpha_rad), math.sin(alpha_rad)
+    return np.array([[ct, -st * ca, st * sa, a_m * ct],
+                     [st, ct * ca, -ct * sa, a_m * st],
+                     [0.0, sa, ca, d_m],
+                     [0.0, 0.0, 0.0, 1.0]])
+
+
+#: D-H table of the paper (Table 1): (a_m, alpha_rad, d_m) per joint; theta is the joint variable.
+DH_TABLE = ((0.0, -math.pi / 2.0, 0.0), (0.0, math.pi / 2.0, 0.0))
+
+
+def link_transforms(q_rad) -> tuple[np.ndarray, np.ndarray]:
+    """Homogeneous transforms ``(T_0^1, T_0^2)`` of the link frames in the base frame (4x4 each)."""
+    (a1, al1, d1), (a2, al2, d2) = DH_TABLE
+    t01 = dh_transform(q_rad[0], d1, a1, al1)
+    return t01, t01 @ dh_transform(q_rad[1], d2, a2, al2)
+
+
+def forward_kinematics(q_rad) -> np.ndarray:
+    """``T_0^2(theta1, theta2)``, paper eq. (1): pose of the camera (inner) frame in the base frame.
+
+    ``[[c1 c2, -s1, c1 s2, 0], [s1 c2, c1, s1 s2, 0], [-s2, 0, c2, 0], [0, 0, 0, 1]]``.
+
+    Parameters
+    ----------
+    q_rad : array_like (2,)
+        Joint angles ``[theta1 (azimuth), theta2 (elevation)]`` (rad).
+    """
+    return link_transforms(q_rad)[1]
+
+
+def los_vector(q_rad) -> np.ndarray:
+    """LOS unit vector ``u = [c1 s2, s1 s2, c2]`` in the base frame (z axis of frame 2, eq. (1))."""
+    c1, s1 = math.cos(q_rad[0]), math.sin(q_rad[0])
+    c2, s2 = math.cos(q_rad[1]), math.sin(q_rad[1])
+    return np.array([c1 * s2, s1 * s2, c2])
+
+
+def wrap_to_nearest(angle_rad: float, reference_rad: float) -> float:
+    """The representative ``angle + 2 pi k`` nearest to ``reference_rad`` (azimuth continuity)."""
+    return angle_rad + TWO_PI * round((reference_rad - angle_rad) / TWO_PI)
+
+
+def inverse_kinematics(u, previous_azimuth_rad: float = 0.0,
+                       singular_tol: float = 1e-9) -> np.ndarray:
+    """Joint angles that point the LOS along ``u`` (section 3.3).
+
+    ``theta1 = atan2(y, x)``, ``theta2 = atan2(sqrt(x^2 + y^2), z)`` with ``theta2`` in [0, pi].
+    The azimuth branch nearest ``previous_azimuth_rad`` is returned (no 2 pi jumps). At the
+    singularity (``sqrt(x^2 + y^2) <= singular_tol |u|``, LOS along the azimuth axis) the azimuth is
+    undefined and ``previous_azimuth_rad`` is kept.
+
+    Parameters
+    ----------
+    u : array_like (3,)
+        LOS direction in the base frame (any positive length).
+    previous_azimuth_rad : float
+        Azimuth (rad) the result should stay continuous with.
+    singular_tol : float
+        Relative horizontal-norm threshold of the singularity.
+    """
+    x, y, z = float(u[0]), float(u[1]), float(u[2])
+    rho = math.hypot(x, y)
+    norm = math.sqrt(rho * rho + z * z)
+    if not norm > 0.0 or not math.isfinite(norm):
+        raise ValueError(f'LOS vector must be finite and non-zero, got {[x, y, z]}')
+    theta2 = math.atan2(rho, z)
+    if rho <= singular_tol * norm:
+        return np.array([previous_azimuth_rad, theta2])
+    return np.array([wrap_to_nearest(math.atan2(y, x), previous_azimuth_rad), theta2])
+
+
+def los_jacobian(q_rad) -> np.ndarray:
+    """LOS Jacobian ``J = du/dq`` (3x2) with ``u_dot = J q_dot`` (base frame, per rad).
+
+    ``J = [[-s1 s2, c1 c2], [c1 s2, s1 c2], [0, -s2]]``; its columns are orthogonal with norms
+    ``|s2|`` and 1.
+    """
+    c1, s1 = math.cos(q_rad[0]), math.sin(q_rad[0])
+    c2, s2 = math.cos(q_rad[1]), math.sin(q_rad[1])
+    return np.array([[-s1 * s2, c1 * c2], [c1 * s2, s1 * c2], [0.0, -s2]])
+
+
+def joint_rates_from_los_rate(q_rad, u_dot, damping: float = 0.0,
+                              singular_tol: float = 1e-9) -> np.ndarray:
+    """Joint rates ``q_dot`` (rad/s) that produce the LOS rate ``u_dot`` (1/s, base frame).
+
+    Least squares on :func:`los_jacobian`: ``theta2_dot = e2 . u_dot`` with
+    ``e2 = [c1 c2, s1 c2, -s2]`` and ``theta1_dot = s2 (t1 . u_dot) / (s2^2 + damping^2)`` with
+    ``t1 = [-s1, c1, 0]``. With ``damping = 0`` this is the exact inverse away from the singularity
+    (raises :class:`SingularityError` when ``|s2| <= singular_tol``); with ``damping > 0`` it is the
+    damped least-squares inverse, bounded by ``|t1 . u_dot| / (2 damping)`` near the singularity.
+    """
+    c1, s1 = math.cos(q_rad[0]), math.sin(q_rad[0])
+    c2, s2 = math.cos(q_rad[1]), math.sin(q_rad[1])
+    t1_dot = -s1 * u_dot[0] + c1 * u_dot[1]
+    el_rate = c1 * c2 * u_dot[0] + s1 * c2 * u_dot[1] - s2 * u_dot[2]
+    if damping > 0.0:
+        az_rate = s2 * t1_dot / (s2 * s2 + damping * damping)
+    else:
+        if abs(s2) <= singular_tol:
+            raise SingularityError(f'azimuth rate undefined at theta2 = {q_rad[1]} rad '
+                                   '(LOS along the azimuth axis); use damping > 0')
+        az_rate = t1_dot / s2
+    return np.array([az_rate, el_rate])
+
+
+def geometric_jacobian(q_rad) -> np.ndarray:
+    """Geometric Jacobian of the camera frame, paper eq. (2) (6x2, base frame).
+
+    Column i is ``[z_{i-1} x (p - p_{i-1}); z_{i-1}]``. Both joint axes pass through the gimbal
+    centre, so ``p - p_{i-1} = 0`` and the linear rows vanish; the angular rows ``J_omega`` are
+    ``z0 = [0, 0, 1]`` and ``z1 = [-s1, c1, 0]`` (the paper's ``J_omega_2`` columns).
+    """
+    c1, s1 = math.cos(q_rad[0]), math.sin(q_rad[0])
+    jac = np.zeros((6, 2))
+    jac[3:, 0] = (0.0, 0.0, 1.0)
+    jac[3:, 1] = (-s1, c1, 0.0)
+    return jac

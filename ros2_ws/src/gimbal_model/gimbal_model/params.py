@@ -1,0 +1,423 @@
+"""Physical parameters of the two-axis gimbal as frozen, validated dataclasses.
+
+The URDF shipped in ``share/gimbal_model/urdf/gimbal.urdf`` is the one source of the physical
+parameters. :meth:`GimbalParams.from_urdf` reads it; :meth:`GimbalParams.to_urdf` writes a
+parameter set back to URDF text, which is how variants (a balanced gimbal, a perturbed one) reach
+the Pinocchio truth model. :func:`load_params` applies the overrides of a YAML file on top of a
+URDF.
+
+Conventions: SI units; link frames are the paper's D-H frames (Table 1); the inertia of a link is
+about its centre of mass, expressed in its link frame.
+"""
+from __future__ import annotations
+
+import dataclasses
+import os
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import numpy as np
+import yaml
+
+from .errors import InvalidParameterError
+
+JOINT_NAMES = ('azimuth', 'elevation')
+LINK_NAMES = ('azimuth_link', 'elevation_link')
+STANDARD_GRAVITY_M_S2 = 9.80665
+
+
+def default_urdf_path() -> str:
+    """Path of the shipped gimbal URDF (installed share directory, or the source tree)."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    candidates = [os.path.join(here, '..', 'urdf', 'gimbal.urdf')]
+    try:  # installed through colcon: share/gimbal_model/urdf
+        from ament_index_python.packages import get_package_share_directory
+
+        candidates.insert(0, os.path.join(get_package_share_directory('gimbal_model'), 'urdf',
+                                          'gimbal.urdf'))
+    except Exception:  # noqa: BLE001 - ament index absent or package not indexed
+        pass
+    for path in candidates:
+        if os.path.isfile(path):
+            return os.path.normpath(path)
+    raise FileNotFoundError('gimbal.urdf not found in: ' + ', '.join(candidates))
+
+
+def _frozen_array(value, shape, what) -> np.ndarray:
+    if np.size(value) != int(np.prod(shape)):
+        raise InvalidParameterError(f'{what}: expected {int(np.prod(shape))} numbers, got '
+                                    f'{np.size(value)}')
+    arr = np.array(value, dtype=float).reshape(shape)
+    if not np.all(np.isfinite(arr)):
+        raise InvalidParameterError(f'{what}: must be finite, got {arr.tolist()}')
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True)
+class LinkParams:
+    """Rigid-body parameters of one gimbal link.
+
+    Attributes
+    ----------
+    name : str
+        URDF link name.
+    mass_kg : float
+        Link mass (kg), > 0.
+    com_m : ndarray (3,)
+        Centre-of-mass position in the link (D-H) frame (m); a non-zero value is a mass imbalance.
+    inertia_com_kgm2 : ndarray (3, 3)
+        Inertia tensor about the centre of mass, in the link frame (kg m^2); symmetric positive
+        definite and satisfying the triangle inequality of principal moments.
+    """
+
+    name: str
+    mass_kg: float
+    com_m: np.ndarray
+    inertia_com_kgm2: np.ndarray
+
+    def __post_init__(self):
+        object.__setattr__(self, 'com_m', _frozen_array(self.com_m, (3,), f'{self.name}.com_m'))
+        inertia = _frozen_array(self.inertia_com_kgm2, (3, 3), f'{self.name}.inertia_com_kgm2')
+        object.__setattr__(self, 'inertia_com_kgm2', inertia)
+        if not (np.isfinite(self.mass_kg) and self.mass_kg > 0.0):
+            raise InvalidParameterError(f'{self.name}.mass_kg must be > 0, got {self.mass_kg}')
+        if np.max(np.abs(inertia - inertia.T)) > 1e-12:
+            raise InvalidParameterError(f'{self.name}.inertia_com_kgm2 is not symmetric')
+        principal = np.linalg.eigvalsh(inertia)
+        if principal[0] <= 0.0:
+            raise InvalidParameterError(
+                f'{self.name}.inertia_com_kgm2 is not positive definite '
+                f'(principal moments {principal.tolist()})')
+        if principal[2] > principal[0] + principal[1] + 1e-12:
+            raise InvalidParameterError(
+                f'{self.name}.inertia_com_kgm2 violates the triangle inequality '
+                f'(principal moments {principal.tolist()}): not a physical body')
+
+    @property
+    def first_moment_kgm(self) -> np.ndarray:
+        """Mass times centre-of-mass offset, ``m c`` in the link frame (kg m)."""
+        return self.mass_kg * self.com_m
+
+    @property
+    def inertia_origin_kgm2(self) -> np.ndarray:
+        """Inertia about the link-frame origin (the gimbal centre), parallel-axis theorem.
+
+        ``J_o = I_c + m (c^T c I - c c^T)`` (kg m^2, link frame).
+        """
+        c = self.com_m
+        return self.inertia_com_kgm2 + self.mass_kg * (c @ c * np.eye(3) - np.outer(c, c))
+
+
+@dataclass(frozen=True)
+class JointParams:
+    """One revolute joint: limits and friction on the joint's relative rate.
+
+    Attributes
+    ----------
+    name : str
+        URDF joint name (``azimuth`` or ``elevation``).
+    lower_rad, upper_rad : float
+        Position limits (rad), lower < upper.
+    effort_limit_nm : float
+        Motor torque limit (N m), > 0.
+    velocity_limit_rad_s : float
+        Rate limit (rad/s), > 0.
+    coulomb_friction_nm : float
+        Coulomb friction level ``F_c`` (N m), >= 0 (paper section 4.3, ``F_s sgn(q_dot)``).
+    viscous_friction_nm_s_rad : float
+        Viscous friction coefficient ``b`` (N m s/rad), >= 0.
+    """
+
+    name: str
+    lower_rad: float
+    upper_rad: float
+    effort_limit_nm: float
+    velocity_limit_rad_s: float
+    coulomb_friction_nm: float = 0.0
+    viscous_friction_nm_s_rad: float = 0.0
+
+    def __post_init__(self):
+        for attr in ('lower_rad', 'upper_rad', 'effort_limit_nm', 'velocity_limit_rad_s',
+                     'coulomb_friction_nm', 'viscous_friction_nm_s_rad'):
+            if not np.isfinite(getattr(self, attr)):
+                raise InvalidParameterError(f'{self.name}.{attr} must be finite')
+        if not self.lower_rad < self.upper_rad:
+            raise InvalidParameterError(
+                f'{self.name}: lower_rad ({self.lower_rad}) must be < upper_rad ({self.upper_rad})')
+        if self.effort_limit_nm <= 0.0:
+            raise InvalidParameterError(f'{self.name}.effort_limit_nm must be > 0')
+        if self.velocity_limit_rad_s <= 0.0:
+            raise InvalidParameterError(f'{self.name}.velocity_limit_rad_s must be > 0')
+        if self.coulomb_friction_nm < 0.0:
+            raise InvalidParameterError(
+                f'{self.name}.coulomb_friction_nm must be >= 0, got {self.coulomb_friction_nm}')
+        if self.viscous_friction_nm_s_rad < 0.0:
+            raise InvalidParameterError(
+                f'{self.name}.viscous_friction_nm_s_rad must be >= 0, got '
+                f'{self.viscous_friction_nm_s_rad}')
+
+
+@dataclass(frozen=True)
+class GimbalParams:
+    """The whole gimbal: two links, two joints, friction smoothing and gravity.
+
+    Attributes
+    ----------
+    links : tuple of LinkParams
+        ``(azimuth_link, elevation_link)``.
+    joints : tuple of JointParams
+        ``(azimuth, elevation)``.
+    friction_smoothing_rad_s : float
+        Velocity scale ``v_s`` of the smooth sign ``tanh(q_dot / v_s)`` (rad/s), > 0.
+    gravity_m_s2 : float
+        Gravity magnitude (m/s^2), >= 0; the world z axis points up.
+    """
+
+    links: tuple
+    joints: tuple
+    friction_smoothing_rad_s: float = 0.005
+    gravity_m_s2: float = STANDARD_GRAVITY_M_S2
+
+    def __post_init__(self):
+        object.__setattr__(self, 'links', tuple(self.links))
+        object.__setattr__(self, 'joints', tuple(self.joints))
+        if len(self.links) != 2 or len(self.joints) != 2:
+            raise InvalidParameterError('the gimbal has exactly two links and two joints')
+        if tuple(j.name for j in self.joints) != JOINT_NAMES:
+            raise InvalidParameterError(f'joint names must be {JOINT_NAMES}, got '
+                                        f'{tuple(j.name for j in self.joints)}')
+        if not (np.isfinite(self.friction_smoothing_rad_s) and self.friction_smoothing_rad_s > 0):
+            raise InvalidParameterError('friction_smoothing_rad_s must be > 0')
+        if not (np.isfinite(self.gravity_m_s2) and self.gravity_m_s2 >= 0):
+            raise InvalidParameterError('gravity_m_s2 must be >= 0')
+
+    # ----------------------------------------------------------------- convenient views
+    @property
+    def coulomb_friction_nm(self) -> np.ndarray:
+        """Coulomb friction levels ``[F_c,az, F_c,el]`` (N m)."""
+        return np.array([j.coulomb_friction_nm for j in self.joints])
+
+    @property
+    def viscous_friction_nm_s_rad(self) -> np.ndarray:
+        """Viscous coefficients ``[b_az, b_el]`` (N m s/rad)."""
+        return np.array([j.viscous_friction_nm_s_rad for j in self.joints])
+
+    @property
+    def effort_limit_nm(self) -> np.ndarray:
+        """Torque limits ``[az, el]`` (N m) from the URDF."""
+        return np.array([j.effort_limit_nm for j in self.joints])
+
+    @property
+    def lower_limit_rad(self) -> np.ndarray:
+        return np.array([j.lower_rad for j in self.joints])
+
+    @property
+    def upper_limit_rad(self) -> np.ndarray:
+        return np.array([j.upper_rad for j in self.joints])
+
+    # ----------------------------------------------------------------- variants
+    def with_link(self, index: int, **changes) -> 'GimbalParams':
+        """Copy with fields of link ``index`` (0 azimuth, 1 elevation) replaced."""
+        links = list(self.links)
+        links[index] = dataclasses.replace(links[index], **changes)
+        return dataclasses.replace(self, links=tuple(links))
+
+    def with_joint(self, index: int, **changes) -> 'GimbalParams':
+        """Copy with fields of joint ``index`` (0 azimuth, 1 elevation) replaced."""
+        joints = list(self.joints)
+        joints[index] = dataclasses.replace(joints[index], **changes)
+        return dataclasses.replace(self, joints=tuple(joints))
+
+    def balanced(self) -> 'GimbalParams':
+        """Copy with both centres of mass at the gimbal centre (no mass imbalance)."""
+        p = self
+        for i in range(2):
+            p = p.with_link(i, com_m=np.zeros(3))
+        return p
+
+    def frictionless(self) -> 'GimbalParams':
+        """Copy with zero Coulomb and viscous friction on both joints."""
+        p = self
+        for i in range(2):
+            p = p.with_joint(i, coulomb_friction_nm=0.0, viscous_friction_nm_s_rad=0.0)
+        return p
+
+    def scaled_inertia(self, factor: float) -> 'GimbalParams':
+        """Copy with every inertia tensor and mass multiplied by ``factor`` (> 0).
+
+        Used to build a controller's deliberately wrong nominal model (e.g. ``1.3``: 30 % off).
+        """
+        if not factor > 0:
+            raise InvalidParameterError(f'inertia scale factor must be > 0, got {factor}')
+        p = self
+        for i, link in enumerate(self.links):
+            p = p.with_link(i, mass_kg=link.mass_kg * factor,
+                            inertia_com_kgm2=link.inertia_com_kgm2 * factor)
+        return p
+
+    # ----------------------------------------------------------------- URDF I/O
+    @classmethod
+    def from_urdf(cls, source: str | None = None, *,
+                  friction_smoothing_rad_s: float = 0.005,
+                  gravity_m_s2: float = STANDARD_GRAVITY_M_S2) -> 'GimbalParams':
+        """Read the parameters from a URDF file path or URDF XML text (default: shipped URDF)."""
+        if source is None:
+            source = default_urdf_path()
+        text = source if source.lstrip().startswith('<') else open(source, encoding='utf-8').read()
+        try:
+            root = ET.fromstring(text)
+        except ET.ParseError as exc:
+            raise InvalidParameterError(f'URDF is not valid XML: {exc}') from exc
+        links = []
+        for name in LINK_NAMES:
+            node = root.find(f"link[@name='{name}']")
+            if node is None or node.find('inertial') is None:
+                raise InvalidParameterError(f'URDF lacks link {name!r} with an <inertial>')
+            inertial = node.find('inertial')
+            origin = inertial.find('origin')
+            xyz = _floats(origin.get('xyz', '0 0 0')) if origin is not None else np.zeros(3)
+            rpy = _floats(origin.get('rpy', '0 0 0')) if origin is not None else np.zeros(3)
+            i = inertial.find('inertia')
+            ixx, ixy, ixz, iyy, iyz, izz = (float(i.get(k, 0.0)) for k in
+                                            ('ixx', 'ixy', 'ixz', 'iyy', 'iyz', 'izz'))
+            inertia_local = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+            rot = _rpy_matrix(rpy)
+            links.append(LinkParams(name=name, mass_kg=float(inertial.find('mass').get('value')),
+                                    com_m=xyz, inertia_com_kgm2=rot @ inertia_local @ rot.T))
+        joints = []
+        for name in JOINT_NAMES:
+            node = root.find(f"joint[@name='{name}']")
+            if node is None:
+                raise InvalidParameterError(f'URDF lacks joint {name!r}')
+            limit = node.find('limit')
+            dyn = node.find('dynamics')
+            joints.append(JointParams(
+                name=name,
+                lower_rad=float(limit.get('lower')), upper_rad=float(limit.get('upper')),
+                effort_limit_nm=float(limit.get('effort')),
+                velocity_limit_rad_s=float(limit.get('velocity')),
+                coulomb_friction_nm=float(dyn.get('friction', 0.0)) if dyn is not None else 0.0,
+                viscous_friction_nm_s_rad=float(dyn.get('damping', 0.0)) if dyn is not None
+                else 0.0))
+        return cls(links=tuple(links), joints=tuple(joints),
+                   friction_smoothing_rad_s=friction_smoothing_rad_s, gravity_m_s2=gravity_m_s2)
+
+    def to_urdf(self) -> str:
+        """URDF text of this parameter set (same frames and joint axes as the shipped URDF)."""
+        half_pi = repr(np.pi / 2)
+        joint_origin = {'azimuth': (f'-{half_pi} 0 0', '0 -1 0', 'base_link', 'azimuth_link'),
+                        'elevation': (f'{half_pi} 0 0', '0 1 0', 'azimuth_link',
+                                      'elevation_link')}
+        parts = ['<?xml version="1.0"?>', '<robot name="gimbal">', '  <link name="base_link"/>']
+        for joint, link in zip(self.joints, self.links):
+            rpy, axis, parent, child = joint_origin[joint.name]
+            parts += [
+                f'  <joint name="{joint.name}" type="revolute">',
+                f'    <parent link="{parent}"/>', f'    <child link="{child}"/>',
+                f'    <origin xyz="0 0 0" rpy="{rpy}"/>', f'    <axis xyz="{axis}"/>',
+                f'    <limit lower="{_num(joint.lower_rad)}" upper="{_num(joint.upper_rad)}" '
+                f'effort="{_num(joint.effort_limit_nm)}" velocity="{_num(joint.velocity_limit_rad_s)}"/>',
+                f'    <dynamics damping="{_num(joint.viscous_friction_nm_s_rad)}" '
+                f'friction="{_num(joint.coulomb_friction_nm)}"/>',
+                '  </joint>']
+            i = link.inertia_com_kgm2
+            c = link.com_m
+            parts += [
+                f'  <link name="{link.name}">', '    <inertial>',
+                f'      <origin xyz="{_num(c[0])} {_num(c[1])} {_num(c[2])}" rpy="0 0 0"/>',
+                f'      <mass value="{_num(link.mass_kg)}"/>',
+                f'      <inertia ixx="{_num(i[0, 0])}" ixy="{_num(i[0, 1])}" ixz="{_num(i[0, 2])}" '
+                f'iyy="{_num(i[1, 1])}" iyz="{_num(i[1, 2])}" izz="{_num(i[2, 2])}"/>',
+                '    </inertial>', '  </link>']
+        parts.append('</robot>')
+        return '\n'.join(parts) + '\n'
+
+
+def _num(value) -> str:
+    """Shortest exact text of a float for URDF."""
+    return repr(float(value))
+
+
+def _floats(text: str) -> np.ndarray:
+    return np.array([float(v) for v in text.split()])
+
+
+def _rpy_matrix(rpy) -> np.ndarray:
+    """URDF fixed-axis roll-pitch-yaw: ``R = Rz(yaw) Ry(pitch) Rx(roll)``."""
+    r, p, y = rpy
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                     [-sp, cp * sr, cp * cr]])
+
+
+_LINK_KEYS = {'mass_kg', 'com_m', 'inertia_com_kgm2'}
+_JOINT_KEYS = {f.name for f in dataclasses.fields(JointParams)} - {'name'}
+
+
+def apply_overrides(params: GimbalParams, overrides: Mapping[str, Any]) -> GimbalParams:
+    """Apply a mapping of overrides (the YAML format of :func:`load_params`) to ``params``.
+
+    Recognised keys: ``inertia_scale``, ``friction_smoothing_rad_s``, ``gravity_m_s2``,
+    ``links: {azimuth_link|elevation_link: {mass_kg, com_m, inertia_com_kgm2}}`` and
+    ``joints: {azimuth|elevation: {coulomb_friction_nm, viscous_friction_nm_s_rad, ...}}``.
+    Unknown keys raise :class:`InvalidParameterError` (a typo must not pass silently).
+    """
+    allowed = {'urdf', 'inertia_scale', 'friction_smoothing_rad_s', 'gravity_m_s2', 'links',
+               'joints'}
+    unknown = set(overrides) - allowed
+    if unknown:
+        raise InvalidParameterError(f'unknown parameter keys {sorted(unknown)}; allowed: '
+                                    f'{sorted(allowed)}')
+    p = params
+    for key in ('friction_smoothing_rad_s', 'gravity_m_s2'):
+        if key in overrides:
+            p = dataclasses.replace(p, **{key: float(overrides[key])})
+    for name, changes in (overrides.get('links') or {}).items():
+        if name not in LINK_NAMES:
+            raise InvalidParameterError(f'unknown link {name!r}; links are {LINK_NAMES}')
+        bad = set(changes) - _LINK_KEYS
+        if bad:
+            raise InvalidParameterError(f'unknown keys {sorted(bad)} for link {name}')
+        p = p.with_link(LINK_NAMES.index(name), **changes)
+    for name, changes in (overrides.get('joints') or {}).items():
+        if name not in JOINT_NAMES:
+            raise InvalidParameterError(f'unknown joint {name!r}; joints are {JOINT_NAMES}')
+        bad = set(changes) - _JOINT_KEYS
+        if bad:
+            raise InvalidParameterError(f'unknown keys {sorted(bad)} for joint {name}')
+        p = p.with_joint(JOINT_NAMES.index(name), **{k: float(v) for k, v in changes.items()})
+    if 'inertia_scale' in overrides:
+        p = p.scaled_inertia(float(overrides['inertia_scale']))
+    return p
+
+
+def load_params(yaml_path: str | None = None) -> GimbalParams:
+    """Load parameters: the URDF (``urdf:`` key, default the shipped one) plus YAML overrides.
+
+    Parameters
+    ----------
+    yaml_path : str or None
+        YAML file in the format of :func:`apply_overrides`; ``None`` gives the URDF as is.
+
+    Raises
+    ------
+    InvalidParameterError
+        A value violates an invariant (non-positive-definite inertia, negative friction, ...).
+    """
+    if yaml_path is None:
+        return GimbalParams.from_urdf()
+    with open(yaml_path, encoding='utf-8') as fh:
+        data = yaml.safe_load(fh) or {}
+    if not isinstance(data, Mapping):
+        raise InvalidParameterError(f'{yaml_path}: top level must be a mapping')
+    urdf = data.get('urdf')
+    if urdf and not os.path.isabs(urdf):
+        urdf = os.path.join(os.path.dirname(os.path.abspath(yaml_path)), urdf)
+    return apply_overrides(GimbalParams.from_urdf(urdf), data)
+
+
+__all__ = ['JOINT_NAMES', 'LINK_NAMES', 'STANDARD_GRAVITY_M_S2', 'LinkParams', 'JointParams',
+           'GimbalParams', 'default_urdf_path', 'apply_overrides', 'load_params']

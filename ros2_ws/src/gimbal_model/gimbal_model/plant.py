@@ -1,0 +1,74 @@
+"""The gimbal plant ``x_dot = f(t, x, u, params)`` on a prescribed moving base, plus outputs.
+
+State ``x = [q_az, q_el, q_az_dot, q_el_dot]`` (rad, rad/s); input ``u = [tau_az, tau_el]`` (N m).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from .base_state import BaseState
+from .kinematics import los_vector
+from .truth import TruthModel
+
+BaseMotion = Callable[[float], BaseState]
+
+
+@dataclass(frozen=True)
+class PlantParams:
+    """What the plant derivative needs besides ``t, x, u``.
+
+    Attributes
+    ----------
+    truth : TruthModel
+        Pinocchio truth dynamics.
+    base_motion : callable
+        ``base_motion(t) -> BaseState``; ``None`` is a static upright base.
+    torque_limit_nm : ndarray (2,)
+        Actuator saturation applied to ``u`` (N m).
+    """
+
+    truth: TruthModel
+    base_motion: BaseMotion | None
+    torque_limit_nm: np.ndarray
+
+
+def plant_derivative(t: float, x: np.ndarray, u: np.ndarray, params: PlantParams) -> np.ndarray:
+    """``x_dot = [q_dot, q_ddot]`` with ``q_ddot`` from the truth model (paper eq. (5))."""
+    base = BaseState.static() if params.base_motion is None else params.base_motion(t)
+    tau = np.clip(u, -params.torque_limit_nm, params.torque_limit_nm)
+    qdd = params.truth.forward_dynamics(x[:2], x[2:], tau, base)
+    return np.concatenate((x[2:], qdd))
+
+
+class GimbalPlant:
+    """Callable form ``f(t, x, u)`` of :func:`plant_derivative` for the integrators.
+
+    The base state is evaluated once per distinct ``t`` (RK4 calls ``f`` twice at mid-step).
+    """
+
+    def __init__(self, params: PlantParams):
+        self.params = params
+        self._cache_t = None
+        self._cache_base = BaseState.static()
+
+    def base_state(self, t: float) -> BaseState:
+        """Base state at ``t`` (cached for repeated evaluation at the same time)."""
+        if self.params.base_motion is None:
+            return self._cache_base
+        if t != self._cache_t:
+            self._cache_base = self.params.base_motion(t)
+            self._cache_t = t
+        return self._cache_base
+
+    def __call__(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        p = self.params
+        tau = np.clip(u, -p.torque_limit_nm, p.torque_limit_nm)
+        qdd = p.truth.forward_dynamics(x[:2], x[2:], tau, self.base_state(t))
+        return np.concatenate((x[2:], qdd))
+
+    def los_world(self, t: float, x: np.ndarray) -> np.ndarray:
+        """Output: true LOS unit vector in the world frame, ``R_WB(t) u(q)``."""
+        return self.base_state(t).rotation_world_from_base @ los_vector(x[:2])

@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Idempotent set-up: venv with pinned dependencies, then colcon build of ros2_ws.
+# A second run with nothing changed only checks two stamps (a few seconds).
+set -euo pipefail
+. "$(dirname "${BASH_SOURCE[0]}")/env.sh"
+cd "$GIMBAL_ROOT"
+
+PY=${PYTHON:-python3}
+venv_stamp_src() {
+  cat requirements.txt requirements-ros-wheels.txt; echo "ros_distro=${ROS_DISTRO:-none}"
+}
+want=$(venv_stamp_src | sha256sum | cut -d' ' -f1)
+have=$(cat .venv/.bootstrap-stamp 2>/dev/null || true)
+if [ "$want" != "$have" ]; then
+  echo "[bootstrap] creating/updating .venv"
+  if [ "${ROS_DISTRO:-}" = "jazzy" ]; then
+    # Use the sourced ROS 2 Jazzy (rclpy, messages) instead of the PyPI wheels.
+    "$PY" -m venv --system-site-packages .venv
+    .venv/bin/pip install -q --disable-pip-version-check -r requirements.txt
+  else
+    "$PY" -m venv .venv
+    .venv/bin/pip install -q --disable-pip-version-check -r requirements.txt -r requirements-ros-wheels.txt
+  fi
+  echo "$want" > .venv/.bootstrap-stamp
+fi
+
+gimbal_activate
+build_hash=$(cd ros2_ws/src && find . -type f ! -name '*.pyc' ! -path '*/__pycache__/*' -print0 \
+  | sort -z | xargs -0 sha256sum | sha256sum | cut -d' ' -f1)
+if [ "$build_hash" != "$(cat ros2_ws/.bootstrap-stamp-build 2>/dev/null || true)" ] \
+   || [ ! -f ros2_ws/install/setup.bash ]; then
+  echo "[bootstrap] colcon build"
+  (cd ros2_ws && colcon build --event-handlers console_cohesion- summary+ >/tmp/gimbal-colcon-$$.log 2>&1) \
+    || { cat /tmp/gimbal-colcon-$$.log; exit 1; }
+  echo "$build_hash" > ros2_ws/.bootstrap-stamp-build
+fi
+echo "[bootstrap] ready: $(cd ros2_ws && colcon list 2>/dev/null | wc -l) packages"

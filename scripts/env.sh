@@ -1,0 +1,21 @@
+# Sourced by every script: the project root, the venv and the DDS network rule.
+# shellcheck shell=bash
+GIMBAL_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+export GIMBAL_ROOT
+# DDS never leaves this machine.
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+export ROS_LOCALHOST_ONLY=1
+export PYTHONUNBUFFERED=1
+
+gimbal_activate() {
+  # shellcheck disable=SC1091
+  . "$GIMBAL_ROOT/.venv/bin/activate"
+  if [ -f "$GIMBAL_ROOT/ros2_ws/install/setup.bash" ]; then
+    # setup.bash reads unset variables; relax nounset while sourcing it.
+    local had_u=0; case $- in *u*) had_u=1; set +u;; esac
+    # shellcheck disable=SC1091
+    . "$GIMBAL_ROOT/ros2_ws/install/setup.bash"
+    [ "$had_u" = 1 ] && set -u
+  fi
+  return 0
+}
