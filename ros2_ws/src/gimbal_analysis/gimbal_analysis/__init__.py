@@ -1,0 +1,1 @@
+"""gimbal_analysis package."""

@@ -1,0 +1,101 @@
+"""Flat parameter names (as the ROS node declares them) <-> :class:`LawSettings`.
+
+The gain files ``config/gains_paper.yaml`` and ``config/gains_tuned.yaml`` are ROS 2 parameter
+files in these flat names; the node and the offline tests read them through this one mapping.
+"""
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+import numpy as np
+import yaml
+
+from gimbal_model.dynamics import N_PARAMETERS
+
+from . import LawSettings
+from .config import (AdaptiveConfig, CommonConfig, ControllerConfigError, PidGains,
+                     RobustConfig)
+
+#: Flat name -> (description with units, default). Order is the declaration order.
+LAW_PARAMETERS: dict[str, tuple[str, Any]] = {
+    'torque_limit_nm': ('Torque saturation per axis [az, el] (N m); default: URDF effort limits',
+                        [1.5, 1.5]),
+    'friction_smoothing_rad_s': ('Velocity scale of the smooth sign tanh(qd/v) in friction '
+                                 'compensation (rad/s)', 0.005),
+    'inverse_dynamics.kp': ('Computed-torque PID proportional gain K_P per axis (1/s^2), eq. (8)',
+                            [20.0, 20.0]),
+    'inverse_dynamics.kd': ('Computed-torque PID derivative gain K_D per axis (1/s), eq. (8)',
+                            [5.0, 5.0]),
+    'inverse_dynamics.ki': ('Computed-torque PID integral gain K_I per axis (1/s^3), eq. (8)',
+                            [0.4, 0.2]),
+    'robust.kp': ('Robust law K_P per axis (1/s^2), eq. (25)', [20.0, 20.0]),
+    'robust.kd': ('Robust law K_D per axis (1/s), eq. (25)', [5.0, 5.0]),
+    'robust.ki': ('Robust law K_I per axis (1/s^3), eq. (25); > 0 so that H is Hurwitz',
+                  [0.4, 0.2]),
+    'robust.rho': ('Uncertainty bound rho (rad/s^2), eq. (33)', 10.0),
+    'robust.epsilon': ('Boundary-layer width on |G^T Q zeta|, eq. (33b)', 0.04),
+    'robust.p_scale': ('P = p_scale * I in H^T Q + Q H = -P, eq. (31)', 1.0),
+    'robust.mass_matrix_estimate': ("D_hat: 'nominal' model D(q) or 'constant' (eq. (14))",
+                                    'nominal'),
+    'adaptive.lambda': ('Sliding-surface gain Lambda per axis (1/s), eq. (35)', [5.0, 5.0]),
+    'adaptive.kd': ('Damping gain K_D on s per axis (N m s/rad), eq. (38)', [2.5, 2.5]),
+    'adaptive.km': (f'Adaptation weights K_m, {N_PARAMETERS} values (Gamma = 1/K_m; .inf '
+                    'freezes a parameter), eq. (43)', [0.01] * N_PARAMETERS),
+}
+
+
+def settings_from_flat(values: Mapping[str, Any]) -> LawSettings:
+    """Build validated :class:`LawSettings` from flat parameter values (defaults for missing).
+
+    Raises
+    ------
+    ControllerConfigError
+        With the offending parameter's name in the message.
+    """
+    v = {k: values.get(k, default) for k, (_, default) in LAW_PARAMETERS.items()}
+    unknown = set(values) - set(LAW_PARAMETERS)
+    if unknown:
+        raise ControllerConfigError(f'unknown law parameters {sorted(unknown)}')
+    try:
+        return LawSettings(
+            common=CommonConfig(torque_limit_nm=v['torque_limit_nm'],
+                                friction_smoothing_rad_s=float(v['friction_smoothing_rad_s'])),
+            inverse_dynamics=PidGains(kp=v['inverse_dynamics.kp'], kd=v['inverse_dynamics.kd'],
+                                      ki=v['inverse_dynamics.ki']),
+            robust_pid=PidGains(kp=v['robust.kp'], kd=v['robust.kd'], ki=v['robust.ki']),
+            robust=RobustConfig(rho=float(v['robust.rho']), epsilon=float(v['robust.epsilon']),
+                                p_scale=float(v['robust.p_scale']),
+                                mass_matrix_estimate=str(v['robust.mass_matrix_estimate'])),
+            adaptive=AdaptiveConfig(lambda_=v['adaptive.lambda'], kd=v['adaptive.kd'],
+                                    km=np.asarray(v['adaptive.km'], dtype=float)),
+        )
+    except (TypeError, ValueError) as exc:
+        if isinstance(exc, ControllerConfigError):
+            raise
+        raise ControllerConfigError(str(exc)) from exc
+
+
+def read_parameter_file(path: str, node_name: str = 'gimbal_controller') -> dict[str, Any]:
+    """Flat ``ros__parameters`` of ``node_name`` (or ``/**``) from a ROS 2 parameter YAML file."""
+    with open(path, encoding='utf-8') as fh:
+        data = yaml.safe_load(fh) or {}
+    for key in (node_name, '/' + node_name, '/**'):
+        if key in data:
+            return _flatten(data[key].get('ros__parameters', {}))
+    raise ControllerConfigError(f'{path}: no ros__parameters for {node_name!r}')
+
+
+def _flatten(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in tree.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, Mapping):
+            out.update(_flatten(value, name + '.'))
+        else:
+            out[name] = value
+    return out
+
+
+def law_values(flat: Mapping[str, Any]) -> dict[str, Any]:
+    """The subset of ``flat`` that :func:`settings_from_flat` takes."""
+    return {k: flat[k] for k in flat if k in LAW_PARAMETERS}

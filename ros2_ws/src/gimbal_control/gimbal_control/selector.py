@@ -1,0 +1,95 @@
+"""Run-time selection of the inner-loop law with bumpless transfer (ROS-free)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .laws import LAW_NAMES, ControlOutput, ControllerConfigError, LawSettings, make_law
+from .laws.adaptive import AdaptiveLaw
+from .laws.base import ComputedTorqueLaw
+
+
+class LawSelector:
+    """Holds one instance of every law and forwards ``compute`` to the active one.
+
+    Bumpless transfer: when the law changes (or its gains do), the torque step
+    ``tau_before - tau_new`` is captured as an offset that decays exponentially with
+    ``bumpless_time_constant_s``, so the commanded torque is continuous at the switch.
+
+    Parameters
+    ----------
+    nominal : GimbalParams
+        The controller's model of the gimbal.
+    settings : LawSettings
+        Gains of every law.
+    active : str
+        Initial law, one of :data:`LAW_NAMES`.
+    bumpless_time_constant_s : float
+        Decay time of the transfer offset (s), > 0.
+    """
+
+    def __init__(self, nominal, settings: LawSettings, active: str = 'robust',
+                 bumpless_time_constant_s: float = 0.2):
+        if active not in LAW_NAMES:
+            raise ControllerConfigError(f'unknown controller {active!r}; choose one of '
+                                        f'{LAW_NAMES}')
+        if not bumpless_time_constant_s > 0:
+            raise ControllerConfigError('bumpless_time_constant_s must be > 0')
+        self.nominal = nominal
+        self.settings = settings
+        self.tau_b = bumpless_time_constant_s
+        self.laws = {name: make_law(name, nominal, settings) for name in LAW_NAMES}
+        self.active_name = active
+        self.offset = np.zeros(2)
+        self.last_torque = None
+        self._pending = False
+
+    @property
+    def active(self):
+        return self.laws[self.active_name]
+
+    def select(self, name: str) -> None:
+        """Switch to law ``name`` at the next ``compute`` (raises on an unknown name)."""
+        if name not in LAW_NAMES:
+            raise ControllerConfigError(f'unknown controller {name!r}; choose one of {LAW_NAMES}')
+        if name == self.active_name:
+            return
+        law = self.laws[name]
+        if isinstance(law, ComputedTorqueLaw):
+            law.reset()  # a stale integral from an earlier activation would be a bump
+        self.active_name = name
+        self._pending = True
+
+    def update_settings(self, settings: LawSettings) -> None:
+        """Rebuild every law with new gains (validated first), keeping integrals and ``pi_hat``."""
+        new = {name: make_law(name, self.nominal, settings) for name in LAW_NAMES}
+        for name, law in new.items():
+            old = self.laws[name]
+            if isinstance(law, ComputedTorqueLaw):
+                law.integral[:] = old.integral
+            elif isinstance(law, AdaptiveLaw):
+                law.pi_hat[:] = old.pi_hat
+        self.laws, self.settings, self._pending = new, settings, True
+
+    def reset(self) -> None:
+        for law in self.laws.values():
+            law.reset()
+        self.offset[:] = 0.0
+        self.last_torque = None
+        self._pending = False
+
+    def compute(self, state, reference, dt: float) -> ControlOutput:
+        out = self.active.compute(state, reference, dt)
+        if self._pending and self.last_torque is not None:
+            self.offset = self.last_torque - out.torque_nm
+        elif dt > 0:
+            self.offset *= math.exp(-dt / self.tau_b)
+        self._pending = False
+        if np.any(self.offset):
+            limit = self.active.common.torque_limit_nm
+            raw = out.torque_nm + self.offset
+            out.torque_nm = np.clip(raw, -limit, limit)
+            out.saturated = np.abs(raw) >= limit
+        self.last_torque = out.torque_nm.copy()
+        return out

@@ -1,0 +1,1 @@
+"""los_stabilizer package."""
