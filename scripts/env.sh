@@ -4,7 +4,6 @@ GIMBAL_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 export GIMBAL_ROOT
 # DDS never leaves this machine.
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
-export ROS_LOCALHOST_ONLY=1
 export PYTHONUNBUFFERED=1
 
 gimbal_activate() {

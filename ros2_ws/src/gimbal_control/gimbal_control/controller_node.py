@@ -1,0 +1,228 @@
+"""ROS 2 adapter of the inner-loop laws: ``ros2 run gimbal_control gimbal_controller_node``.
+
+Subscribes ``/gimbal/joint_states`` and ``/gimbal/joint_reference``; publishes
+``/gimbal/torque_command`` as soon as each joint state arrives, ``/gimbal/controller_state`` and
+``/diagnostics`` (1 Hz). All algorithms live in :mod:`gimbal_control.laws` (no rclpy there).
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from gimbal_model.params import load_params
+from gimbal_ros.diagnostics import OK, STALE, WARN, RollingStats, diagnostic_array
+from gimbal_ros.messages import (TORQUE_LAYOUT, MessageError, Throttle, finite_array,
+                                 float_array, labelled_array, parse_joint_state, stamp_to_s)
+from gimbal_ros.parameters import declare_all, guarded
+
+from .laws import LAW_NAMES, ControllerConfigError
+from .laws.settings import LAW_PARAMETERS, settings_from_flat
+from .selector import LawSelector
+
+NODE_PARAMETERS = {
+    'controller': ('Inner-loop law: inverse_dynamics | robust | adaptive (switchable live, '
+                   'bumpless)', 'robust', {'choices': LAW_NAMES}),
+    'state_timeout_s': ('No joint state for this long (s) -> publish zero torque and stop', 0.05,
+                        {'minimum': 1e-3, 'maximum': 10.0}),
+    'reference_timeout_s': ('No reference for this long (s) -> hold the last reference position '
+                            'with zero rate', 0.5, {'minimum': 1e-3, 'maximum': 60.0}),
+    'reference_sync': ('Lockstep: compute only once the reference of the same step has arrived '
+                       '(deterministic runs with the stabilizer)', False),
+    'bumpless_time_constant_s': ('Decay time of the torque offset captured at a law switch (s)',
+                                 0.2, {'minimum': 1e-3, 'maximum': 10.0}),
+    'model.urdf_path': ('URDF of the controller model (empty: the shipped gimbal.urdf)', '',
+                        {'read_only': True}),
+    'model.params_file': ('YAML overrides of the controller model (empty: none)', '',
+                          {'read_only': True}),
+    'model.inertia_scale': ('Scale of the nominal model inertias vs the URDF (1.3 = 30 % off)',
+                            1.0, {'read_only': True, 'minimum': 0.1, 'maximum': 10.0}),
+}
+
+STATE_FIELDS = ('law_index', 'e_az_rad', 'e_el_rad', 'e_dot_az_rad_s', 'e_dot_el_rad_s',
+                'tau_az_nm', 'tau_el_nm', 'sat_az', 'sat_el', 'compute_time_s')
+
+
+class GimbalControllerNode(Node):
+    """Thin adapter: messages, clocks and parameters around :class:`LawSelector`."""
+
+    def __init__(self, **kwargs):
+        super().__init__('gimbal_controller', **kwargs)
+        self.throttle = Throttle(self.get_logger())
+        node_values = declare_all(self, NODE_PARAMETERS)
+        model_path = node_values['model.params_file'] or None
+        nominal = load_params(model_path)
+        if node_values['model.urdf_path']:
+            from gimbal_model.params import GimbalParams
+            nominal = GimbalParams.from_urdf(node_values['model.urdf_path'])
+        nominal = nominal.scaled_inertia(node_values['model.inertia_scale']) \
+            if node_values['model.inertia_scale'] != 1.0 else nominal
+        law_spec = {k: (d, default) for k, (d, default) in LAW_PARAMETERS.items()}
+        law_spec['torque_limit_nm'] = (law_spec['torque_limit_nm'][0],
+                                       [float(v) for v in nominal.effort_limit_nm])
+        law_spec['friction_smoothing_rad_s'] = (law_spec['friction_smoothing_rad_s'][0],
+                                                nominal.friction_smoothing_rad_s)
+        self.law_values = declare_all(self, law_spec)
+        self.node_values = node_values
+        try:
+            settings = settings_from_flat(self.law_values)
+            self.selector = LawSelector(nominal, settings, node_values['controller'],
+                                        node_values['bumpless_time_constant_s'])
+        except ControllerConfigError as exc:
+            raise SystemExit(f'gimbal_controller: invalid start-up parameters: {exc}') from exc
+        self.add_on_set_parameters_callback(guarded(self._apply_parameters))
+
+        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        self.pub_torque = self.create_publisher(Float64MultiArray, '/gimbal/torque_command', qos)
+        self.pub_state = self.create_publisher(Float64MultiArray, '/gimbal/controller_state', qos)
+        self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_subscription(JointState, '/gimbal/joint_states', self._on_state, qos)
+        self.create_subscription(Float64MultiArray, '/gimbal/joint_reference', self._on_reference,
+                                 qos)
+        self.reference = None           # (q_d, qd_d, qdd_d)
+        self.reference_time = None      # node clock (s) at arrival
+        self.reference_fresh = False
+        self.pending_state = None
+        self.last_state_stamp = None
+        self.last_state_clock = None
+        self.stopped = True
+        self.compute_stats, self.latency_stats = RollingStats(), RollingStats()
+        self.n_states = 0
+        self.create_timer(0.01, self._watchdog)
+        self.create_timer(1.0, self._publish_diagnostics)
+        self.get_logger().info(f'controller {self.selector.active_name!r} ready')
+
+    # ------------------------------------------------------------------ parameters
+    def _apply_parameters(self, changes: dict) -> None:
+        if 'controller' in changes and changes['controller'] not in LAW_NAMES:
+            raise ValueError(f"unknown controller {changes['controller']!r}; choose one of "
+                             f'{LAW_NAMES}; keeping {self.selector.active_name!r}')
+        law_changes = {k: v for k, v in changes.items() if k in LAW_PARAMETERS}
+        if law_changes:
+            merged = dict(self.law_values, **{k: list(v) if isinstance(v, (list, tuple)) or
+                                              hasattr(v, 'tolist') else v
+                                              for k, v in law_changes.items()})
+            settings = settings_from_flat(merged)  # raises ControllerConfigError with reason
+            self.selector.update_settings(settings)
+            self.law_values = merged
+        if 'bumpless_time_constant_s' in changes:
+            self.selector.tau_b = float(changes['bumpless_time_constant_s'])
+        if 'controller' in changes and changes['controller'] != self.selector.active_name:
+            self.selector.select(changes['controller'])
+            self.get_logger().info(f"switched to {changes['controller']!r} (bumpless)")
+        for k in ('state_timeout_s', 'reference_timeout_s', 'reference_sync'):
+            if k in changes:
+                self.node_values[k] = changes[k]
+
+    # ------------------------------------------------------------------ callbacks
+    def _on_reference(self, msg: Float64MultiArray) -> None:
+        try:
+            data = finite_array(msg, 6, 'joint_reference')
+        except MessageError as exc:
+            self.throttle.warn('ref', f'rejected reference, keeping the last one: {exc}')
+            return
+        self.reference = (data[0:2].copy(), data[2:4].copy(), data[4:6].copy())
+        self.reference_time = self._now_s()
+        self.reference_fresh = True
+        if self.pending_state is not None:
+            state, stamp, t_rx = self.pending_state
+            self.pending_state = None
+            self._control(state, stamp, t_rx)
+
+    def _on_state(self, msg: JointState) -> None:
+        t_rx = time.perf_counter()
+        try:
+            state = parse_joint_state(msg)
+        except MessageError as exc:
+            self.throttle.warn('state', f'rejected joint state: {exc}')
+            return
+        stamp = stamp_to_s(msg.header.stamp)
+        if self.last_state_stamp is not None and stamp <= self.last_state_stamp \
+                and not self.stopped:
+            self.throttle.warn('order', f'rejected out-of-order joint state (stamp {stamp:.6f} '
+                                        f'<= {self.last_state_stamp:.6f})')
+            return
+        self.last_state_clock = self._now_s()
+        if self.node_values['reference_sync'] and not self.reference_fresh:
+            if self.pending_state is not None:  # reference never came: use the last one
+                self._control(*self.pending_state)
+            self.pending_state = (state, stamp, t_rx)
+            return
+        self._control(state, stamp, t_rx)
+
+    def _control(self, state, stamp: float, t_rx: float) -> None:
+        t0 = time.perf_counter()
+        dt = 0.0 if (self.last_state_stamp is None or self.stopped) else stamp - \
+            self.last_state_stamp
+        if self.stopped:
+            self.selector.reset()
+            self.stopped = False
+        self.last_state_stamp = stamp
+        reference = self._current_reference(state)
+        out = self.selector.compute(state, reference, dt)
+        tau = out.torque_nm
+        if not np.all(np.isfinite(tau)):  # never publish a NaN
+            self.throttle.warn('nan', 'law produced a non-finite torque; publishing zero')
+            tau = np.zeros(2)
+            self.selector.reset()
+        self.pub_torque.publish(float_array(tau, TORQUE_LAYOUT))
+        t1 = time.perf_counter()
+        self.reference_fresh = False
+        self.compute_stats.add(t1 - t0)
+        self.latency_stats.add(t1 - t_rx)
+        self.n_states += 1
+        values = [float(LAW_NAMES.index(self.selector.active_name)), *out.error_rad,
+                  *out.error_rate_rad_s, *tau, *out.saturated.astype(float), t1 - t0]
+        names = STATE_FIELDS + tuple(self.selector.active.extra_names)
+        self.pub_state.publish(labelled_array(names, values + list(out.extra)))
+
+    def _current_reference(self, state):
+        if self.reference is None:  # no reference yet: hold the current position
+            self.reference = (state[0].copy(), np.zeros(2), np.zeros(2))
+            self.reference_time = self._now_s()
+            self.get_logger().info('no reference yet: holding the current position')
+        elif self._now_s() - self.reference_time > self.node_values['reference_timeout_s'] and \
+                np.any(self.reference[1:]):
+            self.throttle.warn('ref_timeout', 'reference timed out: holding its last position')
+            self.reference = (self.reference[0], np.zeros(2), np.zeros(2))
+        return self.reference
+
+    def _watchdog(self) -> None:
+        if self.stopped or self.last_state_clock is None:
+            return
+        if self._now_s() - self.last_state_clock > self.node_values['state_timeout_s']:
+            self.stopped = True
+            self.pub_torque.publish(float_array(np.zeros(2), TORQUE_LAYOUT))
+            self.get_logger().warning(
+                f"no joint state for {self.node_values['state_timeout_s']} s: zero torque, "
+                'stopped until states return')
+
+    def _publish_diagnostics(self) -> None:
+        c50, c99 = self.compute_stats.percentiles(50, 99)
+        l50, l99 = self.latency_stats.percentiles(50, 99)
+        level, message = (STALE, 'no joint states') if self.stopped else (OK, 'running')
+        if not self.stopped and c99 > 5e-4:
+            level, message = WARN, 'compute time p99 above 0.5 ms'
+        self.pub_diag.publish(diagnostic_array(
+            self.get_clock().now().to_msg(), 'gimbal_controller: inner loop', 'gimbal', level,
+            message, {'controller': self.selector.active_name, 'states_total': self.n_states,
+                      'compute_time_p50_s': f'{c50:.3g}', 'compute_time_p99_s': f'{c99:.3g}',
+                      'state_to_torque_latency_p50_s': f'{l50:.3g}',
+                      'state_to_torque_latency_p99_s': f'{l99:.3g}'}))
+
+    def _now_s(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+
+def main(args=None) -> None:
+    from gimbal_ros.runtime import spin_node
+    spin_node(GimbalControllerNode, args)
+
+
+if __name__ == '__main__':
+    main()

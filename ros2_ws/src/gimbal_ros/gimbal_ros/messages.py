@@ -1,0 +1,98 @@
+"""Standard-message conversions with validation (labelled layouts, joint states, IMU)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension, MultiArrayLayout
+
+JOINT_NAMES = ('azimuth', 'elevation')
+
+
+class MessageError(ValueError):
+    """A received message is malformed; the message says why."""
+
+
+def layout(*dims: tuple[str, int]) -> MultiArrayLayout:
+    """Row-major layout with labelled dimensions, e.g. ``('order:q,qd,qdd', 3), ('joint:..', 2)``."""
+    out = MultiArrayLayout()
+    stride = int(np.prod([n for _, n in dims])) if dims else 0
+    for label, size in dims:
+        out.dim.append(MultiArrayDimension(label=label, size=size, stride=stride))
+        stride //= size
+    return out
+
+
+JOINT_DIM = ('joint:' + ','.join(JOINT_NAMES), 2)
+TORQUE_LAYOUT = layout(JOINT_DIM)
+REFERENCE_LAYOUT = layout(('order:q,qd,qdd', 3), JOINT_DIM)
+TARGET_LAYOUT = layout(('axis:azimuth,elevation', 2))
+
+
+def float_array(values, msg_layout: MultiArrayLayout) -> Float64MultiArray:
+    msg = Float64MultiArray()
+    msg.layout = msg_layout
+    msg.data = [float(v) for v in values]
+    return msg
+
+
+def labelled_array(names, values) -> Float64MultiArray:
+    """A 1-D array whose single dimension's label lists every field name."""
+    return float_array(values, layout(('field:' + ','.join(names), len(names))))
+
+
+def finite_array(msg: Float64MultiArray, n: int, what: str) -> np.ndarray:
+    """``msg.data`` as an (n,) array, or :class:`MessageError` (wrong length, NaN/Inf)."""
+    data = np.asarray(msg.data, dtype=float)
+    if data.shape != (n,):
+        raise MessageError(f'{what}: expected {n} values, got {data.size}')
+    if not np.all(np.isfinite(data)):
+        raise MessageError(f'{what}: values must be finite, got {data.tolist()}')
+    return data
+
+
+def parse_joint_state(msg, *, need_velocity: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """``(q, q_dot)`` ordered (azimuth, elevation) from a JointState, by name; validates."""
+    names = list(msg.name)
+    if len(names) != len(set(names)):
+        raise MessageError(f'joint_states: duplicate joint names {names}')
+    try:
+        idx = [names.index(n) for n in JOINT_NAMES]
+    except ValueError:
+        raise MessageError(f'joint_states: need joints {JOINT_NAMES}, got {names}') from None
+    if len(msg.position) != len(names) or (need_velocity and len(msg.velocity) != len(names)):
+        raise MessageError(f'joint_states: {len(names)} names but {len(msg.position)} positions '
+                           f'and {len(msg.velocity)} velocities')
+    q = np.array([msg.position[i] for i in idx], dtype=float)
+    qd = np.array([msg.velocity[i] for i in idx], dtype=float) if need_velocity else np.zeros(2)
+    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
+        raise MessageError(f'joint_states: non-finite values q={q.tolist()} qd={qd.tolist()}')
+    return q, qd
+
+
+def stamp_to_s(stamp) -> float:
+    return stamp.sec + 1e-9 * stamp.nanosec
+
+
+def s_to_stamp(t_s: float, stamp) -> None:
+    sec = math.floor(t_s)
+    stamp.sec = int(sec)
+    stamp.nanosec = min(int(round((t_s - sec) * 1e9)), 999_999_999)
+
+
+class Throttle:
+    """Log at most once per ``period_s`` of wall time per key (rclpy's throttle needs a clock
+    that moves; in lockstep sim time may stand still)."""
+
+    def __init__(self, logger, period_s: float = 1.0):
+        import time
+        self._time = time.monotonic
+        self.logger, self.period, self.last, self.counts = logger, period_s, {}, {}
+
+    def warn(self, key: str, text: str) -> None:
+        self.counts[key] = self.counts.get(key, 0) + 1
+        now = self._time()
+        if now - self.last.get(key, -1e9) >= self.period:
+            suffix = f' ({self.counts[key]} so far)' if self.counts[key] > 1 else ''
+            self.logger.warning(text + suffix)
+            self.last[key] = now

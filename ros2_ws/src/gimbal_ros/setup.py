@@ -1,0 +1,22 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'gimbal_ros'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='Founding Engineer',
+    maintainer_email='founding.engineer@gimbal-stack.dev',
+    description='Shared ROS 2 adapter helpers of the gimbal nodes: parameter descriptors, labelled Float64MultiArray layouts, message validation, diagnostics.',
+    license='Apache-2.0',
+    entry_points={'console_scripts': []},
+)

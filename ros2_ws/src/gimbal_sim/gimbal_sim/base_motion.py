@@ -1,0 +1,184 @@
+"""Prescribed base (aircraft) attitude motion with consistent attitude, rate and acceleration.
+
+Every profile produces ZYX Euler angles ``e = [roll, pitch, yaw]`` with their first and second
+time derivatives analytically, so that ``R_WB = Rz(yaw) Ry(pitch) Rx(roll)``, the body rate
+``omega_B = E(e) e_dot`` and ``omega_dot_B = E_dot e_dot + E e_ddot`` are mutually consistent
+(the acceleration is the exact derivative of the rate).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gimbal_model.base_state import BaseState
+
+PROFILES = ('none', 'sinusoid', 'shake', 'random_swing', 'aircraft')
+
+
+class BaseMotionError(ValueError):
+    """Invalid base-motion settings."""
+
+
+def euler_zyx_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """``R_WB = Rz(yaw) Ry(pitch) Rx(roll)``."""
+    cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch),
+                              math.cos(yaw), math.sin(yaw))
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                     [-sp, cp * sr, cp * cr]])
+
+
+def body_rate_and_acceleration(e, e_dot, e_ddot) -> tuple[np.ndarray, np.ndarray]:
+    """``omega_B = E(e) e_dot`` and its exact time derivative for ZYX Euler angles."""
+    r, p = e[0], e[1]
+    rd, pd, yd = e_dot
+    cr, sr, cp, sp = math.cos(r), math.sin(r), math.cos(p), math.sin(p)
+    emat = np.array([[1.0, 0.0, -sp], [0.0, cr, sr * cp], [0.0, -sr, cr * cp]])
+    emat_dot = np.array([[0.0, 0.0, -cp * pd],
+                         [0.0, -sr * rd, cr * rd * cp - sr * sp * pd],
+                         [0.0, -cr * rd, -sr * rd * cp - cr * sp * pd]])
+    omega = emat @ e_dot
+    return omega, emat_dot @ e_dot + emat @ e_ddot
+
+
+@dataclass(frozen=True)
+class SumOfSines:
+    """Per-axis sum of sinusoids ``sum_k A_k sin(2 pi f_k t + phi_k)`` (3 axes), exact derivatives.
+
+    Attributes ``amplitude_rad``, ``frequency_hz``, ``phase_rad``: arrays (3, K).
+    """
+
+    amplitude_rad: np.ndarray
+    frequency_hz: np.ndarray
+    phase_rad: np.ndarray
+
+    def evaluate(self, t: float):
+        w = 2.0 * math.pi * self.frequency_hz
+        arg = w * t + self.phase_rad
+        s, c = np.sin(arg), np.cos(arg)
+        a = self.amplitude_rad
+        return (a * s).sum(1), (a * w * c).sum(1), -(a * w * w * s).sum(1)
+
+
+def smooth_window(t: float, start: float, stop: float, ramp: float):
+    """Quintic smoothstep window (1 between ramps), with first and second derivatives."""
+    def step(x):  # 0..1 over x in [0, 1], C2
+        if x <= 0.0:
+            return 0.0, 0.0, 0.0
+        if x >= 1.0:
+            return 1.0, 0.0, 0.0
+        return (10 * x ** 3 - 15 * x ** 4 + 6 * x ** 5, 30 * x ** 2 - 60 * x ** 3 + 30 * x ** 4,
+                60 * x - 180 * x ** 2 + 120 * x ** 3)
+    up, upd, updd = step((t - start) / ramp)
+    dn, dnd, dndd = step((stop - t) / ramp)
+    # w = up * dn; d/dt of dn's argument is -1/ramp.
+    w = up * dn
+    wd = (upd * dn - up * dnd) / ramp
+    wdd = (updd * dn - 2 * upd * dnd + up * dndd) / ramp ** 2
+    return w, wd, wdd
+
+
+@dataclass(frozen=True)
+class BaseMotionConfig:
+    """Settings of :func:`make_base_motion` (the node's ``base_motion.*`` parameters).
+
+    Angles in rad, frequencies in Hz, times in s; arrays are ``[roll, pitch, yaw]``.
+    """
+
+    profile: str = 'none'
+    amplitude_rad: tuple = (0.0, 0.0, 0.0)
+    frequency_hz: tuple = (1.0, 1.0, 1.0)
+    phase_rad: tuple = (0.0, 0.0, 0.0)
+    start_s: float = 1.0
+    stop_s: float = 13.0
+    ramp_s: float = 0.5
+    rms_rad: float = 0.02
+    bandwidth_hz: float = 2.0
+    bank_rad: float = 0.15
+    heading_change_rad: float = 0.3
+    maneuver_start_s: float = 2.0
+    maneuver_duration_s: float = 8.0
+    seed: int = 1
+    n_components: int = field(default=24)
+
+    def __post_init__(self):
+        if self.profile not in PROFILES:
+            raise BaseMotionError(f'unknown base_motion.profile {self.profile!r}; choose one '
+                                  f'of {PROFILES}')
+        for name in ('amplitude_rad', 'frequency_hz', 'phase_rad'):
+            v = getattr(self, name)
+            if len(v) != 3 or not all(math.isfinite(x) for x in v):
+                raise BaseMotionError(f'base_motion.{name} needs 3 finite values [roll, pitch, '
+                                      f'yaw], got {list(v)}')
+        if any(f < 0 for f in self.frequency_hz) or any(a < 0 for a in self.amplitude_rad):
+            raise BaseMotionError('base_motion amplitudes and frequencies must be >= 0')
+        if self.ramp_s <= 0 or self.stop_s - self.start_s < 2 * self.ramp_s:
+            raise BaseMotionError('base_motion: need ramp_s > 0 and stop_s - start_s >= 2 ramp_s')
+        if self.rms_rad < 0 or self.bandwidth_hz <= 0 or self.maneuver_duration_s <= 0:
+            raise BaseMotionError('base_motion: rms_rad >= 0, bandwidth_hz > 0 and '
+                                  'maneuver_duration_s > 0 required')
+
+
+class BaseMotion:
+    """Callable ``t -> BaseState`` for one :class:`BaseMotionConfig`."""
+
+    def __init__(self, cfg: BaseMotionConfig):
+        self.cfg = cfg
+        self.sines = None
+        if cfg.profile in ('sinusoid', 'shake'):
+            self.sines = SumOfSines(np.array(cfg.amplitude_rad, dtype=float)[:, None],
+                                    np.array(cfg.frequency_hz, dtype=float)[:, None],
+                                    np.array(cfg.phase_rad, dtype=float)[:, None])
+        elif cfg.profile in ('random_swing', 'aircraft'):
+            self.sines = self._random_sines(cfg)
+
+    @staticmethod
+    def _random_sines(cfg) -> SumOfSines:
+        """Band-limited random attitude: K sines per axis with seeded frequencies and phases.
+
+        ``random_swing``: flat spectrum up to ``bandwidth_hz``; ``aircraft``: a first-order
+        (Dryden-like) roll-off above ``bandwidth_hz`` up to 5x that. Scaled to ``rms_rad`` per axis.
+        """
+        rng = np.random.default_rng(cfg.seed)
+        k = cfg.n_components
+        if cfg.profile == 'random_swing':
+            freq = rng.uniform(0.05 * cfg.bandwidth_hz, cfg.bandwidth_hz, size=(3, k))
+            amp = np.ones((3, k))
+        else:
+            freq = rng.uniform(0.02, 5.0 * cfg.bandwidth_hz, size=(3, k))
+            amp = 1.0 / np.sqrt(1.0 + (freq / cfg.bandwidth_hz) ** 2)
+        amp *= cfg.rms_rad / np.sqrt(0.5 * np.sum(amp ** 2, axis=1, keepdims=True))
+        return SumOfSines(amp, freq, rng.uniform(0, 2 * math.pi, size=(3, k)))
+
+    def euler(self, t: float):
+        """``(e, e_dot, e_ddot)`` (rad, rad/s, rad/s^2), each ``[roll, pitch, yaw]``."""
+        cfg = self.cfg
+        zero = np.zeros(3)
+        if cfg.profile == 'none':
+            return zero, zero.copy(), zero.copy()
+        e, ed, edd = self.sines.evaluate(t)
+        if cfg.profile == 'shake':
+            w, wd, wdd = smooth_window(t, cfg.start_s, cfg.stop_s, cfg.ramp_s)
+            e, ed, edd = w * e, wd * e + w * ed, wdd * e + 2 * wd * ed + w * edd
+        elif cfg.profile == 'aircraft':
+            m, md, mdd = smooth_window(t, cfg.maneuver_start_s,
+                                       cfg.maneuver_start_s + cfg.maneuver_duration_s,
+                                       0.25 * cfg.maneuver_duration_s)
+            h, hd, hdd = smooth_window(t, cfg.maneuver_start_s, 1e12,
+                                       cfg.maneuver_duration_s)
+            e = e + np.array([cfg.bank_rad * m, 0.0, cfg.heading_change_rad * h])
+            ed = ed + np.array([cfg.bank_rad * md, 0.0, cfg.heading_change_rad * hd])
+            edd = edd + np.array([cfg.bank_rad * mdd, 0.0, cfg.heading_change_rad * hdd])
+        return e, ed, edd
+
+    def __call__(self, t: float) -> BaseState:
+        e, ed, edd = self.euler(t)
+        omega, omega_dot = body_rate_and_acceleration(e, ed, edd)
+        return BaseState(euler_zyx_matrix(*e), omega, omega_dot, np.zeros(3))
+
+
+def make_base_motion(cfg: BaseMotionConfig):
+    """``None`` for a static base, else a :class:`BaseMotion`."""
+    return None if cfg.profile == 'none' else BaseMotion(cfg)

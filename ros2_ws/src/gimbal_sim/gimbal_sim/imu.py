@@ -1,0 +1,131 @@
+"""Seeded model of the base-mounted IMU (rate gyro, accelerometer, attitude output)."""
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from gimbal_model.base_state import BaseState
+from gimbal_model.dynamics import gravity_in_base
+
+
+@dataclass(frozen=True)
+class ImuConfig:
+    """IMU error model.
+
+    Attributes
+    ----------
+    rate_hz : float
+        Sample rate (Hz).
+    gyro_noise_density_rad_s_sqrt_hz : float
+        Gyro white-noise density (rad/s/sqrt(Hz)); per-sample std = density * sqrt(rate_hz).
+    gyro_bias_rad_s : tuple (3,)
+        Constant gyro bias in the base frame (rad/s).
+    gyro_bias_random_walk_rad_s2_sqrt_hz : float
+        Bias random-walk density (rad/s^2/sqrt(Hz)).
+    accel_noise_density_m_s2_sqrt_hz : float
+        Accelerometer white-noise density (m/s^2/sqrt(Hz)).
+    orientation_noise_rad : float
+        Std of the small-angle error of the attitude output (rad, per axis, white): the output is
+        truth plus noise, standing in for the IMU's own attitude filter.
+    latency_s : float
+        Delay between a sample's time of validity and its output (s), >= 0.
+    seed : int
+        Random seed.
+    """
+
+    rate_hz: float = 1000.0
+    gyro_noise_density_rad_s_sqrt_hz: float = 1e-4
+    gyro_bias_rad_s: tuple = (0.0, 0.0, 0.0)
+    gyro_bias_random_walk_rad_s2_sqrt_hz: float = 0.0
+    accel_noise_density_m_s2_sqrt_hz: float = 1e-3
+    orientation_noise_rad: float = 1e-5
+    latency_s: float = 0.0
+    seed: int = 7
+
+    def __post_init__(self):
+        if not self.rate_hz > 0:
+            raise ValueError('imu.rate_hz must be > 0')
+        for name in ('gyro_noise_density_rad_s_sqrt_hz', 'gyro_bias_random_walk_rad_s2_sqrt_hz',
+                     'accel_noise_density_m_s2_sqrt_hz', 'orientation_noise_rad', 'latency_s'):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f'imu.{name} must be finite and >= 0, got {v}')
+        if len(self.gyro_bias_rad_s) != 3 or not all(map(math.isfinite, self.gyro_bias_rad_s)):
+            raise ValueError('imu.gyro_bias_rad_s needs 3 finite values')
+
+    @property
+    def gyro_sigma_rad_s(self) -> float:
+        return self.gyro_noise_density_rad_s_sqrt_hz * math.sqrt(self.rate_hz)
+
+    @property
+    def accel_sigma_m_s2(self) -> float:
+        return self.accel_noise_density_m_s2_sqrt_hz * math.sqrt(self.rate_hz)
+
+
+@dataclass
+class ImuSample:
+    """One IMU output: validity time, attitude R_WB, body rate (rad/s), specific force (m/s^2)."""
+
+    t_s: float
+    rotation_world_from_base: np.ndarray
+    angular_velocity_rad_s: np.ndarray
+    specific_force_m_s2: np.ndarray
+
+
+def small_rotation(v) -> np.ndarray:
+    """Rotation matrix of the rotation vector ``v`` (Rodrigues)."""
+    angle = float(np.linalg.norm(v))
+    if angle < 1e-12:
+        return np.eye(3)
+    k = np.asarray(v) / angle
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + math.sin(angle) * kx + (1 - math.cos(angle)) * kx @ kx
+
+
+def specific_force(base: BaseState, gravity_m_s2: float) -> np.ndarray:
+    """Accelerometer truth ``R_WB^T (a_W - g_W)`` in the base frame (m/s^2)."""
+    r = base.rotation_world_from_base
+    return r.T @ np.asarray(base.linear_acceleration_world_m_s2) - \
+        gravity_in_base(gravity_m_s2, r)
+
+
+class ImuModel:
+    """Turns base truth into measured samples; holds them back by ``latency_s``."""
+
+    def __init__(self, cfg: ImuConfig, gravity_m_s2: float):
+        self.cfg = cfg
+        self.gravity = gravity_m_s2
+        self.rng = np.random.default_rng(cfg.seed)
+        self.bias_walk = np.zeros(3)
+        self.queue: deque[ImuSample] = deque()
+
+    def truth(self, t: float, base: BaseState) -> ImuSample:
+        return ImuSample(t, np.asarray(base.rotation_world_from_base),
+                         np.asarray(base.angular_velocity_base_rad_s, dtype=float),
+                         specific_force(base, self.gravity))
+
+    def measure(self, t: float, base: BaseState) -> ImuSample:
+        """A noisy sample valid at ``t``, queued for output at ``t + latency_s``."""
+        cfg, rng = self.cfg, self.rng
+        dt = 1.0 / cfg.rate_hz
+        self.bias_walk += rng.normal(0.0, cfg.gyro_bias_random_walk_rad_s2_sqrt_hz *
+                                     math.sqrt(dt), 3)
+        true = self.truth(t, base)
+        gyro = true.angular_velocity_rad_s + np.asarray(cfg.gyro_bias_rad_s) + self.bias_walk + \
+            rng.normal(0.0, cfg.gyro_sigma_rad_s, 3)
+        accel = true.specific_force_m_s2 + rng.normal(0.0, cfg.accel_sigma_m_s2, 3)
+        rot = true.rotation_world_from_base @ small_rotation(
+            rng.normal(0.0, cfg.orientation_noise_rad, 3))
+        sample = ImuSample(t, rot, gyro, accel)
+        self.queue.append(sample)
+        return sample
+
+    def pop_ready(self, t_now: float) -> list[ImuSample]:
+        """Samples whose output time ``t_s + latency_s`` has come by ``t_now``."""
+        out = []
+        while self.queue and self.queue[0].t_s + self.cfg.latency_s <= t_now + 1e-12:
+            out.append(self.queue.popleft())
+        return out

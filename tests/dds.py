@@ -1,0 +1,96 @@
+"""Helpers for tests that start real nodes over DDS (localhost only, private domain)."""
+from __future__ import annotations
+
+import os
+import subprocess
+import threading
+import time
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+INSTALL = os.path.join(ROOT, 'ros2_ws', 'install')
+RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def executable(pkg: str, exe: str) -> str:
+    path = os.path.join(INSTALL, pkg, 'lib', pkg, exe)
+    if not os.path.exists(path):
+        raise FileNotFoundError(f'{path} missing: run scripts/bootstrap.sh (colcon build)')
+    return path
+
+
+def _fmt(value) -> str:
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, (list, tuple)):
+        return '[' + ','.join(_fmt(v) for v in value) + ']'
+    return str(value)
+
+
+class NodeProcess:
+    """A node started as its installed executable (what ``ros2 run`` runs)."""
+
+    def __init__(self, pkg, exe, params=None, params_file=None, log_dir='/tmp'):
+        args = [executable(pkg, exe), '--ros-args']
+        if params_file:
+            args += ['--params-file', params_file]
+        for k, v in (params or {}).items():
+            args += ['-p', f'{k}:={_fmt(v)}']
+        env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+        self.log_path = os.path.join(log_dir, f'{exe}-{os.getpid()}-{time.time_ns()}.log')
+        self.log = open(self.log_path, 'w')
+        self.proc = subprocess.Popen(args, stdout=self.log, stderr=subprocess.STDOUT, env=env)
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def output(self) -> str:
+        self.log.flush()
+        with open(self.log_path) as fh:
+            return fh.read()
+
+    def stop(self, timeout=5.0) -> int:
+        if self.alive():
+            self.proc.send_signal(2)
+            try:
+                self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self.log.close()
+        return self.proc.returncode
+
+
+class Probe:
+    """A test-side node spinning in a background thread."""
+
+    def __init__(self, name='probe'):
+        if not rclpy.ok():
+            rclpy.init()
+        self.node = Node(name)
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        self._run = True
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.thread.start()
+
+    def _spin(self):
+        while self._run:
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def wait_for(self, predicate, timeout=20.0, what='condition') -> None:
+        t0 = time.monotonic()
+        while not predicate():
+            if time.monotonic() - t0 > timeout:
+                raise TimeoutError(f'timed out after {timeout} s waiting for {what}')
+            time.sleep(0.005)
+
+    def close(self):
+        self._run = False
+        self.thread.join(2.0)
+        self.executor.remove_node(self.node)
+        self.node.destroy_node()
