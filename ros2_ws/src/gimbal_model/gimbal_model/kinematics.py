@@ -159,3 +159,17 @@ def geometric_jacobian(q_rad) -> np.ndarray:
     jac[3:, 0] = (0.0, 0.0, 1.0)
     jac[3:, 1] = (-s1, c1, 0.0)
     return jac
+
+
+def los_acceleration_bias(q_rad, qd_rad_s) -> np.ndarray:
+    """``J_dot(q, q_dot) q_dot`` (1/s^2): the velocity-product part of ``u_ddot = J q_ddot + J_dot q_dot``.
+
+    ``[-c1 s2 (q1d^2 + q2d^2) - 2 s1 c2 q1d q2d, -s1 s2 (q1d^2 + q2d^2) + 2 c1 c2 q1d q2d,
+    -c2 q2d^2]``.
+    """
+    c1, s1 = math.cos(q_rad[0]), math.sin(q_rad[0])
+    c2, s2 = math.cos(q_rad[1]), math.sin(q_rad[1])
+    a, b = qd_rad_s[0], qd_rad_s[1]
+    sq = a * a + b * b
+    return np.array([-c1 * s2 * sq - 2 * s1 * c2 * a * b, -s1 * s2 * sq + 2 * c1 * c2 * a * b,
+                     -c2 * b * b])
