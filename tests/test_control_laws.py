@@ -1,6 +1,4 @@
 """Inner-loop laws (paper section 5) in closed loop with the truth model, offline (no DDS)."""
-import os
-
 import numpy as np
 import pytest
 
@@ -8,14 +6,12 @@ from gimbal_analysis.closed_loop import rms, simulate, total_variation
 from gimbal_control.laws import (LAW_NAMES, AdaptiveConfig, ControllerConfigError, LawSettings,
                                  PidGains, RobustConfig, make_law)
 from gimbal_control.laws.robust import constant_mass_estimate, lyapunov_q
-from gimbal_control.laws.settings import read_parameter_file, settings_from_flat, law_values
+from gimbal_control.laws.settings import load_gain_set, settings_from_flat
 from gimbal_control.selector import LawSelector
 from gimbal_model.dynamics import ClosedFormDynamics, INERTIA_PARAMETERS, parameter_vector
 from gimbal_model.params import GimbalParams
 from los_stabilizer.trajectories import MultiAxisTrapezoid
 
-CONFIG = os.path.join(os.path.dirname(__file__), '..', 'ros2_ws', 'src', 'gimbal_control',
-                      'config')
 PAPER_Q = np.array([
     [3.8178, 0, 0.3409, 0, 6.3173, 0], [0, 5.3707, 0, 0.6523, 0, 12.5461],
     [0.3409, 0, 0.1682, 0, 1.25, 0], [0, 0.6523, 0, 0.2305, 0, 2.5],
@@ -23,8 +19,7 @@ PAPER_Q = np.array([
 
 
 def gain_set(name):
-    return settings_from_flat(law_values(read_parameter_file(
-        os.path.join(CONFIG, f'gains_{name}.yaml'))))
+    return load_gain_set(name)
 
 
 @pytest.fixture(scope='module')

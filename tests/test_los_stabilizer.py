@@ -4,16 +4,11 @@ import math
 import numpy as np
 import pytest
 
-from gimbal_analysis.closed_loop import rms, simulate
-from gimbal_control.laws import make_law
+from gimbal_analysis.closed_loop import rms
+from gimbal_analysis.experiments import shake_scenario
 from gimbal_model.kinematics import inverse_kinematics, los_vector, rot_x, rot_z
-from gimbal_model.params import GimbalParams
-from gimbal_sim.base_motion import BaseMotion, BaseMotionConfig
-from gimbal_sim.imu import ImuConfig, ImuModel
 from los_stabilizer.stabilization import LosStabilizer, StabilizerConfig, world_target_derivatives
 from los_stabilizer.trajectories import TrapezoidProfile
-
-from test_control_laws import gain_set
 
 
 def test_trapezoid_against_closed_form():
@@ -81,28 +76,7 @@ def test_pass_close_to_the_singularity_stays_finite_and_bounded():
 
 
 def shake_run(stabilize: bool):
-    truth = GimbalParams.from_urdf()
-    nominal = truth.scaled_inertia(1.3)
-    motion = BaseMotion(BaseMotionConfig(profile='sinusoid', amplitude_rad=(0.05, 0.05, 0.05),
-                                         frequency_hz=(1.0, 1.0, 1.0), phase_rad=(0.0, 1.0, 2.0)))
-    u_w, ud, udd = world_target_derivatives(np.array([0.3, 1.2]), np.zeros(2), np.zeros(2))
-    imu = ImuModel(ImuConfig(), truth.gravity_m_s2)
-    st = LosStabilizer(StabilizerConfig(), 0.3)
-    previous = [None]
-
-    def reference(t, x):
-        sample = imu.measure(t, motion(t))
-        dt = 0.0 if previous[0] is None else t - previous[0]
-        previous[0] = t
-        return st.reference(u_w, ud, udd, sample.rotation_world_from_base,
-                            sample.angular_velocity_rad_s, dt, stabilize=stabilize)
-
-    base0 = motion(0.0)
-    q0, qd0, _ = LosStabilizer(StabilizerConfig(), 0.3).reference(
-        u_w, ud, udd, base0.rotation_world_from_base, base0.angular_velocity_base_rad_s, 0.0)
-    law = make_law('robust', nominal, gain_set('tuned'))
-    return simulate(truth, law, reference, 10.0, x0=np.concatenate((q0, qd0)),
-                    base_motion=motion, los_target_world=lambda t: u_w)
+    return shake_scenario('robust', 'tuned', stabilize)
 
 
 @pytest.mark.slow

@@ -10,6 +10,7 @@
   <exec_depend>gimbal_model</exec_depend>
   <exec_depend>gimbal_control</exec_depend>
   <exec_depend>los_stabilizer</exec_depend>
+  <exec_depend>gimbal_sim</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
 

@@ -99,3 +99,25 @@ def _flatten(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
 def law_values(flat: Mapping[str, Any]) -> dict[str, Any]:
     """The subset of ``flat`` that :func:`settings_from_flat` takes."""
     return {k: flat[k] for k in flat if k in LAW_PARAMETERS}
+
+
+def gain_file(name: str) -> str:
+    """Path of the shipped gain set ``name`` (``paper`` or ``tuned``): share dir or source tree."""
+    import os
+    candidates = [os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..', 'config')]
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        candidates.insert(0, os.path.join(get_package_share_directory('gimbal_control'),
+                                          'config'))
+    except Exception:  # noqa: BLE001 - not installed through colcon
+        pass
+    for base in candidates:
+        path = os.path.join(base, f'gains_{name}.yaml')
+        if os.path.isfile(path):
+            return os.path.normpath(path)
+    raise FileNotFoundError(f'gain set {name!r} not found in {candidates}')
+
+
+def load_gain_set(name: str) -> LawSettings:
+    """:class:`LawSettings` of the shipped gain set ``name``."""
+    return settings_from_flat(law_values(read_parameter_file(gain_file(name))))

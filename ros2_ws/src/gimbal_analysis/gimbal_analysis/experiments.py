@@ -1,0 +1,134 @@
+"""The paper's section-6 experiments as offline closed-loop scenarios, and a summary table.
+
+``python -m gimbal_analysis.experiments [--out DIR]`` runs every scenario with every relevant law
+(truth model with Coulomb friction and mass imbalance; controller model 30 % off in inertia),
+prints the table and writes ``metrics.json``. This is the offline (no DDS) harness; the
+recorded DDS runs with bags are not part of it.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+import numpy as np
+
+from gimbal_control.laws import LAW_NAMES, make_law
+from gimbal_control.laws.settings import load_gain_set
+from gimbal_model.params import GimbalParams
+from gimbal_sim.base_motion import BaseMotion, BaseMotionConfig
+from gimbal_sim.imu import ImuConfig, ImuModel
+from los_stabilizer.stabilization import LosStabilizer, StabilizerConfig, world_target_derivatives
+from los_stabilizer.trajectories import MultiAxisTrapezoid
+
+from .closed_loop import rms, simulate, total_variation
+
+STANDARD_SHAKE = BaseMotionConfig(profile='sinusoid', amplitude_rad=(0.05, 0.05, 0.05),
+                                  frequency_hz=(1.0, 1.0, 1.0), phase_rad=(0.0, 1.0, 2.0))
+LOS_TARGET = (0.3, 1.2)
+
+
+def plant_and_model(inertia_error: float = 1.3):
+    truth = GimbalParams.from_urdf()
+    return truth, truth.scaled_inertia(inertia_error)
+
+
+def trapezoid_scenario(law_name: str, gains: str, duration_s: float = 4.0):
+    """Fig. 9-12: 1 rad at 0.5 rad/s and 0.8 rad/s^2 on both axes (starts at 0.2 s)."""
+    truth, nominal = plant_and_model()
+    traj = MultiAxisTrapezoid([0.0, 0.5], [1.0, 1.5], 0.5, 0.8)
+    law = make_law(law_name, nominal, load_gain_set(gains))
+    return simulate(truth, law, lambda t, x: traj.sample(t - 0.2), duration_s)
+
+
+def shake_scenario(law_name: str, gains: str, stabilize: bool, duration_s: float = 10.0,
+                   motion_cfg: BaseMotionConfig = STANDARD_SHAKE):
+    """LOS held at ``LOS_TARGET`` (world frame) while the base moves; IMU-driven outer loop."""
+    truth, nominal = plant_and_model()
+    motion = BaseMotion(motion_cfg)
+    u_w, ud, udd = world_target_derivatives(np.array(LOS_TARGET), np.zeros(2), np.zeros(2))
+    imu = ImuModel(ImuConfig(), truth.gravity_m_s2)
+    st = LosStabilizer(StabilizerConfig(), LOS_TARGET[0])
+    previous = [None]
+
+    def reference(t, x):
+        sample = imu.measure(t, motion(t))
+        dt = 0.0 if previous[0] is None else t - previous[0]
+        previous[0] = t
+        return st.reference(u_w, ud, udd, sample.rotation_world_from_base,
+                            sample.angular_velocity_rad_s, dt, stabilize=stabilize)
+
+    base0 = motion(0.0)
+    q0, qd0, _ = LosStabilizer(StabilizerConfig(), LOS_TARGET[0]).reference(
+        u_w, ud, udd, base0.rotation_world_from_base, base0.angular_velocity_base_rad_s, 0.0)
+    law = make_law(law_name, nominal, load_gain_set(gains))
+    return simulate(truth, law, reference, duration_s, x0=np.concatenate((q0, qd0)),
+                    base_motion=motion, los_target_world=lambda t: u_w)
+
+
+def metrics(run) -> dict:
+    """Per-axis tracking error, LOS error, torque RMS / total variation, saturation fraction."""
+    err = run.error_rad
+    out = {'tracking_rms_mrad': (rms(err) * 1e3).tolist(),
+           'tracking_max_mrad': (np.abs(err).max(0) * 1e3).tolist(),
+           'tracking_p95_mrad': (np.percentile(np.abs(err), 95, axis=0) * 1e3).tolist(),
+           'torque_rms_nm': rms(run.torque_nm).tolist(),
+           'torque_total_variation_nm': total_variation(run.torque_nm).tolist(),
+           'saturation_fraction': float(run.saturated.any(axis=1).mean())}
+    if run.los_error_rad is not None:
+        los = run.los_error_rad
+        out.update({'los_rms_mrad': float(rms(los) * 1e3), 'los_max_mrad': float(los.max() * 1e3),
+                    'los_p95_mrad': float(np.percentile(los, 95) * 1e3)})
+    return out
+
+
+def run_all() -> list[dict]:
+    rows = []
+    for gains in ('paper', 'tuned'):
+        for law in LAW_NAMES:
+            t0 = time.perf_counter()
+            m = metrics(trapezoid_scenario(law, gains))
+            rows.append(dict(scenario='trapezoid', gains=gains, law=law,
+                             wall_s=time.perf_counter() - t0, **m))
+    for law in LAW_NAMES:
+        for stabilize in (True, False):
+            t0 = time.perf_counter()
+            m = metrics(shake_scenario(law, 'tuned', stabilize))
+            rows.append(dict(scenario='shake_hold' + ('' if stabilize else '_unstabilized'),
+                             gains='tuned', law=law, wall_s=time.perf_counter() - t0, **m))
+    return rows
+
+
+def table(rows) -> str:
+    head = (f"{'scenario':26s} {'gains':6s} {'law':17s} {'trk rms az/el mrad':>20s} "
+            f"{'LOS rms mrad':>12s} {'tau TV az/el N m':>18s} {'sat':>5s}")
+    lines = [head, '-' * len(head)]
+    for r in rows:
+        trk = '{:.4f}/{:.4f}'.format(*r['tracking_rms_mrad'])
+        tv = '{:.2f}/{:.2f}'.format(*r['torque_total_variation_nm'])
+        los = f"{r['los_rms_mrad']:.3f}" if 'los_rms_mrad' in r else '-'
+        lines.append(f"{r['scenario']:26s} {r['gains']:6s} {r['law']:17s} {trk:>20s} {los:>12s} "
+                     f"{tv:>18s} {r['saturation_fraction']:5.3f}")
+    return '\n'.join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--out', default=os.path.join('runs', time.strftime('%Y%m%d-%H%M%S')),
+                    help='output folder (default runs/<timestamp>)')
+    args = ap.parse_args(argv)
+    os.makedirs(args.out, exist_ok=True)
+    rows = run_all()
+    with open(os.path.join(args.out, 'metrics.json'), 'w') as fh:
+        json.dump(rows, fh, indent=2)
+    text = table(rows)
+    with open(os.path.join(args.out, 'summary.txt'), 'w') as fh:
+        fh.write(text + '\n')
+    print(text)
+    print(f'\nwrote {args.out}/metrics.json and summary.txt')
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
