@@ -8,7 +8,9 @@ from gimbal_control.laws import (LAW_NAMES, AdaptiveConfig, ControllerConfigErro
 from gimbal_control.laws.robust import constant_mass_estimate, lyapunov_q
 from gimbal_control.laws.settings import load_gain_set, settings_from_flat
 from gimbal_control.selector import LawSelector
-from gimbal_model.dynamics import ClosedFormDynamics, INERTIA_PARAMETERS, parameter_vector
+from gimbal_model.dynamics import (ClosedFormDynamics, INERTIA_PARAMETERS, parameter_vector,
+                                   regressor)
+from gimbal_model.truth import TruthModel
 from gimbal_model.params import GimbalParams
 from los_stabilizer.trajectories import MultiAxisTrapezoid
 
@@ -107,33 +109,62 @@ def exciting_reference(t, x=None):
 
 @pytest.mark.slow
 def test_adaptive_converges_and_lyapunov_function_does_not_increase(truth, nominal):
+    """pi_hat within 10 % after 30 s; V of eq. (40) never increases along the run.
+
+    Two checks of V: (1) its time derivative along the actual closed loop, evaluated at every
+    control instant from the plant's true acceleration (there the held torque is exactly the
+    law's torque), is <= 0, as eq. (41) states; (2) V sampled once per second decreases
+    strictly. Between samples the zero-order hold lets V rise by a hair (below 1 % of V(0) per
+    step, at about 8 % of the steps), which is the sampling, not the law.
+    """
     settings = gain_set('tuned')
     cfg = settings.adaptive
     law = make_law('adaptive', nominal, settings)
     pi_true = parameter_vector(truth)
     adapted = np.isfinite(cfg.km)
     dyn = ClosedFormDynamics(truth)
-    values = []
+    truth_model = TruthModel(truth)
+    lam, kd = cfg.lambda_, cfg.kd
+    values, rates = [], []
 
-    def lyapunov(k, t, x, out):  # eq. (40), over the adapted parameters
-        q_d, qd_d, _ = exciting_reference(t)
-        e = x[:2] - q_d
-        s = (x[2:] - qd_d) + cfg.lambda_ * e
-        p_err = (law.pi_hat - pi_true)[adapted]
-        values.append(0.5 * s @ dyn.mass_matrix(x[:2]) @ s + e @ (cfg.lambda_ * cfg.kd * e)
-                      + 0.5 * p_err @ (cfg.km[adapted] * p_err))
+    def lyapunov(k, t, x, out):
+        q, qd = x[:2], x[2:]
+        q_d, qd_d, qdd_d = exciting_reference(t)
+        e, e_dot = q - q_d, qd - qd_d
+        s = e_dot + lam * e
+        p_err = (pi_before[0] - pi_true)[adapted]   # pi_hat the torque was computed with
+        d = dyn.mass_matrix(q)
+        values.append(0.5 * s @ d @ s + e @ (lam * kd * e) + 0.5 * p_err @ (cfg.km[adapted] * p_err))
+        # V_dot at t_k: s^T D s_dot + 1/2 s^T D_dot s + 2 e^T Lambda K_D e_dot + pi~^T K_m pi_hat_dot
+        qdd = truth_model.forward_dynamics(q, qd, out.torque_nm)
+        s_dot = (qdd - qdd_d) + lam * e_dot
+        y = regressor(q, qd, qd_d - lam * e, qdd_d - lam * e_dot, dyn.gravity_base,
+                      settings.common.friction_smoothing_rad_s)
+        pi_dot = -(1.0 / cfg.km) * (y.T @ s)
+        rates.append(s @ d @ s_dot + 0.5 * s @ dyn.mass_matrix_dot(q, qd) @ s
+                     + 2 * e @ (lam * kd * e_dot) + p_err @ (cfg.km[adapted] * pi_dot[adapted]))
+
+    pi_before = [None]
+
+    class RecordingLaw:  # keeps pi_hat as it was when the torque was computed
+        extra_names = law.extra_names
+
+        def reset(self):
+            law.reset()
+
+        def compute(self, state, ref, dt):
+            pi_before[0] = law.pi_hat.copy()
+            return law.compute(state, ref, dt)
 
     x0 = np.concatenate(exciting_reference(0.0)[:2])
-    r = simulate(truth, law, exciting_reference, 30.0, x0=x0, step_hook=lyapunov)
+    r = simulate(truth, RecordingLaw(), exciting_reference, 30.0, x0=x0, step_hook=lyapunov)
     idx = list(INERTIA_PARAMETERS)
     rel = np.abs(r.extra[-1, idx] - pi_true[idx]) / pi_true[idx]
     assert np.all(rel < 0.10), rel
-    v = np.array(values)
-    # Eq. (41) holds in continuous time. Sampled at 1 kHz, V rises by a hair at velocity
-    # reversals (the stiff tanh friction, held for one step): per step below 1 % of V(0), and
-    # at 1 s resolution V decreases strictly.
-    assert np.max(np.diff(v)) < 1e-2 * v[0]
+    v, v_dot = np.array(values), np.array(rates)
+    assert np.all(v_dot <= 1e-9 * v[0]), v_dot.max()
     assert np.all(np.diff(v[::1000]) < 0)
+    assert np.max(np.diff(v)) < 1e-2 * v[0]
     assert v[-1] < 0.1 * v[0]
     assert not r.saturated.any()
 
