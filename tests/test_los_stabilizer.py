@@ -8,7 +8,7 @@ from gimbal_analysis.closed_loop import rms
 from gimbal_analysis.experiments import shake_scenario
 from gimbal_model.kinematics import inverse_kinematics, los_vector, rot_x, rot_z
 from los_stabilizer.stabilization import LosStabilizer, StabilizerConfig, world_target_derivatives
-from los_stabilizer.trajectories import TrapezoidProfile
+from los_stabilizer.trajectories import MultiAxisTrapezoid, Slew, SlewLimits, TrapezoidProfile
 
 
 def test_trapezoid_against_closed_form():
@@ -85,3 +85,39 @@ def test_standard_shake_los_error_and_what_stabilization_buys():
     off = rms(shake_run(False).los_error_rad)
     assert on <= 1e-3, on
     assert off >= 30 * on, (on, off)
+
+
+def sampled(slew, n, dt=1e-3, retarget=None):
+    out = []
+    for k in range(n):
+        if retarget and k == retarget[0]:
+            slew.retarget(retarget[1], k * dt)
+        out.append(np.concatenate(slew.sample(k * dt)))
+    return np.array(out)
+
+
+def test_ruckig_trapezoid_equals_the_closed_form():
+    slew = Slew('trapezoid', SlewLimits(0.5, 0.8), [0.0, 0.5])
+    assert slew.retarget([1.0, 1.5], 0.0) == pytest.approx(2.625, abs=1e-9)
+    closed = MultiAxisTrapezoid([0.0, 0.5], [1.0, 1.5], 0.5, 0.8)
+    for t in np.linspace(0, 3, 301):
+        p, v, _ = slew.sample(t)
+        pc, vc, _ = closed.sample(t)
+        np.testing.assert_allclose(p, pc, atol=1e-9)
+        np.testing.assert_allclose(v, vc, atol=1e-9)
+
+
+@pytest.mark.parametrize('profile', ['trapezoid', 'scurve'])
+def test_ruckig_retarget_mid_slew_is_continuous(profile):
+    lim = SlewLimits(2.0, 4.0, 8.0)
+    slew = Slew(profile, lim, [0.2, 1.0])
+    slew.retarget([1.5, 1.6], 0.0)
+    out = sampled(slew, 4000, retarget=(400, [-0.5, 0.7]))
+    steps = np.abs(np.diff(out, axis=0))
+    dt = 1e-3
+    assert steps[:, :2].max() <= lim.max_velocity_rad_s * dt + 1e-9        # position
+    assert steps[:, 2:4].max() <= lim.max_acceleration_rad_s2 * dt + 1e-9  # velocity
+    if profile == 'scurve':                                                # acceleration too
+        assert steps[:, 4:].max() <= lim.max_jerk_rad_s3 * dt + 1e-9
+    np.testing.assert_allclose(out[-1], [-0.5, 0.7, 0, 0, 0, 0], atol=1e-9)
+    assert np.abs(out[:, 2:4]).max() <= lim.max_velocity_rad_s + 1e-9

@@ -94,3 +94,89 @@ class MultiAxisTrapezoid:
     def sample(self, t: float):
         out = np.array([ax.sample(t) for ax in self.axes])
         return out[:, 0], out[:, 1], out[:, 2]
+
+
+PROFILES = ('trapezoid', 'scurve')
+
+
+@dataclass(frozen=True)
+class SlewLimits:
+    """Per-axis limits of a slew (rad/s, rad/s^2, rad/s^3; jerk only for ``scurve``)."""
+
+    max_velocity_rad_s: float = 0.5
+    max_acceleration_rad_s2: float = 0.8
+    max_jerk_rad_s3: float = 8.0
+
+    def __post_init__(self):
+        for name in ('max_velocity_rad_s', 'max_acceleration_rad_s2', 'max_jerk_rad_s3'):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0):
+                raise TrajectoryError(f'{name} must be finite and > 0, got {v}')
+
+
+class Slew:
+    """Time-synchronized 2-axis slew with online re-targeting, computed by Ruckig.
+
+    ``trapezoid`` uses an unbounded jerk (Ruckig then gives the acceleration-limited,
+    trapezoidal-velocity profile: 1 rad at 0.5 rad/s and 0.8 rad/s^2 takes 2.625 s, continuous in
+    position and velocity); ``scurve`` bounds the jerk as well (continuous in acceleration).
+    :meth:`retarget` starts a new profile from the current reference state (position, velocity
+    and acceleration), so a new goal mid-slew keeps the reference continuous.
+    """
+
+    def __init__(self, profile: str, limits: SlewLimits, start_position, start_velocity=None,
+                 start_acceleration=None):
+        if profile not in PROFILES:
+            raise TrajectoryError(f'unknown profile {profile!r}; choose one of {PROFILES}')
+        from ruckig import InputParameter, Ruckig, Trajectory
+        self._ruckig, self._trajectory_cls = Ruckig(2), Trajectory
+        self._input = InputParameter(2)
+        self.profile, self.limits = profile, limits
+        p = np.asarray(start_position, dtype=float)
+        v = np.zeros(2) if start_velocity is None else np.asarray(start_velocity, dtype=float)
+        a = np.zeros(2) if start_acceleration is None else np.asarray(start_acceleration, float)
+        self._hold = (p, v, a)
+        self._trajectory = None
+        self.t0 = 0.0
+        self.goal = p
+
+    def set_limits(self, profile: str, limits: SlewLimits) -> None:
+        if profile not in PROFILES:
+            raise TrajectoryError(f'unknown profile {profile!r}; choose one of {PROFILES}')
+        self.profile, self.limits = profile, limits
+
+    @property
+    def duration_s(self) -> float:
+        return 0.0 if self._trajectory is None else self._trajectory.duration
+
+    def retarget(self, goal, t_s: float) -> float:
+        """Slew to ``goal`` (rad, 2 axes) from the reference state at ``t_s``; returns duration."""
+        goal = np.asarray(goal, dtype=float)
+        if goal.shape != (2,) or not np.all(np.isfinite(goal)):
+            raise TrajectoryError(f'goal must be 2 finite values, got {goal.tolist()}')
+        p, v, a = self.sample(t_s)
+        inp, lim = self._input, self.limits
+        inp.current_position, inp.current_velocity, inp.current_acceleration = \
+            p.tolist(), v.tolist(), a.tolist()
+        inp.target_position, inp.target_velocity, inp.target_acceleration = \
+            goal.tolist(), [0.0, 0.0], [0.0, 0.0]
+        inp.max_velocity = [lim.max_velocity_rad_s] * 2
+        inp.max_acceleration = [lim.max_acceleration_rad_s2] * 2
+        jerk = math.inf if self.profile == 'trapezoid' else lim.max_jerk_rad_s3
+        inp.max_jerk = [jerk] * 2
+        trajectory = self._trajectory_cls(2)
+        result = self._ruckig.calculate(inp, trajectory)
+        if int(result) < 0:
+            raise TrajectoryError(f'Ruckig could not plan the slew ({result})')
+        self._trajectory, self.t0, self.goal = trajectory, t_s, goal
+        return trajectory.duration
+
+    def sample(self, t_s: float):
+        """``(q, qd, qdd)`` of the reference at ``t_s`` (holds the goal after the end)."""
+        if self._trajectory is None:
+            return tuple(x.copy() for x in self._hold)
+        tau = min(max(t_s - self.t0, 0.0), self._trajectory.duration)
+        p, v, a = self._trajectory.at_time(tau)
+        if t_s - self.t0 >= self._trajectory.duration:
+            return np.asarray(p, float), np.zeros(2), np.zeros(2)
+        return np.asarray(p, float), np.asarray(v, float), np.asarray(a, float)

@@ -1,0 +1,161 @@
+"""The outer loop without ROS: command handling, slews, scan and stabilization per IMU sample.
+
+Two command spaces (paper section 6):
+
+* joint targets ``[az, el]``: slew the joints there, no base compensation (Fig. 9-12);
+* LOS targets ``[az, el]`` in the world frame (same spherical convention as the joints): slew
+  the LOS angles there and hold them while the base moves (Fig. 13-18); an optional sinusoidal
+  scan is added on top (Fig. 19-20).
+
+``step(t, R_hat, omega)`` returns the joint reference for one IMU sample.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from gimbal_model.kinematics import inverse_kinematics, los_vector, wrap_to_nearest
+
+from .stabilization import LosStabilizer, StabilizerConfig, world_target_derivatives
+from .trajectories import Slew, SlewLimits, TrajectoryError
+
+
+class TargetError(ValueError):
+    """A rejected target (the message says why)."""
+
+
+@dataclass(frozen=True)
+class ScanConfig:
+    """Sinusoidal LOS scan ``A_i sin(2 pi f_i t)`` per axis [az, el] around the LOS target."""
+
+    enabled: bool = False
+    amplitude_rad: tuple = (0.0, 0.0)
+    frequency_hz: tuple = (0.2, 0.2)
+
+    def __post_init__(self):
+        if len(self.amplitude_rad) != 2 or len(self.frequency_hz) != 2:
+            raise ValueError('scan.amplitude_rad and scan.frequency_hz need 2 values [az, el]')
+        if not all(math.isfinite(v) and v >= 0 for v in (*self.amplitude_rad, *self.frequency_hz)):
+            raise ValueError('scan amplitudes and frequencies must be finite and >= 0')
+
+    def offset(self, t: float):
+        if not self.enabled:
+            return np.zeros(2), np.zeros(2), np.zeros(2)
+        a = np.asarray(self.amplitude_rad)
+        w = 2 * math.pi * np.asarray(self.frequency_hz)
+        return a * np.sin(w * t), a * w * np.cos(w * t), -a * w * w * np.sin(w * t)
+
+
+class OuterLoop:
+    """Joint reference generator for the inner loop (ROS-free)."""
+
+    def __init__(self, stabilizer_cfg: StabilizerConfig, profile: str = 'trapezoid',
+                 limits: SlewLimits = SlewLimits(), scan: ScanConfig = ScanConfig(),
+                 stabilize: bool = True, joint_limits_rad=((-2 * math.pi, 2 * math.pi),
+                                                           (0.0, 2.9))):
+        self.stabilizer = LosStabilizer(stabilizer_cfg)
+        self.profile, self.limits, self.scan, self.stabilize = profile, limits, scan, stabilize
+        self.joint_limits = np.asarray(joint_limits_rad, dtype=float)
+        self.mode = None            # 'joint' | 'los'
+        self.slew = None
+        self.last_reference = None
+        self.t_last = None
+        self.initialized = False
+
+    # ------------------------------------------------------------------ initialisation
+    def initialize(self, t: float, q_rad, rotation_world_from_base) -> None:
+        """Hold the LOS where the gimbal points now (first joint state + IMU sample)."""
+        q = np.asarray(q_rad, dtype=float)
+        self.stabilizer.reset(float(q[0]))
+        u_w = np.asarray(rotation_world_from_base) @ los_vector(q)
+        angles = inverse_kinematics(u_w, float(q[0]))
+        self.mode = 'los'
+        self.slew = Slew(self.profile, self.limits, angles)
+        self._last_rotation = np.asarray(rotation_world_from_base)
+        self.last_reference = (q, np.zeros(2), np.zeros(2))
+        self.initialized = True
+
+    # ------------------------------------------------------------------ commands
+    def _check_joint(self, target) -> np.ndarray:
+        t = np.asarray(target, dtype=float)
+        if t.shape != (2,) or not np.all(np.isfinite(t)):
+            raise TargetError(f'target needs 2 finite values [az, el], got {list(np.ravel(t))}')
+        lo, hi = self.joint_limits[:, 0], self.joint_limits[:, 1]
+        if np.any(t < lo) or np.any(t > hi):
+            raise TargetError(f'target {t.tolist()} outside the limits az [{lo[0]:.3f}, '
+                              f'{hi[0]:.3f}], el [{lo[1]:.3f}, {hi[1]:.3f}] rad')
+        return t
+
+    def command_joint_target(self, target, t: float) -> float:
+        """Slew the joints to ``target`` (no base compensation). Returns the slew duration (s)."""
+        goal = self._check_joint(target)
+        if not self.initialized:
+            raise TargetError('no joint state and IMU sample yet')
+        if self.mode != 'joint':  # continue from the current joint reference state
+            self.slew = Slew(self.profile, self.limits, *self.last_reference)
+            self.mode = 'joint'
+        return self._retarget(goal, t)
+
+    def command_los_target(self, target, t: float) -> float:
+        """Slew the world LOS to ``target`` = [az, polar] and hold it. Returns the duration (s)."""
+        goal = self._check_joint(target)
+        if not self.initialized:
+            raise TargetError('no joint state and IMU sample yet')
+        if self.mode != 'los':
+            q, _, _ = self.last_reference
+            self.slew = Slew(self.profile, self.limits, self.current_los_angles(q))
+            self.mode = 'los'
+        p, _, _ = self.slew.sample(t)
+        goal = np.array([wrap_to_nearest(goal[0], p[0]), goal[1]])  # shortest way round
+        return self._retarget(goal, t)
+
+    def _retarget(self, goal, t) -> float:
+        self.slew.set_limits(self.profile, self.limits)
+        try:
+            return self.slew.retarget(goal, t)
+        except TrajectoryError as exc:
+            raise TargetError(str(exc)) from exc
+
+    def current_los_angles(self, q) -> np.ndarray:
+        u_w = self._last_rotation @ los_vector(q)
+        return inverse_kinematics(u_w, float(q[0]))
+
+    # ------------------------------------------------------------------ per IMU sample
+    def step(self, t: float, rotation_world_from_base, omega_b_rad_s):
+        """Joint reference ``(q_d, qd_d, qdd_d)`` at IMU time ``t`` (s)."""
+        if not self.initialized:
+            raise TargetError('not initialized')
+        dt = 0.0 if self.t_last is None else t - self.t_last
+        self.t_last = t
+        self._last_rotation = np.asarray(rotation_world_from_base)
+        p, v, a = self.slew.sample(t)
+        if self.mode == 'joint':
+            self.stabilizer.accel.update(omega_b_rad_s, dt)  # keep the estimator running
+            ref = (p, v, a)
+            self.stabilizer.previous_azimuth = float(p[0])
+        else:
+            so, sv, sa = self.scan.offset(t)
+            u_w, ud, udd = world_target_derivatives(p + so, v + sv, a + sa)
+            ref = self.stabilizer.reference(u_w, ud, udd, rotation_world_from_base,
+                                            omega_b_rad_s, dt, stabilize=self.stabilize)
+        self.last_reference = ref
+        return ref
+
+    def los_target_world(self, t: float) -> np.ndarray:
+        """The LOS the loop wants now, as a world-frame unit vector (joint mode: via R_hat)."""
+        p, _, _ = self.slew.sample(t)
+        if self.mode == 'joint':
+            return self._last_rotation @ los_vector(p)
+        so, _, _ = self.scan.offset(t)
+        return los_vector(p + so)
+
+
+def los_error(u_true_or_est, u_target) -> tuple[float, float, float]:
+    """Pointing error: total angle (rad) and its azimuth and polar-angle parts (rad)."""
+    u, g = np.asarray(u_true_or_est), np.asarray(u_target)
+    total = math.atan2(np.linalg.norm(np.cross(u, g)), float(u @ g))
+    a_u = inverse_kinematics(u, 0.0)
+    a_g = inverse_kinematics(g, a_u[0])
+    return total, float(a_g[0] - a_u[0]), float(a_g[1] - a_u[1])

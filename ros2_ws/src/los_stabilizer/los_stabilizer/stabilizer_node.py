@@ -1,0 +1,191 @@
+"""ROS 2 adapter of the outer loop: ``ros2 run los_stabilizer los_stabilizer_node``.
+
+Subscribes ``/gimbal/base_imu``, ``/gimbal/joint_states``, ``/gimbal/joint_target`` and
+``/los/target``; publishes ``/gimbal/joint_reference`` at each IMU sample and ``/los/error``.
+All algorithms live in :mod:`los_stabilizer.outer_loop` (no rclpy there).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import Float64MultiArray
+
+from gimbal_model.kinematics import los_vector
+from gimbal_model.params import load_params
+from gimbal_ros.messages import (REFERENCE_LAYOUT, MessageError, Throttle, finite_array,
+                                 float_array, labelled_array, parse_joint_state, stamp_to_s)
+from gimbal_ros.parameters import declare_all, guarded
+
+from .outer_loop import OuterLoop, ScanConfig, TargetError, los_error
+from .stabilization import StabilizerConfig
+from .trajectories import PROFILES, SlewLimits
+
+PARAMETERS = {
+    'stabilization': ('Base-motion compensation of LOS targets from the IMU (on/off)', True),
+    'trajectory.profile': ('Slew profile: trapezoid (acceleration-limited) or scurve '
+                           '(jerk-limited, Ruckig)', 'trapezoid', {'choices': PROFILES}),
+    'trajectory.max_velocity_rad_s': ('Slew velocity limit per axis (rad/s)', 0.5,
+                                      {'minimum': 1e-3, 'maximum': 10.0}),
+    'trajectory.max_acceleration_rad_s2': ('Slew acceleration limit per axis (rad/s^2)', 0.8,
+                                           {'minimum': 1e-3, 'maximum': 100.0}),
+    'trajectory.max_jerk_rad_s3': ('Slew jerk limit per axis for scurve (rad/s^3)', 8.0,
+                                   {'minimum': 1e-3, 'maximum': 10000.0}),
+    'scan.enabled': ('Add a sinusoidal LOS scan around the LOS target (Fig. 19-20)', False),
+    'scan.amplitude_rad': ('Scan amplitude [az, el] (rad)', [0.1, 0.05]),
+    'scan.frequency_hz': ('Scan frequency [az, el] (Hz)', [0.2, 0.3]),
+    'max_rate_rad_s': ('Clip of the joint-rate reference (rad/s)', 3.0,
+                       {'minimum': 1e-3, 'maximum': 100.0}),
+    'max_acceleration_rad_s2': ('Clip of the joint-acceleration reference (rad/s^2)', 50.0,
+                                {'minimum': 1e-3, 'maximum': 1e4}),
+    'singularity_damping': ('Damping of the LOS-rate inverse at the singularity', 0.02,
+                            {'minimum': 1e-6, 'maximum': 1.0}),
+    'singularity_region': ('|sin(elevation)| below which damping acts', 0.1,
+                           {'minimum': 1e-6, 'maximum': 1.0}),
+    'accel_filter_time_constant_s': ('Gyro dirty-derivative time constant for the angular '
+                                     'acceleration feedforward (s); delay about this', 0.01,
+                                     {'minimum': 1e-4, 'maximum': 1.0}),
+    'model.params_file': ('YAML overrides of the URDF (joint limits)', '', {'read_only': True}),
+}
+
+
+
+def quaternion_matrix(o) -> np.ndarray:
+    """Rotation matrix of a geometry_msgs/Quaternion (normalized; rejects a zero quaternion)."""
+    x, y, z, w = o.x, o.y, o.z, o.w
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    if not (math.isfinite(n) and n > 1e-6):
+        raise MessageError(f'base_imu: invalid orientation quaternion {[x, y, z, w]}')
+    x, y, z, w = x / n, y / n, z / n, w / n
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+class LosStabilizerNode(Node):
+    """Thin adapter around :class:`OuterLoop`."""
+
+    def __init__(self, **kwargs):
+        super().__init__('los_stabilizer', **kwargs)
+        self.throttle = Throttle(self.get_logger())
+        self.values = declare_all(self, PARAMETERS)
+        params = load_params(self.values['model.params_file'] or None)
+        self.joint_limits = tuple(zip(params.lower_limit_rad, params.upper_limit_rad))
+        try:
+            self.loop = self._make_loop(self.values)
+        except ValueError as exc:
+            raise SystemExit(f'los_stabilizer: invalid parameters: {exc}') from exc
+        self.add_on_set_parameters_callback(guarded(self._apply))
+        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        self.pub_ref = self.create_publisher(Float64MultiArray, '/gimbal/joint_reference', qos)
+        self.pub_err = self.create_publisher(Float64MultiArray, '/los/error', qos)
+        self.create_subscription(Imu, '/gimbal/base_imu', self._on_imu, qos)
+        self.create_subscription(JointState, '/gimbal/joint_states', self._on_state, qos)
+        self.create_subscription(Float64MultiArray, '/gimbal/joint_target',
+                                 lambda m: self._on_target(m, 'joint'), qos)
+        self.create_subscription(Float64MultiArray, '/los/target',
+                                 lambda m: self._on_target(m, 'los'), qos)
+        self.q = None
+        self.t_imu = None
+        self.pending_imu = None
+        self.get_logger().info('los_stabilizer ready: waiting for joint states and IMU')
+
+    def _make_loop(self, v) -> OuterLoop:
+        cfg = StabilizerConfig(elevation_limits_rad=self.joint_limits[1],
+                               max_rate_rad_s=v['max_rate_rad_s'],
+                               max_acceleration_rad_s2=v['max_acceleration_rad_s2'],
+                               singularity_damping=v['singularity_damping'],
+                               singularity_region=v['singularity_region'],
+                               accel_filter_time_constant_s=v['accel_filter_time_constant_s'])
+        limits = SlewLimits(v['trajectory.max_velocity_rad_s'],
+                            v['trajectory.max_acceleration_rad_s2'],
+                            v['trajectory.max_jerk_rad_s3'])
+        scan = ScanConfig(bool(v['scan.enabled']), tuple(v['scan.amplitude_rad']),
+                          tuple(v['scan.frequency_hz']))
+        if v['trajectory.profile'] not in PROFILES:
+            raise ValueError(f"trajectory.profile must be one of {PROFILES}, got "
+                             f"{v['trajectory.profile']!r}")
+        return OuterLoop(cfg, v['trajectory.profile'], limits, scan, bool(v['stabilization']),
+                         self.joint_limits)
+
+    def _apply(self, changes: dict) -> None:
+        merged = dict(self.values, **{k: (list(v) if hasattr(v, '__len__') and not
+                                          isinstance(v, str) else v) for k, v in changes.items()})
+        fresh = self._make_loop(merged)  # validates everything; raises ValueError with reason
+        loop = self.loop
+        loop.profile, loop.limits, loop.scan = fresh.profile, fresh.limits, fresh.scan
+        loop.stabilize = fresh.stabilize
+        loop.stabilizer.cfg = fresh.stabilizer.cfg
+        loop.stabilizer.accel.tau = fresh.stabilizer.accel.tau
+        self.values = merged
+
+    # ------------------------------------------------------------------ callbacks
+    def _on_state(self, msg: JointState) -> None:
+        try:
+            self.q, _ = parse_joint_state(msg, need_velocity=False)
+        except MessageError as exc:
+            self.throttle.warn('state', f'rejected joint state: {exc}')
+            return
+        if self.pending_imu is not None:  # the first IMU sample came before the first state
+            pending, self.pending_imu = self.pending_imu, None
+            self._process(*pending)
+
+    def _on_target(self, msg: Float64MultiArray, kind: str) -> None:
+        try:
+            target = finite_array(msg, 2, f'{kind} target')
+            t = self.t_imu if self.t_imu is not None else 0.0
+            if kind == 'joint':
+                duration = self.loop.command_joint_target(target, t)
+            else:
+                duration = self.loop.command_los_target(target, t)
+        except (MessageError, TargetError) as exc:
+            self.get_logger().warning(f'rejected {kind} target, keeping the current one: {exc}')
+            return
+        self.get_logger().info(f'{kind} target {target.round(4).tolist()} rad: '
+                               f'{self.loop.profile} slew of {duration:.3f} s')
+
+    def _on_imu(self, msg: Imu) -> None:
+        try:
+            rot = quaternion_matrix(msg.orientation)
+            w = msg.angular_velocity
+            omega = np.array([w.x, w.y, w.z], dtype=float)
+            if not np.all(np.isfinite(omega)):
+                raise MessageError(f'base_imu: non-finite angular velocity {omega.tolist()}')
+            t = stamp_to_s(msg.header.stamp)
+            if self.t_imu is not None and t <= self.t_imu:
+                raise MessageError(f'base_imu: out-of-order stamp {t:.6f} <= {self.t_imu:.6f}')
+        except MessageError as exc:
+            self.throttle.warn('imu', f'rejected IMU sample: {exc}')
+            return
+        if not self.loop.initialized and self.q is None:
+            self.pending_imu = (t, rot, omega)  # processed when the first joint state arrives
+            return
+        self._process(t, rot, omega)
+
+    def _process(self, t: float, rot: np.ndarray, omega: np.ndarray) -> None:
+        if not self.loop.initialized:
+            self.loop.initialize(t, self.q, rot)
+            self.get_logger().info(f'holding the current LOS (joints {self.q.round(4).tolist()})')
+        self.t_imu = t
+        q_d, qd_d, qdd_d = self.loop.step(t, rot, omega)
+        if not (np.all(np.isfinite(q_d)) and np.all(np.isfinite(qd_d)) and
+                np.all(np.isfinite(qdd_d))):
+            self.throttle.warn('nan', 'non-finite reference suppressed')
+            return
+        self.pub_ref.publish(float_array(np.concatenate((q_d, qd_d, qdd_d)), REFERENCE_LAYOUT))
+        if self.q is not None:
+            total, e_az, e_el = los_error(rot @ los_vector(self.q), self.loop.los_target_world(t))
+            self.pub_err.publish(labelled_array(('total_rad', 'azimuth_rad', 'elevation_rad'),
+                                                (total, e_az, e_el)))
+
+
+def main(args=None) -> None:
+    from gimbal_ros.runtime import spin_node
+    spin_node(LosStabilizerNode, args)
+
+
+if __name__ == '__main__':
+    main()

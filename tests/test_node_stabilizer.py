@@ -1,0 +1,122 @@
+"""los_stabilizer over DDS: joint and LOS targets, re-targeting mid-slew, rejected targets."""
+import math
+import threading
+import time
+
+import numpy as np
+import pytest
+from sensor_msgs.msg import Imu, JointState
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Float64MultiArray
+
+from dds import RELIABLE, NodeProcess, Probe
+
+pytestmark = [pytest.mark.dds, pytest.mark.slow]
+
+
+class FakeGimbal:
+    """Static base IMU and joint states that follow the reference (an ideal inner loop)."""
+
+    def __init__(self, probe, q0=(0.2, 1.0)):
+        node = probe.node
+        self.q = list(q0)
+        self.refs = []
+        self.pub_js = node.create_publisher(JointState, '/gimbal/joint_states', RELIABLE)
+        self.pub_imu = node.create_publisher(Imu, '/gimbal/base_imu', RELIABLE)
+        self.pub_joint_target = node.create_publisher(Float64MultiArray, '/gimbal/joint_target',
+                                                      RELIABLE)
+        self.pub_los_target = node.create_publisher(Float64MultiArray, '/los/target', RELIABLE)
+        deep = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
+        node.create_subscription(Float64MultiArray, '/gimbal/joint_reference', self.on_ref, deep)
+        self.t = 0.0
+        self.running = True
+        self.thread = threading.Thread(target=self.loop, daemon=True)
+        self.thread.start()
+
+    def on_ref(self, msg):
+        self.refs.append((time.monotonic(), np.array(msg.data)))
+        self.q = list(msg.data[:2])
+
+    def loop(self):
+        while self.running:
+            self.t += 0.001
+            sec, nsec = int(self.t), int(round((self.t % 1) * 1e9)) % 1_000_000_000
+            js = JointState(name=['azimuth', 'elevation'], position=list(self.q),
+                            velocity=[0.0, 0.0])
+            js.header.stamp.sec, js.header.stamp.nanosec = sec, nsec
+            imu = Imu()
+            imu.header.stamp.sec, imu.header.stamp.nanosec = sec, nsec
+            imu.orientation.w = 1.0
+            self.pub_js.publish(js)
+            self.pub_imu.publish(imu)
+            time.sleep(0.001)
+
+    def stop(self):
+        self.running = False
+        self.thread.join(1.0)
+
+
+@pytest.fixture()
+def rig():
+    probe = Probe()
+    gimbal = FakeGimbal(probe)
+    node = NodeProcess('los_stabilizer', 'los_stabilizer_node',
+                       {'trajectory.max_velocity_rad_s': 2.0,
+                        'trajectory.max_acceleration_rad_s2': 4.0})
+    probe.wait_for(lambda: len(gimbal.refs) > 50, timeout=20, what='references')
+    yield probe, gimbal, node
+    gimbal.stop()
+    rc = node.stop()
+    probe.close()
+    assert rc == 0, node.output()
+
+
+def wait_settled(probe, gimbal, goal, tol=1e-6, timeout=10.0):
+    probe.wait_for(lambda: np.allclose(gimbal.refs[-1][1][:2], goal, atol=tol) and
+                   np.allclose(gimbal.refs[-1][1][2:], 0.0, atol=1e-9), timeout=timeout,
+                   what=f'reference settled at {goal}')
+
+
+def test_holds_current_los_then_slews_to_joint_target(rig):
+    probe, gimbal, node = rig
+    np.testing.assert_allclose(gimbal.refs[-1][1][:2], [0.2, 1.0], atol=1e-9)
+    assert gimbal.refs[-1][1].shape == (6,)
+    gimbal.pub_joint_target.publish(Float64MultiArray(data=[0.6, 1.3]))
+    wait_settled(probe, gimbal, [0.6, 1.3])
+
+
+def test_los_target_on_static_base(rig):
+    probe, gimbal, node = rig
+    gimbal.pub_los_target.publish(Float64MultiArray(data=[-0.4, 0.9]))
+    wait_settled(probe, gimbal, [-0.4, 0.9], tol=1e-9)
+
+
+def test_retarget_mid_slew_is_continuous(rig):
+    probe, gimbal, node = rig
+    gimbal.pub_joint_target.publish(Float64MultiArray(data=[1.5, 1.6]))
+    time.sleep(0.4)  # mid-slew
+    n = len(gimbal.refs)
+    gimbal.pub_joint_target.publish(Float64MultiArray(data=[-0.5, 0.7]))
+    wait_settled(probe, gimbal, [-0.5, 0.7])
+    refs = np.array([r for _, r in gimbal.refs[n - 200:]])
+    steps = np.abs(np.diff(refs, axis=0))
+    # IMU samples are 1 ms apart, so position moves <= v_max dt and velocity <= a_max dt per
+    # reference; a sample dropped by a 1 kHz queue doubles one step, so allow 3 samples' worth.
+    # A restart of the profile (the bug this guards against) would jump by up to 2 rad/s.
+    assert steps[:, :2].max() <= 2.0 * 1e-3 * 3
+    assert steps[:, 2:4].max() <= 4.0 * 1e-3 * 3
+    assert 'joint target [-0.5, 0.7]' in node.output()
+
+
+@pytest.mark.parametrize('data, reason', [([0.1], 'expected 2'), ([math.nan, 1.0], 'finite'),
+                                          ([0.1, 3.5], 'outside the limits')])
+def test_rejected_targets_keep_the_current_one(rig, data, reason):
+    probe, gimbal, node = rig
+    gimbal.pub_joint_target.publish(Float64MultiArray(data=[0.5, 1.2]))
+    wait_settled(probe, gimbal, [0.5, 1.2])
+    gimbal.pub_joint_target.publish(Float64MultiArray(data=data))
+    gimbal.pub_los_target.publish(Float64MultiArray(data=data))
+    time.sleep(0.3)
+    np.testing.assert_allclose(gimbal.refs[-1][1][:2], [0.5, 1.2], atol=1e-9)
+    assert node.alive()
+    assert reason in node.output()
