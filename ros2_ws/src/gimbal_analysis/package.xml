@@ -7,12 +7,20 @@
   <maintainer email="founding.engineer@gimbal-stack.dev">Founding Engineer</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>gimbal_ros</exec_depend>
   <exec_depend>gimbal_model</exec_depend>
   <exec_depend>gimbal_control</exec_depend>
   <exec_depend>los_stabilizer</exec_depend>
   <exec_depend>gimbal_sim</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
+  <exec_depend>python3-mcap-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

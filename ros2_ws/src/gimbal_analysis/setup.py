@@ -12,6 +12,7 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/config/scenarios', glob('config/scenarios/*.yaml')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,
@@ -19,5 +20,10 @@ setup(
     maintainer_email='founding.engineer@gimbal-stack.dev',
     description='Offline closed loop, metrics and bag analysis of the gimbal stack.',
     license='Apache-2.0',
-    entry_points={'console_scripts': []},
+    entry_points={'console_scripts': [
+        'bag_recorder = gimbal_analysis.recorder_node:main',
+        'scenario_commander = gimbal_analysis.commander_node:main',
+        'analyze_bag = gimbal_analysis.analyze:main',
+        'paper_experiments_offline = gimbal_analysis.experiments:main',
+    ]},
 )

@@ -16,6 +16,8 @@ from gimbal_model.kinematics import los_vector
 from gimbal_model.plant import GimbalPlant, PlantParams
 from gimbal_model.truth import TruthModel
 
+from .metrics import rms, total_variation  # noqa: F401  (re-exported for callers)
+
 Reference = tuple  # (q_d, qd_d, qdd_d)
 
 
@@ -95,13 +97,3 @@ def simulate(truth_params, law, reference: Callable[[float, np.ndarray], Referen
             raise FloatingPointError(f'plant state became non-finite at t = {t:.4f} s')
     return ClosedLoopRun(t_axis, rec['q'], rec['qd'], rec['qr'], rec['qdr'], rec['tau'], sat,
                          extra, los_err)
-
-
-def rms(x, axis=0):
-    """Root mean square along ``axis``."""
-    return np.sqrt(np.mean(np.square(x), axis=axis))
-
-
-def total_variation(x, axis=0):
-    """Total variation ``sum |x_k+1 - x_k|`` along ``axis`` (a chattering measure)."""
-    return np.sum(np.abs(np.diff(x, axis=axis)), axis=axis)

@@ -11,7 +11,6 @@ import time
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
@@ -20,6 +19,7 @@ from gimbal_ros.diagnostics import OK, STALE, WARN, RollingStats, diagnostic_arr
 from gimbal_ros.messages import (TORQUE_LAYOUT, MessageError, Throttle, finite_array,
                                  float_array, labelled_array, parse_joint_state, stamp_to_s)
 from gimbal_ros.parameters import declare_all, guarded
+from gimbal_ros.qos import STREAM_QOS
 
 from .laws import LAW_NAMES, ControllerConfigError
 from .laws.settings import LAW_PARAMETERS, settings_from_flat
@@ -77,7 +77,7 @@ class GimbalControllerNode(Node):
             raise SystemExit(f'gimbal_controller: invalid start-up parameters: {exc}') from exc
         self.add_on_set_parameters_callback(guarded(self._apply_parameters))
 
-        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        qos = STREAM_QOS
         self.pub_torque = self.create_publisher(Float64MultiArray, '/gimbal/torque_command', qos)
         self.pub_state = self.create_publisher(Float64MultiArray, '/gimbal/controller_state', qos)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)

@@ -16,7 +16,6 @@ import time
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
@@ -28,6 +27,7 @@ from gimbal_model.truth import TruthModel
 from gimbal_ros.diagnostics import OK, WARN, RollingStats, diagnostic_array
 from gimbal_ros.messages import JOINT_NAMES, MessageError, Throttle, finite_array, s_to_stamp
 from gimbal_ros.parameters import declare_all, guarded
+from gimbal_ros.qos import STREAM_QOS
 
 from .base_motion import PROFILES, BaseMotionConfig, make_base_motion
 from .imu import ImuConfig, ImuModel
@@ -47,6 +47,8 @@ SIM_PARAMETERS = {
                                'before the first step (s)', 0.5, {'minimum': 0.0, 'maximum': 60.0}),
     'duration_s': ('Stop stepping after this much sim time (s); 0 = run forever', 0.0,
                    {'read_only': True, 'minimum': 0.0}),
+    'exit_when_done': ('Shut the node down once duration_s of sim time is done (scripts)', False,
+                       {'read_only': True}),
     'initial_position_rad': ('Initial joint angles [azimuth, elevation] (rad)', [0.0, 1.2],
                              READ_ONLY),
     'initial_velocity_rad_s': ('Initial joint rates [azimuth, elevation] (rad/s)', [0.0, 0.0],
@@ -165,7 +167,7 @@ class GimbalSimNode(Node):
         self.step_period = RollingStats(5000)
         self.last_step_wall = None
 
-        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        qos = STREAM_QOS
         self.pub_js = self.create_publisher(JointState, '/gimbal/joint_states', qos)
         self.pub_imu = self.create_publisher(Imu, '/gimbal/base_imu', qos)
         self.pub_truth = self.create_publisher(Imu, '/sim/base_truth', qos)
@@ -261,8 +263,13 @@ class GimbalSimNode(Node):
         self.last_step_wall = now
         self._publish_outputs()
         duration = self.values['duration_s']
-        if duration > 0 and self.k * self.dt >= duration - 1e-12:
+        if duration > 0 and self.k * self.dt >= duration - 1e-12 and not self.finished:
             self.finished = True
+            self.get_logger().info(f'done: {self.k} steps, {self.k * self.dt:.3f} s of sim time, '
+                                   f'{self.lockstep_timeouts} lockstep timeouts, '
+                                   f'{self.overruns} overruns')
+            if self.values['exit_when_done']:
+                self.create_timer(0.2, self._exit, clock=self._wall_clock())
 
     def _publish_outputs(self) -> None:
         t = self.k * self.dt
@@ -357,6 +364,10 @@ class GimbalSimNode(Node):
              'steps': self.k, 'sim_per_wall': f'{self.k * self.dt / max(elapsed, 1e-9):.3f}',
              'step_period_p50_s': f'{p50:.6f}', 'step_period_p99_s': f'{p99:.6f}',
              'overruns': self.overruns, 'lockstep_timeouts': self.lockstep_timeouts}))
+
+    def _exit(self) -> None:
+        import rclpy
+        rclpy.try_shutdown()
 
     def close(self) -> None:
         self.running = False

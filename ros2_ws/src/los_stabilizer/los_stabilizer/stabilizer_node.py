@@ -10,15 +10,15 @@ import math
 
 import numpy as np
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
 
-from gimbal_model.kinematics import los_vector
+from gimbal_model.kinematics import inverse_kinematics, los_vector
 from gimbal_model.params import load_params
 from gimbal_ros.messages import (REFERENCE_LAYOUT, MessageError, Throttle, finite_array,
                                  float_array, labelled_array, parse_joint_state, stamp_to_s)
 from gimbal_ros.parameters import declare_all, guarded
+from gimbal_ros.qos import STREAM_QOS
 
 from .outer_loop import OuterLoop, ScanConfig, TargetError, los_error
 from .stabilization import StabilizerConfig
@@ -53,6 +53,12 @@ PARAMETERS = {
 
 
 
+#: /los/error fields: estimated pointing error (from IMU attitude and joint states) and the
+#: world-frame LOS target it is measured against (azimuth, polar angle).
+LOS_ERROR_FIELDS = ('total_rad', 'azimuth_rad', 'elevation_rad', 'target_azimuth_rad',
+                    'target_polar_rad')
+
+
 def quaternion_matrix(o) -> np.ndarray:
     """Rotation matrix of a geometry_msgs/Quaternion (normalized; rejects a zero quaternion)."""
     x, y, z, w = o.x, o.y, o.z, o.w
@@ -79,7 +85,7 @@ class LosStabilizerNode(Node):
         except ValueError as exc:
             raise SystemExit(f'los_stabilizer: invalid parameters: {exc}') from exc
         self.add_on_set_parameters_callback(guarded(self._apply))
-        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        qos = STREAM_QOS
         self.pub_ref = self.create_publisher(Float64MultiArray, '/gimbal/joint_reference', qos)
         self.pub_err = self.create_publisher(Float64MultiArray, '/los/error', qos)
         self.create_subscription(Imu, '/gimbal/base_imu', self._on_imu, qos)
@@ -177,9 +183,11 @@ class LosStabilizerNode(Node):
             return
         self.pub_ref.publish(float_array(np.concatenate((q_d, qd_d, qdd_d)), REFERENCE_LAYOUT))
         if self.q is not None:
-            total, e_az, e_el = los_error(rot @ los_vector(self.q), self.loop.los_target_world(t))
-            self.pub_err.publish(labelled_array(('total_rad', 'azimuth_rad', 'elevation_rad'),
-                                                (total, e_az, e_el)))
+            target = self.loop.los_target_world(t)
+            total, e_az, e_el = los_error(rot @ los_vector(self.q), target)
+            t_az, t_polar = inverse_kinematics(target, float(q_d[0]))
+            self.pub_err.publish(labelled_array(LOS_ERROR_FIELDS,
+                                                (total, e_az, e_el, t_az, t_polar)))
 
 
 def main(args=None) -> None:

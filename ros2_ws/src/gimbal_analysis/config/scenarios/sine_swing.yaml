@@ -1,0 +1,18 @@
+# Paper Fig. 19-20: sinusoidal LOS reference (scan) while the base swings randomly
+# (band-limited, 0.02 rad RMS per axis up to 2 Hz, seeded).
+gimbal_sim:
+  ros__parameters:
+    initial_position_rad: [0.3, 1.2]
+    duration_s: 12.0
+    base_motion.profile: random_swing
+    base_motion.rms_rad: 0.02
+    base_motion.bandwidth_hz: 2.0
+    base_motion.seed: 3
+los_stabilizer:
+  ros__parameters:
+    scan.enabled: true
+    scan.amplitude_rad: [0.2, 0.1]
+    scan.frequency_hz: [0.2, 0.3]
+scenario_commander:
+  ros__parameters:
+    commands: ["0.05 /los/target 0.3 1.2"]

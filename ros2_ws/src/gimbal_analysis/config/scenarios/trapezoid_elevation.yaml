@@ -1,0 +1,13 @@
+# Paper Fig. 11-12: elevation slew of 1 rad at 0.5 rad/s and 0.8 rad/s^2, static base.
+gimbal_sim:
+  ros__parameters:
+    initial_position_rad: [0.0, 0.5]
+    duration_s: 4.0
+los_stabilizer:
+  ros__parameters:
+    trajectory.profile: trapezoid
+    trajectory.max_velocity_rad_s: 0.5
+    trajectory.max_acceleration_rad_s2: 0.8
+scenario_commander:
+  ros__parameters:
+    commands: ["0.2 /gimbal/joint_target 0.0 1.5"]

@@ -1,0 +1,249 @@
+"""Bag analysis CLI: ``ros2 run gimbal_analysis analyze_bag BAG [BAG ...] [--out DIR]``.
+
+For each bag: per-axis tracking error (RMS, max, p95), the true LOS pointing error from
+``/sim/base_truth`` and the joint states, settling time after the last command, torque RMS,
+total variation and high-frequency RMS (chattering), saturation fraction, loop rate, stamp gaps,
+controller compute time; writes ``metrics.json``, PNG plots in the style of the paper's figures
+and ``report.md``. With several bags it also writes one comparison table (``comparison.md``).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+from gimbal_model.kinematics import los_vector
+
+from .bag_io import BagData, read_bag
+from .metrics import angle_between, error_stats, high_frequency_rms, rms, settling_time, \
+    total_variation
+
+LAW_NAMES = ('inverse_dynamics', 'robust', 'adaptive')
+
+
+def _los_vectors(q) -> np.ndarray:
+    c1, s1, c2, s2 = np.cos(q[:, 0]), np.sin(q[:, 0]), np.cos(q[:, 1]), np.sin(q[:, 1])
+    return np.stack([c1 * s2, s1 * s2, c2], axis=1)
+
+
+def true_los_error(d: BagData):
+    """``(t, error_rad)``: angle between the true LOS ``R_WB(t) u(q(t))`` and the world target."""
+    if d.truth_r is None or not len(d.los):
+        return np.zeros(0), np.zeros(0)
+    stamps = {round(t, 6): i for i, t in enumerate(d.truth_t)}
+    idx = [(k, stamps.get(round(t, 6))) for k, t in enumerate(d.js_t)]
+    idx = [(k, i) for k, i in idx if i is not None]
+    ks, ts = np.array([k for k, _ in idx]), np.array([i for _, i in idx])
+    t = d.js_t[ks]
+    u_true = np.einsum('nij,nj->ni', d.truth_r[ts], _los_vectors(d.q[ks]))
+    # Target at each state time: the latest /los/error sample received by then (same step in
+    # lockstep: the stabilizer answers each IMU sample before the controller's torque).
+    j = np.clip(np.searchsorted(d.los_t, t + 5e-4, side='right') - 1, 0, len(d.los_t) - 1)
+    u_goal = np.array([los_vector(g) for g in d.los[j, 3:5]])
+    valid = t >= d.los_t[0]
+    return t[valid], angle_between(u_true[valid], u_goal[valid])
+
+
+def bag_metrics(d: BagData) -> dict:
+    fields = d.ctl_fields
+    col = {name: i for i, name in enumerate(fields)}
+    ctl = d.ctl
+    err = ctl[:, [col['e_az_rad'], col['e_el_rad']]] if len(ctl) else np.zeros((0, 2))
+    m: dict = {'bag': d.path}
+    if len(ctl):
+        law_idx = int(round(np.median(ctl[:, col['law_index']])))
+        m['law'] = LAW_NAMES[law_idx]
+    tstats = error_stats(err * 1e3)
+    m['tracking_error_mrad'] = {'rms': tstats['rms'], 'max': tstats['max'], 'p95': tstats['p95']}
+    t_los, los = true_los_error(d)
+    if len(los):
+        m['los_error_true_mrad'] = error_stats(los * 1e3)
+    last_cmd = max((c[0] for c in d.commands), default=float('nan'))
+    m['settling_time_s'] = (settling_time(d.ctl_t, np.linalg.norm(err, axis=1), last_cmd, 1e-3)
+                            if d.commands else None)
+    tau = d.tau
+    m['torque'] = {'rms_nm': rms(tau).tolist(), 'total_variation_nm': total_variation(tau).tolist(),
+                   'hf_rms_nm': high_frequency_rms(tau).tolist(),
+                   'max_abs_nm': np.abs(tau).max(axis=0).tolist()}
+    sat = ctl[:, [col['sat_az'], col['sat_el']]] if len(ctl) else np.zeros((0, 2))
+    m['saturation_fraction'] = float(np.mean(np.any(sat > 0.5, axis=1))) if len(sat) else 0.0
+    st = d.js_t
+    gaps = np.diff(st)
+    dt = float(np.median(gaps)) if len(gaps) else float('nan')
+    expected = int(round((st[-1] - st[0]) / dt)) + 1 if len(st) > 1 else len(st)
+    comp = ctl[:, col['compute_time_s']] * 1e6 if len(ctl) else np.zeros(1)
+    m['loop'] = {'state_rate_hz': float((len(st) - 1) / (st[-1] - st[0])) if len(st) > 1 else 0,
+                 'step_s': dt, 'max_stamp_gap_ms': float(gaps.max() * 1e3) if len(gaps) else 0,
+                 'missing_steps': int(expected - len(st)),
+                 'torque_per_state': float(len(tau) / max(len(st), 1)),
+                 'compute_time_us_p50': float(np.percentile(comp, 50)),
+                 'compute_time_us_p99': float(np.percentile(comp, 99))}
+    m['message_counts'] = d.counts
+    m['metadata_counts_match'] = all(d.counts.get(k, 0) == v for k, v in
+                                     d.metadata_counts.items())
+    m['duration_s'] = float(st[-1] - st[0]) if len(st) > 1 else 0.0
+    return m
+
+
+def plot_bag(d: BagData, out_dir: str, title: str) -> list[str]:
+    """Paper-style figures: reference vs actual, tracking error, torque, LOS error."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    files = []
+    axes_names = ('azimuth', 'elevation')
+
+    def save(fig, name):
+        path = os.path.join(out_dir, name)
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        files.append(name)
+
+    fig, axs = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    for i, ax in enumerate(axs):
+        if len(d.ref):
+            ax.plot(d.ref_t, d.ref[:, i], 'r--', lw=1.2, label='reference')
+        ax.plot(d.js_t, d.q[:, i], 'b-', lw=1.0, label='actual')
+        ax.set_ylabel(f'{axes_names[i]} (rad)')
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc='best', fontsize=8)
+    axs[0].set_title(f'{title}: tracking')
+    axs[-1].set_xlabel('time (s)')
+    save(fig, 'tracking.png')
+
+    col = {n: i for i, n in enumerate(d.ctl_fields)}
+    fig, axs = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+    for i, (ax, key) in enumerate(zip(axs, ('e_az_rad', 'e_el_rad'))):
+        if len(d.ctl):
+            ax.plot(d.ctl_t, d.ctl[:, col[key]] * 1e3, 'k-', lw=0.8)
+        ax.set_ylabel(f'{axes_names[i]} error (mrad)')
+        ax.grid(True, alpha=0.3)
+    axs[0].set_title(f'{title}: tracking error')
+    axs[-1].set_xlabel('time (s)')
+    save(fig, 'error.png')
+
+    fig, axs = plt.subplots(2, 1, figsize=(8, 5), sharex=True)
+    for i, ax in enumerate(axs):
+        ax.plot(d.tau_t, d.tau[:, i], 'g-', lw=0.6)
+        ax.set_ylabel(f'{axes_names[i]} torque (N m)')
+        ax.grid(True, alpha=0.3)
+    axs[0].set_title(f'{title}: torque command')
+    axs[-1].set_xlabel('time (s)')
+    save(fig, 'torque.png')
+
+    t_los, los = true_los_error(d)
+    if len(los):
+        fig, ax = plt.subplots(figsize=(8, 3.2))
+        ax.plot(t_los, los * 1e3, 'm-', lw=0.8, label='true LOS error (base truth)')
+        if len(d.los):
+            ax.plot(d.los_t, d.los[:, 0] * 1e3, 'c-', lw=0.6, alpha=0.7,
+                    label='estimated (/los/error, from IMU)')
+        ax.set_ylabel('LOS error (mrad)')
+        ax.set_xlabel('time (s)')
+        ax.set_title(f'{title}: line-of-sight pointing error')
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc='best', fontsize=8)
+        save(fig, 'los_error.png')
+    return files
+
+
+def _fmt_pair(v, f='{:.4f}'):
+    return '/'.join(f.format(x) for x in v)
+
+
+def summary_row(name: str, m: dict) -> dict:
+    los = m.get('los_error_true_mrad', {})
+    return {'run': name, 'law': m.get('law', '?'),
+            'track_rms_mrad': m['tracking_error_mrad']['rms'],
+            'track_max_mrad': m['tracking_error_mrad']['max'],
+            'los_rms_mrad': los.get('rms'), 'los_max_mrad': los.get('max'),
+            'settling_s': m['settling_time_s'], 'torque_rms_nm': m['torque']['rms_nm'],
+            'torque_hf_rms_nm': m['torque']['hf_rms_nm'], 'sat': m['saturation_fraction'],
+            'rate_hz': m['loop']['state_rate_hz'], 'missing': m['loop']['missing_steps']}
+
+
+def markdown_table(rows: list[dict]) -> str:
+    head = ('| run | law | track RMS az/el (mrad) | track max az/el (mrad) | LOS RMS (mrad) | '
+            'LOS max (mrad) | settle (s) | torque RMS az/el (N m) | torque HF RMS az/el (N m) '
+            '| sat | rate (Hz) | missing |')
+    lines = [head, '|' + '---|' * 12]
+    for r in rows:
+        los = '-' if r['los_rms_mrad'] is None else f"{r['los_rms_mrad']:.3f}"
+        los_max = '-' if r['los_max_mrad'] is None else f"{r['los_max_mrad']:.3f}"
+        settle = '-' if r['settling_s'] is None or r['settling_s'] != r['settling_s'] else \
+            f"{r['settling_s']:.3f}"
+        lines.append(f"| {r['run']} | {r['law']} | {_fmt_pair(r['track_rms_mrad'])} | "
+                     f"{_fmt_pair(r['track_max_mrad'], '{:.3f}')} | {los} | {los_max} | {settle} | "
+                     f"{_fmt_pair(r['torque_rms_nm'])} | {_fmt_pair(r['torque_hf_rms_nm'], '{:.5f}')}"
+                     f" | {r['sat']:.3f} | {r['rate_hz']:.1f} | {r['missing']} |")
+    return '\n'.join(lines)
+
+
+def plain_table(rows: list[dict]) -> str:
+    head = (f"{'run':40s} {'trk rms az/el mrad':>20s} {'LOS rms mrad':>12s} "
+            f"{'tau HF rms az/el N m':>22s} {'sat':>6s}")
+    out = [head, '-' * len(head)]
+    for r in rows:
+        los = '-' if r['los_rms_mrad'] is None else f"{r['los_rms_mrad']:.3f}"
+        out.append(f"{r['run'][:40]:40s} {_fmt_pair(r['track_rms_mrad']):>20s} {los:>12s} "
+                   f"{_fmt_pair(r['torque_hf_rms_nm'], '{:.5f}'):>22s} {r['sat']:6.3f}")
+    return '\n'.join(out)
+
+
+def analyze(bags: list[str], out: str, plots: bool = True, progress: bool = True) -> list[dict]:
+    os.makedirs(out, exist_ok=True)
+    rows, all_metrics = [], {}
+    for bag in bags:
+        name = os.path.basename(os.path.dirname(os.path.abspath(bag))) \
+            if os.path.basename(os.path.abspath(bag)) == 'bag' else os.path.basename(bag)
+        t0 = time.perf_counter()
+        data = read_bag(bag, progress=progress)
+        m = bag_metrics(data)
+        m['analysis_time_s'] = time.perf_counter() - t0
+        run_dir = os.path.join(out, name) if len(bags) > 1 else out
+        os.makedirs(run_dir, exist_ok=True)
+        files = plot_bag(data, run_dir, name) if plots else []
+        with open(os.path.join(run_dir, 'metrics.json'), 'w') as fh:
+            json.dump(m, fh, indent=2)
+        row = summary_row(name, m)
+        with open(os.path.join(run_dir, 'report.md'), 'w') as fh:
+            fh.write(f'# {name}\n\nBag: `{bag}`\n\n{markdown_table([row])}\n\n')
+            fh.write(f"Loop: {json.dumps(m['loop'])}\n\nMessage counts: "
+                     f"{json.dumps(m['message_counts'])} (metadata matches: "
+                     f"{m['metadata_counts_match']})\n\n")
+            fh.write(''.join(f'![{f}]({f})\n\n' for f in files))
+        rows.append(row)
+        all_metrics[name] = m
+    if len(bags) > 1:
+        with open(os.path.join(out, 'comparison.md'), 'w') as fh:
+            fh.write('# Comparison\n\n' + markdown_table(rows) + '\n')
+        with open(os.path.join(out, 'metrics.json'), 'w') as fh:
+            json.dump(all_metrics, fh, indent=2)
+    return rows
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('bags', nargs='+', help='bag folders (with metadata.yaml)')
+    ap.add_argument('--out', default=None, help='output folder (default: next to the bag)')
+    ap.add_argument('--no-plots', action='store_true')
+    ap.add_argument('--quiet', action='store_true', help='no progress bar')
+    args = ap.parse_args(argv)
+    for bag in args.bags:
+        if not os.path.isfile(os.path.join(bag, 'metadata.yaml')):
+            print(f'analyze_bag: {bag} is not a rosbag2 folder (no metadata.yaml)', file=sys.stderr)
+            return 2
+    out = args.out or (os.path.join(os.path.dirname(os.path.abspath(args.bags[0])), 'analysis'))
+    rows = analyze(args.bags, out, plots=not args.no_plots, progress=not args.quiet)
+    print(plain_table(rows))
+    print(f'\nwrote {out}')
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,109 @@
+"""Read a stack bag (rosbag2, MCAP or sqlite3) into plain numpy arrays, with a progress bar."""
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from rosbags.highlevel import AnyReader
+
+NEEDED = ('/gimbal/joint_states', '/gimbal/controller_state', '/gimbal/torque_command',
+          '/sim/base_truth', '/los/error', '/gimbal/joint_target', '/los/target', '/gimbal/joint_reference')
+
+
+def _quat_to_matrix(q):
+    """(N, 4) quaternions [x, y, z, w] -> (N, 3, 3) rotation matrices."""
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    x, y, z, w = q.T
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1)], 1)
+
+
+@dataclass
+class BagData:
+    """Arrays of one run. Times in s (sim time in lockstep)."""
+
+    path: str
+    js_t: np.ndarray = None          # joint-state stamps
+    q: np.ndarray = None             # (N, 2) rad
+    qd: np.ndarray = None
+    effort: np.ndarray = None        # applied torque (N m)
+    ctl_t: np.ndarray = None         # bag receive time of controller_state
+    ctl_fields: tuple = ()
+    ctl: np.ndarray = None           # (M, k) controller_state, common fields only
+    law_extra: dict = field(default_factory=dict)
+    tau_t: np.ndarray = None
+    tau: np.ndarray = None
+    ref_t: np.ndarray = None
+    ref: np.ndarray = None           # (R, 6)
+    truth_t: np.ndarray = None
+    truth_r: np.ndarray = None       # (T, 3, 3) R_WB
+    los_t: np.ndarray = None
+    los: np.ndarray = None           # (L, 5) /los/error
+    commands: list = field(default_factory=list)   # (t, topic, [az, el])
+    counts: dict = field(default_factory=dict)
+    metadata_counts: dict = field(default_factory=dict)
+
+
+def read_bag(path: str, progress: bool = True) -> BagData:
+    """Deserialize the topics the analysis needs (others are only counted)."""
+    import yaml
+    data = BagData(str(path))
+    meta = yaml.safe_load(open(Path(path) / 'metadata.yaml'))['rosbag2_bagfile_information']
+    data.metadata_counts = {t['topic_metadata']['name']: t['message_count']
+                            for t in meta['topics_with_message_count']}
+    total = max(meta['message_count'], 1)
+    rows = {k: [] for k in NEEDED}
+    times = {k: [] for k in NEEDED}
+    counts: dict[str, int] = {}
+    with AnyReader([Path(path)]) as reader:
+        seen, next_report = 0, 0.1
+        for conn, t_ns, raw in reader.messages():
+            topic = conn.topic
+            counts[topic] = counts.get(topic, 0) + 1
+            seen += 1
+            if progress and seen / total >= next_report:
+                bar = '#' * int(20 * seen / total)
+                print(f'\r  reading {Path(path).name}: [{bar:<20s}] {100 * seen / total:3.0f} %',
+                      end='', file=sys.stderr, flush=True)
+                next_report += 0.1
+            if topic not in rows:
+                continue
+            msg = reader.deserialize(raw, conn.msgtype)
+            times[topic].append(t_ns * 1e-9)
+            if topic == '/gimbal/joint_states':
+                rows[topic].append((msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec,
+                                    *msg.position[:2], *msg.velocity[:2], *msg.effort[:2]))
+            elif topic == '/sim/base_truth':
+                o = msg.orientation
+                rows[topic].append((msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec,
+                                    o.x, o.y, o.z, o.w))
+            elif topic == '/gimbal/controller_state':
+                if not data.ctl_fields:
+                    data.ctl_fields = tuple(msg.layout.dim[0].label.split(':', 1)[1].split(','))
+                rows[topic].append(np.asarray(msg.data[:10], float))
+            elif topic in ('/gimbal/joint_target', '/los/target'):
+                data.commands.append((t_ns * 1e-9, topic, list(msg.data)))
+            else:
+                rows[topic].append(np.asarray(msg.data, float))
+        if progress:
+            print(file=sys.stderr)
+    data.counts = counts
+    js = np.array(rows['/gimbal/joint_states']).reshape(-1, 7)
+    data.js_t, data.q, data.qd, data.effort = js[:, 0], js[:, 1:3], js[:, 3:5], js[:, 5:7]
+    data.ctl_t = np.array(times['/gimbal/controller_state'])
+    data.ctl = np.array(rows['/gimbal/controller_state']).reshape(-1, 10)
+    data.ctl_fields = data.ctl_fields[:10]
+    data.tau_t = np.array(times['/gimbal/torque_command'])
+    data.tau = np.array(rows['/gimbal/torque_command']).reshape(-1, 2)
+    data.ref_t = np.array(times['/gimbal/joint_reference'])
+    data.ref = np.array(rows['/gimbal/joint_reference']).reshape(-1, 6)
+    tr = np.array(rows['/sim/base_truth']).reshape(-1, 5)
+    data.truth_t, data.truth_r = tr[:, 0], _quat_to_matrix(tr[:, 1:5]) if len(tr) else None
+    data.los_t = np.array(times['/los/error'])
+    data.los = np.array(rows['/los/error']).reshape(-1, 5) if rows['/los/error'] else \
+        np.zeros((0, 5))
+    return data

@@ -1,0 +1,65 @@
+"""Scenario commander: ``ros2 run gimbal_analysis scenario_commander``.
+
+Publishes the timed commands of a scenario on sim (or wall) time. Parameter ``commands`` is a
+string array, one command per entry: ``"<t_s> <topic> <v1> <v2>"``, e.g.
+``"0.5 /los/target 0.3 1.2"``; topics are ``/gimbal/joint_target`` and ``/los/target``.
+"""
+from __future__ import annotations
+
+from rclpy.node import Node
+from std_msgs.msg import Float64MultiArray
+
+from gimbal_ros.messages import TARGET_LAYOUT, float_array
+from gimbal_ros.parameters import declare_all
+from gimbal_ros.qos import STREAM_QOS
+
+TOPICS = ('/gimbal/joint_target', '/los/target')
+PARAMETERS = {
+    'commands': ('Timed commands "<t_s> <topic> <az> <el>" (topics: /gimbal/joint_target, '
+                 '/los/target)', [''], {'read_only': True}),
+}
+
+
+def parse_commands(entries) -> list[tuple[float, str, list[float]]]:
+    """Parse and sort the command strings; raises ValueError naming the bad entry."""
+    out = []
+    for entry in entries:
+        if not entry.strip():
+            continue
+        parts = entry.split()
+        try:
+            t, topic, values = float(parts[0]), parts[1], [float(v) for v in parts[2:]]
+        except (IndexError, ValueError):
+            raise ValueError(f'bad command {entry!r}: want "<t_s> <topic> <az> <el>"') from None
+        if topic not in TOPICS or len(values) != 2:
+            raise ValueError(f'bad command {entry!r}: topic one of {TOPICS}, two values')
+        out.append((t, topic, values))
+    return sorted(out)
+
+
+class ScenarioCommander(Node):
+    def __init__(self, **kwargs):
+        super().__init__('scenario_commander', **kwargs)
+        v = declare_all(self, PARAMETERS)
+        try:
+            self.pending = parse_commands(v['commands'])
+        except ValueError as exc:
+            raise SystemExit(f'scenario_commander: {exc}') from exc
+        self.pubs = {t: self.create_publisher(Float64MultiArray, t, STREAM_QOS) for t in TOPICS}
+        self.create_timer(0.001, self._tick)
+
+    def _tick(self) -> None:
+        now = self.get_clock().now().nanoseconds * 1e-9
+        while self.pending and self.pending[0][0] <= now:
+            t, topic, values = self.pending.pop(0)
+            self.pubs[topic].publish(float_array(values, TARGET_LAYOUT))
+            self.get_logger().info(f't={now:.3f} s: {topic} {values}')
+
+
+def main(args=None) -> None:
+    from gimbal_ros.runtime import spin_node
+    spin_node(ScenarioCommander, args)
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,115 @@
+"""Bag recorder: ``ros2 run gimbal_analysis bag_recorder --ros-args -p output_dir:=BAG``.
+
+Subscribes to the stack's topics as serialized messages (no deserialization) and writes a
+rosbag2 bag with MCAP storage (``metadata.yaml`` + ``.mcap``, ``ros2msg`` schemas, ``cdr``
+encoding) with rosbags, so ``ros2 bag info``/``play``, rosbags and Foxglove open it. The
+callbacks only queue the bytes; a writer thread writes them. SIGINT/SIGTERM finalize the bag.
+Timestamps are the recorder's receive time on its clock (sim time with ``use_sim_time``).
+"""
+from __future__ import annotations
+
+import os
+import threading
+from collections import deque
+
+from rclpy.node import Node
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore
+
+from gimbal_ros.parameters import declare_all
+from gimbal_ros.qos import RECORDER_QOS
+
+#: Topic -> ROS 2 type of everything the stack publishes.
+STACK_TOPICS = {
+    '/gimbal/joint_states': 'sensor_msgs/msg/JointState',
+    '/gimbal/torque_command': 'std_msgs/msg/Float64MultiArray',
+    '/gimbal/joint_reference': 'std_msgs/msg/Float64MultiArray',
+    '/gimbal/controller_state': 'std_msgs/msg/Float64MultiArray',
+    '/gimbal/base_imu': 'sensor_msgs/msg/Imu',
+    '/sim/base_truth': 'sensor_msgs/msg/Imu',
+    '/los/error': 'std_msgs/msg/Float64MultiArray',
+    '/gimbal/joint_target': 'std_msgs/msg/Float64MultiArray',
+    '/los/target': 'std_msgs/msg/Float64MultiArray',
+    '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+    '/clock': 'rosgraph_msgs/msg/Clock',
+}
+
+PARAMETERS = {
+    'output_dir': ('Bag folder to create (must not exist)', 'bag', {'read_only': True}),
+    'topics': ('Topics to record (default: every stack topic)', list(STACK_TOPICS),
+               {'read_only': True}),
+}
+
+
+def _msg_class(ros_type: str):
+    pkg, _, name = ros_type.split('/')
+    module = __import__(f'{pkg}.msg', fromlist=[name])
+    return getattr(module, name)
+
+
+class BagRecorder(Node):
+    """Serialized subscriptions -> queue -> writer thread -> rosbag2/MCAP."""
+
+    def __init__(self, **kwargs):
+        super().__init__('bag_recorder', **kwargs)
+        v = declare_all(self, PARAMETERS)
+        unknown = [t for t in v['topics'] if t not in STACK_TOPICS]
+        if unknown:
+            raise SystemExit(f'bag_recorder: unknown topics {unknown}; known: {list(STACK_TOPICS)}')
+        self.path = v['output_dir']
+        if os.path.exists(self.path):
+            raise SystemExit(f'bag_recorder: {self.path} exists; refusing to overwrite')
+        typestore = get_typestore(Stores.ROS2_JAZZY)
+        self.writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.MCAP)
+        self.writer.open()
+        self.queue: deque = deque()
+        self.counts = {}
+        self.cv = threading.Condition()
+        self.running = True
+        for topic in v['topics']:
+            ros_type = STACK_TOPICS[topic]
+            conn = self.writer.add_connection(topic, ros_type, typestore=typestore)
+            self.counts[topic] = 0
+            self.create_subscription(_msg_class(ros_type), topic,
+                                     self._callback(conn, topic), RECORDER_QOS, raw=True)
+        self.thread = threading.Thread(target=self._write_loop, daemon=True)
+        self.thread.start()
+        self.get_logger().info(f'recording {len(v["topics"])} topics to {self.path}')
+
+    def _callback(self, conn, topic):
+        clock = self.get_clock()
+        queue, counts = self.queue, self.counts
+
+        def on_message(raw: bytes) -> None:
+            queue.append((conn, clock.now().nanoseconds, raw))
+            counts[topic] += 1
+        return on_message
+
+    def _write_loop(self) -> None:
+        while self.running or self.queue:
+            try:
+                conn, stamp, raw = self.queue.popleft()
+            except IndexError:
+                threading.Event().wait(0.002)
+                continue
+            self.writer.write(conn, stamp, raw)
+
+    def close(self) -> None:
+        """Drain the queue and finalize the bag (metadata.yaml, MCAP summary)."""
+        self.running = False
+        self.thread.join(timeout=30.0)
+        self.writer.close()
+        total = sum(self.counts.values())
+        # The context may already be shut down (SIGINT): plain stderr, not rosout.
+        import sys
+        print(f'[bag_recorder] bag {self.path} finalized: {total} messages: '
+              + ', '.join(f'{t}={n}' for t, n in self.counts.items() if n), file=sys.stderr)
+
+
+def main(args=None) -> None:
+    from gimbal_ros.runtime import spin_node
+    spin_node(BagRecorder, args)
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,98 @@
+#!/usr/bin/env bash
+# Run the whole stack for one scenario and record it to an MCAP bag.
+#
+#   scripts/run_stack.sh --scenario shake_hold [--law robust] [--gains tuned]
+#                        [--mode lockstep|realtime] [--duration S] [--stabilization true|false]
+#                        [--out DIR]
+#
+# Starts gimbal_controller, los_stabilizer, bag_recorder, scenario_commander and gimbal_sim
+# (with `ros2 run` where ros2cli exists, else from ros2_ws/install/<pkg>/lib/<pkg>/<exe>),
+# waits until the simulator has run the scenario, then stops every node with SIGINT (the bag is
+# finalized). Ctrl-C stops everything cleanly. Exits non-zero if a node died. The bag is
+# DIR/bag (default runs/<timestamp>/<scenario>__<law>), node logs DIR/*.log.
+set -euo pipefail
+. "$(dirname "${BASH_SOURCE[0]}")/env.sh"
+scenario=""; law=robust; gains=tuned; mode=lockstep; duration=""; stabilization=""; out=""
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --scenario) scenario=$2; shift 2;;
+    --law) law=$2; shift 2;;
+    --gains) gains=$2; shift 2;;
+    --mode) mode=$2; shift 2;;
+    --duration) duration=$2; shift 2;;
+    --stabilization) stabilization=$2; shift 2;;
+    --out) out=$2; shift 2;;
+    -h|--help) sed -n '2,13p' "$0"; exit 0;;
+    *) echo "run_stack.sh: unknown option $1" >&2; exit 2;;
+  esac
+done
+[ -n "$scenario" ] || { echo "run_stack.sh: --scenario is required" >&2; exit 2; }
+[ -f "$GIMBAL_ROOT/ros2_ws/install/setup.bash" ] || bash "$GIMBAL_ROOT/scripts/bootstrap.sh"
+gimbal_activate
+share=$GIMBAL_ROOT/ros2_ws/install
+scen=$share/gimbal_analysis/share/gimbal_analysis/config/scenarios/$scenario.yaml
+gain_file=$share/gimbal_control/share/gimbal_control/config/gains_$gains.yaml
+[ -f "$scen" ] || { echo "run_stack.sh: no scenario $scenario ($scen)" >&2; exit 2; }
+[ -f "$gain_file" ] || { echo "run_stack.sh: no gain set $gains" >&2; exit 2; }
+out=${out:-$GIMBAL_ROOT/runs/$(date +%Y%m%d-%H%M%S)/${scenario}__${law}}
+mkdir -p "$out"
+export ROS_DOMAIN_ID=${ROS_DOMAIN_ID:-$(( ( $$ % 90 ) + 10 ))}
+
+run() {  # run PKG EXE ARGS... : the command line for one node
+  local pkg=$1 exe=$2; shift 2
+  if command -v ros2 >/dev/null 2>&1; then echo ros2 run "$pkg" "$exe" "$@"
+  else echo "$share/$pkg/lib/$pkg/$exe" "$@"; fi
+}
+sim_time=false; sync=false
+[ "$mode" = lockstep ] && { sim_time=true; sync=true; }
+sim_args=(-p "mode:=$mode" -p exit_when_done:=true)
+[ -n "$duration" ] && sim_args+=(-p "duration_s:=$duration")
+stab_args=()
+[ -n "$stabilization" ] && stab_args+=(-p "stabilization:=$stabilization")
+
+declare -A pids
+start() {  # start NAME PKG EXE ARGS...
+  local name=$1; shift
+  # shellcheck disable=SC2046
+  $(run "$@") >"$out/$name.log" 2>&1 &
+  pids[$name]=$!
+}
+stop_all() {
+  for name in "${!pids[@]}"; do kill -INT "${pids[$name]}" 2>/dev/null || true; done
+  for name in "${!pids[@]}"; do
+    for _ in $(seq 100); do kill -0 "${pids[$name]}" 2>/dev/null || break; sleep 0.1; done
+    kill -KILL "${pids[$name]}" 2>/dev/null || true
+  done
+}
+trap 'echo "run_stack.sh: interrupted, stopping"; stop_all; exit 130' INT TERM
+
+common=(--ros-args -p "use_sim_time:=$sim_time" --params-file "$scen")
+start controller gimbal_control gimbal_controller_node --ros-args -p "use_sim_time:=$sim_time" \
+  --params-file "$gain_file" --params-file "$scen" -p "controller:=$law" -p "reference_sync:=$sync"
+start stabilizer los_stabilizer los_stabilizer_node "${common[@]}" "${stab_args[@]}"
+start recorder gimbal_analysis bag_recorder "${common[@]}" -p "output_dir:=$out/bag"
+start commander gimbal_analysis scenario_commander "${common[@]}"
+start sim gimbal_sim gimbal_sim_node --ros-args --params-file "$scen" "${sim_args[@]}"
+echo "[run_stack] $scenario law=$law gains=$gains mode=$mode domain=$ROS_DOMAIN_ID -> $out"
+
+status=0
+while kill -0 "${pids[sim]}" 2>/dev/null; do
+  for name in controller stabilizer recorder commander; do
+    if ! kill -0 "${pids[$name]}" 2>/dev/null; then
+      echo "run_stack.sh: node $name died (see $out/$name.log)" >&2; status=1
+    fi
+  done
+  [ $status = 0 ] || break
+  sleep 0.2
+done
+if [ $status = 0 ]; then
+  wait "${pids[sim]}" || { echo "run_stack.sh: gimbal_sim exited with an error" >&2; status=1; }
+fi
+stop_all
+for name in controller stabilizer recorder commander; do
+  wait "${pids[$name]}" 2>/dev/null; rc=$?
+  if [ $rc != 0 ] && [ $rc != 130 ]; then echo "run_stack.sh: $name exited with $rc" >&2; status=1; fi
+done
+grep -h "done:" "$out/sim.log" | sed 's/^/[run_stack] /' || true
+[ -f "$out/bag/metadata.yaml" ] || { echo "run_stack.sh: no bag written" >&2; status=1; }
+exit $status
