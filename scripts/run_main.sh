@@ -34,14 +34,15 @@ runs=(
   "sine_swing adaptive tuned true adaptive"
 )
 t0=$(date +%s)
-bags=()
+bags=(); laws=()
 for r in "${runs[@]}"; do
   read -r scenario law gains stab label <<<"$r"
   dir="$out/${scenario}__${label}"
   bash "$GIMBAL_ROOT/scripts/run_stack.sh" --scenario "$scenario" --law "$law" --gains "$gains" \
     --stabilization "$stab" --mode lockstep --out "$dir"
-  bags+=("$dir/bag")
+  bags+=("$dir/bag"); laws+=("$law")
 done
 echo "[main] ${#runs[@]} runs recorded in $(( $(date +%s) - t0 )) s; analysing"
-python -m gimbal_analysis.analyze "${bags[@]}" --out "$out/analysis" --quiet
+python -m gimbal_analysis.analyze "${bags[@]}" --out "$out/analysis" --quiet \
+  --expect-laws "${laws[@]}"
 echo "[main] report: $out/analysis/comparison.md ($(( $(date +%s) - t0 )) s in all)"

@@ -66,9 +66,12 @@ stop_all() {
 }
 trap 'echo "run_stack.sh: interrupted, stopping"; stop_all; exit 130' INT TERM
 
-common=(--ros-args -p "use_sim_time:=$sim_time" --params-file "$scen")
-start controller gimbal_control gimbal_controller_node --ros-args -p "use_sim_time:=$sim_time" \
-  --params-file "$gain_file" --params-file "$scen" -p "controller:=$law" -p "reference_sync:=$sync"
+# Every --params-file goes before every -p: rcl drops a later -p override of a file's value
+# when another -p precedes that file.
+common=(--ros-args --params-file "$scen" -p "use_sim_time:=$sim_time")
+start controller gimbal_control gimbal_controller_node --ros-args --params-file "$gain_file" \
+  --params-file "$scen" -p "use_sim_time:=$sim_time" -p "controller:=$law" \
+  -p "reference_sync:=$sync"
 start stabilizer los_stabilizer los_stabilizer_node "${common[@]}" "${stab_args[@]}"
 start recorder gimbal_analysis bag_recorder "${common[@]}" -p "output_dir:=$out/bag"
 start commander gimbal_analysis scenario_commander "${common[@]}"

@@ -185,12 +185,12 @@ def markdown_table(rows: list[dict]) -> str:
 
 
 def plain_table(rows: list[dict]) -> str:
-    head = (f"{'run':40s} {'trk rms az/el mrad':>20s} {'LOS rms mrad':>12s} "
+    head = (f"{'run':40s} {'law':17s} {'trk rms az/el mrad':>20s} {'LOS rms mrad':>12s} "
             f"{'tau HF rms az/el N m':>22s} {'sat':>6s}")
     out = [head, '-' * len(head)]
     for r in rows:
         los = '-' if r['los_rms_mrad'] is None else f"{r['los_rms_mrad']:.3f}"
-        out.append(f"{r['run'][:40]:40s} {_fmt_pair(r['track_rms_mrad']):>20s} {los:>12s} "
+        out.append(f"{r['run'][:40]:40s} {r['law']:17s} {_fmt_pair(r['track_rms_mrad']):>20s} {los:>12s} "
                    f"{_fmt_pair(r['torque_hf_rms_nm'], '{:.5f}'):>22s} {r['sat']:6.3f}")
     return '\n'.join(out)
 
@@ -233,6 +233,8 @@ def main(argv=None) -> int:
     ap.add_argument('--out', default=None, help='output folder (default: next to the bag)')
     ap.add_argument('--no-plots', action='store_true')
     ap.add_argument('--quiet', action='store_true', help='no progress bar')
+    ap.add_argument('--expect-laws', nargs='+', metavar='LAW',
+                    help='fail (exit 3) unless bag i was recorded with law i')
     args = ap.parse_args(argv)
     for bag in args.bags:
         if not os.path.isfile(os.path.join(bag, 'metadata.yaml')):
@@ -242,6 +244,13 @@ def main(argv=None) -> int:
     rows = analyze(args.bags, out, plots=not args.no_plots, progress=not args.quiet)
     print(plain_table(rows))
     print(f'\nwrote {out}')
+    if args.expect_laws:
+        wrong = [(r['run'], r['law'], want) for r, want in zip(rows, args.expect_laws)
+                 if r['law'] != want]
+        if wrong or len(args.expect_laws) != len(rows):
+            print(f'analyze_bag: runs recorded with the wrong law (run, got, wanted): {wrong}',
+                  file=sys.stderr)
+            return 3
     return 0
 
 

@@ -9,7 +9,6 @@
 #           that an upright base cannot excite are frozen (.inf).
 gimbal_controller:
   ros__parameters:
-    controller: robust
     inverse_dynamics:
       kp: [20.0, 20.0]
       kd: [5.0, 5.0]

@@ -12,7 +12,6 @@
 #   moments an upright base cannot excite are frozen at their nominal values (.inf).
 gimbal_controller:
   ros__parameters:
-    controller: robust
     inverse_dynamics:
       kp: [2700.0, 2700.0]
       kd: [90.0, 90.0]

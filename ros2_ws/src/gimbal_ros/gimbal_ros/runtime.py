@@ -1,17 +1,17 @@
 """Process entry point shared by the nodes: init, spin, clean shutdown on SIGINT/SIGTERM."""
 from __future__ import annotations
 
-import signal
 import sys
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
 
 
 def spin_node(node_cls, args=None, executor_cls=SingleThreadedExecutor) -> None:
     """Create ``node_cls()`` and spin it until SIGINT/SIGTERM; exit code 0 on a clean stop."""
-    rclpy.init(args=args)
-    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
+    # rclpy's own handlers (SIGINT and SIGTERM) shut the context down and wake the executor.
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.ALL)
     node = None
     try:
         node = node_cls()

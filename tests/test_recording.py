@@ -1,0 +1,93 @@
+"""Recording and analysis: run_stack.sh -> MCAP bag -> rosbags / mcap readers -> analyze_bag."""
+import json
+import os
+import re
+import subprocess
+
+import pytest
+from mcap.reader import make_reader
+from rosbags.highlevel import AnyReader
+
+from gimbal_analysis.analyze import analyze
+
+pytestmark = [pytest.mark.dds, pytest.mark.slow]
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def run_stack(out, *args):
+    proc = subprocess.run(['bash', os.path.join(ROOT, 'scripts', 'run_stack.sh'), '--out',
+                           str(out), *args], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    return proc.stdout
+
+
+def published_states(out) -> int:
+    log = open(os.path.join(out, 'sim.log')).read()
+    steps = int(re.search(r'done: (\d+) steps', log).group(1))
+    return steps + 1  # state 0 plus one per step
+
+
+@pytest.fixture(scope='module')
+def lockstep_bag(tmp_path_factory):
+    out = tmp_path_factory.mktemp('lockstep')
+    run_stack(out, '--scenario', 'trapezoid_azimuth', '--duration', '3.0')
+    return out
+
+
+def test_bag_opens_with_rosbags_and_mcap_and_counts_match(lockstep_bag):
+    bag = lockstep_bag / 'bag'
+    import yaml
+    meta = yaml.safe_load(open(bag / 'metadata.yaml'))['rosbag2_bagfile_information']
+    assert meta['storage_identifier'] == 'mcap'
+    expected = {t['topic_metadata']['name']: t['message_count']
+                for t in meta['topics_with_message_count']}
+    counts = {}
+    with AnyReader([bag]) as reader:
+        for conn, _, raw in reader.messages():
+            counts[conn.topic] = counts.get(conn.topic, 0) + 1
+            if conn.topic == '/gimbal/joint_states' and counts[conn.topic] == 1:
+                msg = reader.deserialize(raw, conn.msgtype)
+                assert list(msg.name) == ['azimuth', 'elevation']
+    assert {k: v for k, v in counts.items()} == {k: v for k, v in expected.items() if v}
+    mcap_files = [f for f in os.listdir(bag) if f.endswith('.mcap')]
+    with open(bag / mcap_files[0], 'rb') as fh:
+        reader = make_reader(fh)
+        summary = reader.get_summary()
+        assert {s.encoding for s in summary.schemas.values()} == {'ros2msg'}
+        assert {c.message_encoding for c in summary.channels.values()} == {'cdr'}
+        mcap_counts = {summary.channels[cid].topic: n
+                       for cid, n in summary.statistics.channel_message_counts.items()}
+    assert mcap_counts == {k: v for k, v in expected.items() if v}
+    assert counts['/gimbal/joint_states'] == published_states(lockstep_bag)
+
+
+def test_law_and_gain_set_reach_the_controller(tmp_path):
+    run_stack(tmp_path, '--scenario', 'trapezoid_azimuth', '--duration', '0.5', '--law',
+              'adaptive', '--gains', 'paper')
+    log = open(tmp_path / 'controller.log').read()
+    assert "controller 'adaptive' ready" in log
+    rows = analyze([str(tmp_path / 'bag')], str(tmp_path / 'a'), plots=False, progress=False)
+    assert rows[0]['law'] == 'adaptive'
+
+
+def test_recorder_keeps_up_at_1khz_realtime(tmp_path):
+    run_stack(tmp_path, '--scenario', 'shake_hold', '--mode', 'realtime', '--duration', '4.0')
+    with AnyReader([tmp_path / 'bag']) as reader:
+        n = sum(1 for c, _, _ in reader.messages() if c.topic == '/gimbal/joint_states')
+    published = published_states(tmp_path)
+    assert n >= 0.999 * published, (n, published)
+
+
+def test_analysis_writes_metrics_plots_report(lockstep_bag, tmp_path):
+    rows = analyze([str(lockstep_bag / 'bag')], str(tmp_path), progress=False)
+    m = json.load(open(tmp_path / 'metrics.json'))
+    assert m['metadata_counts_match']
+    assert m['law'] == 'robust'
+    assert m['loop']['missing_steps'] == 0
+    assert m['loop']['torque_per_state'] == pytest.approx(1.0, abs=1e-3)
+    assert max(m['tracking_error_mrad']['rms']) < 0.5   # tuned robust on the 1 rad slew
+    assert m['settling_time_s'] is not None
+    for png in ('tracking.png', 'error.png', 'torque.png', 'los_error.png'):
+        assert (tmp_path / png).stat().st_size > 10_000
+    assert 'track RMS' in (tmp_path / 'report.md').read_text()
+    assert rows[0]['rate_hz'] == pytest.approx(1000.0, rel=1e-6)
