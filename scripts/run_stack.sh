@@ -7,7 +7,7 @@
 #
 # Starts gimbal_controller, los_stabilizer, bag_recorder, scenario_commander and gimbal_sim
 # (with `ros2 run` where ros2cli exists, else from ros2_ws/install/<pkg>/lib/<pkg>/<exe>),
-# waits until the simulator has run the scenario, then stops every node with SIGINT (the bag is
+# waits until the simulator has run the scenario, then stops every node with SIGTERM (the bag is
 # finalized). Ctrl-C stops everything cleanly. Exits non-zero if a node died. The bag is
 # DIR/bag (default runs/<timestamp>/<scenario>__<law>), node logs DIR/*.log.
 set -euo pipefail
@@ -58,10 +58,15 @@ start() {  # start NAME PKG EXE ARGS...
   pids[$name]=$!
 }
 stop_all() {
-  for name in "${!pids[@]}"; do kill -INT "${pids[$name]}" 2>/dev/null || true; done
+  # SIGTERM, not SIGINT: bash starts background jobs with SIGINT ignored (see ros2/rclpy#527);
+  # rclpy handles SIGTERM the same way (clean shutdown, the bag is finalized).
+  for name in "${!pids[@]}"; do kill -TERM "${pids[$name]}" 2>/dev/null || true; done
   for name in "${!pids[@]}"; do
     for _ in $(seq 100); do kill -0 "${pids[$name]}" 2>/dev/null || break; sleep 0.1; done
-    kill -KILL "${pids[$name]}" 2>/dev/null || true
+    if kill -0 "${pids[$name]}" 2>/dev/null; then
+      echo "run_stack.sh: $name did not stop within 10 s of SIGTERM: killing it" >&2
+      kill -KILL "${pids[$name]}" 2>/dev/null || true
+    fi
   done
 }
 trap 'echo "run_stack.sh: interrupted, stopping"; stop_all; exit 130' INT TERM
@@ -89,12 +94,13 @@ while kill -0 "${pids[sim]}" 2>/dev/null; do
   sleep 0.2
 done
 if [ $status = 0 ]; then
-  wait "${pids[sim]}" || { echo "run_stack.sh: gimbal_sim exited with an error" >&2; status=1; }
+  rc=0; wait "${pids[sim]}" || rc=$?
+  [ $rc = 0 ] || { echo "run_stack.sh: gimbal_sim exited with $rc" >&2; status=1; }
 fi
 stop_all
 for name in controller stabilizer recorder commander; do
-  wait "${pids[$name]}" 2>/dev/null; rc=$?
-  if [ $rc != 0 ] && [ $rc != 130 ]; then echo "run_stack.sh: $name exited with $rc" >&2; status=1; fi
+  rc=0; wait "${pids[$name]}" 2>/dev/null || rc=$?
+  if [ $rc != 0 ]; then echo "run_stack.sh: $name exited with $rc (see $out/$name.log)" >&2; status=1; fi
 done
 grep -h "done:" "$out/sim.log" | sed 's/^/[run_stack] /' || true
 [ -f "$out/bag/metadata.yaml" ] || { echo "run_stack.sh: no bag written" >&2; status=1; }

@@ -46,7 +46,10 @@ class ScenarioCommander(Node):
         except ValueError as exc:
             raise SystemExit(f'scenario_commander: {exc}') from exc
         self.pubs = {t: self.create_publisher(Float64MultiArray, t, STREAM_QOS) for t in TOPICS}
-        self.create_timer(0.001, self._tick)
+        # A steady 1 ms timer that reads the node's clock (sim time with use_sim_time): a timer
+        # on sim time stalls whenever /clock does.
+        from rclpy.clock import Clock, ClockType
+        self.create_timer(0.001, self._tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def _tick(self) -> None:
         now = self.get_clock().now().nanoseconds * 1e-9

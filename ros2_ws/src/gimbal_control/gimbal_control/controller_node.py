@@ -10,6 +10,7 @@ import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -93,8 +94,11 @@ class GimbalControllerNode(Node):
         self.stopped = True
         self.compute_stats, self.latency_stats = RollingStats(), RollingStats()
         self.n_states = 0
-        self.create_timer(0.01, self._watchdog)
-        self.create_timer(1.0, self._publish_diagnostics)
+        # Steady-clock timers that read the node's clock (sim time with use_sim_time): timers on
+        # sim time stall when /clock stops and were seen to block shutdown on SIGTERM.
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(0.01, self._watchdog, clock=steady)
+        self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         self.get_logger().info(f'controller {self.selector.active_name!r} ready')
 
     # ------------------------------------------------------------------ parameters
