@@ -65,6 +65,8 @@ stop_all() {
     for _ in $(seq 100); do kill -0 "${pids[$name]}" 2>/dev/null || break; sleep 0.1; done
     if kill -0 "${pids[$name]}" 2>/dev/null; then
       echo "run_stack.sh: $name did not stop within 10 s of SIGTERM: killing it" >&2
+      kill -USR1 "${pids[$name]}" 2>/dev/null || true  # stack dump into its log
+      sleep 0.5
       kill -KILL "${pids[$name]}" 2>/dev/null || true
     fi
   done

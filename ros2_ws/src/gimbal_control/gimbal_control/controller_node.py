@@ -17,7 +17,8 @@ from std_msgs.msg import Float64MultiArray
 
 from gimbal_model.params import load_params
 from gimbal_ros.diagnostics import OK, STALE, WARN, RollingStats, diagnostic_array
-from gimbal_ros.messages import (TORQUE_LAYOUT, MessageError, Throttle, finite_array,
+from gimbal_ros.messages import (MAX_ACCELERATION_RAD_S2, MAX_ANGLE_RAD, MAX_RATE_RAD_S,
+                                 TORQUE_LAYOUT, MessageError, Throttle, bounded, finite_array,
                                  float_array, labelled_array, parse_joint_state, stamp_to_s)
 from gimbal_ros.parameters import declare_all, guarded
 from gimbal_ros.qos import STREAM_QOS
@@ -127,6 +128,9 @@ class GimbalControllerNode(Node):
     def _on_reference(self, msg: Float64MultiArray) -> None:
         try:
             data = finite_array(msg, 6, 'joint_reference')
+            bounded(data[0:2], MAX_ANGLE_RAD, 'joint_reference position')
+            bounded(data[2:4], MAX_RATE_RAD_S, 'joint_reference rate')
+            bounded(data[4:6], MAX_ACCELERATION_RAD_S2, 'joint_reference acceleration')
         except MessageError as exc:
             self.throttle.warn('ref', f'rejected reference, keeping the last one: {exc}')
             return

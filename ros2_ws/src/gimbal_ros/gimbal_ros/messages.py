@@ -51,6 +51,20 @@ def finite_array(msg: Float64MultiArray, n: int, what: str) -> np.ndarray:
     return data
 
 
+def bounded(values: np.ndarray, limit: float, what: str) -> np.ndarray:
+    """``values`` unchanged, or :class:`MessageError` if any magnitude exceeds ``limit``."""
+    if np.any(np.abs(values) > limit):
+        raise MessageError(f'{what}: implausible magnitude {np.abs(values).max():.3g} '
+                           f'(limit {limit:g})')
+    return values
+
+
+#: Plausibility limits of received quantities (SI units): anything beyond is a corrupt message.
+MAX_ANGLE_RAD = 100.0
+MAX_RATE_RAD_S = 1000.0
+MAX_ACCELERATION_RAD_S2 = 1e5
+
+
 def parse_joint_state(msg, *, need_velocity: bool = True) -> tuple[np.ndarray, np.ndarray]:
     """``(q, q_dot)`` ordered (azimuth, elevation) from a JointState, by name; validates."""
     names = list(msg.name)
@@ -67,6 +81,8 @@ def parse_joint_state(msg, *, need_velocity: bool = True) -> tuple[np.ndarray, n
     qd = np.array([msg.velocity[i] for i in idx], dtype=float) if need_velocity else np.zeros(2)
     if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
         raise MessageError(f'joint_states: non-finite values q={q.tolist()} qd={qd.tolist()}')
+    bounded(q, MAX_ANGLE_RAD, 'joint_states position')
+    bounded(qd, MAX_RATE_RAD_S, 'joint_states velocity')
     return q, qd
 
 

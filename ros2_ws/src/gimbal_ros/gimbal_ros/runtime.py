@@ -1,6 +1,8 @@
 """Process entry point shared by the nodes: init, spin, clean shutdown on SIGINT/SIGTERM."""
 from __future__ import annotations
 
+import faulthandler
+import signal
 import sys
 
 import rclpy
@@ -9,15 +11,28 @@ from rclpy.signals import SignalHandlerOptions
 
 
 def spin_node(node_cls, args=None, executor_cls=SingleThreadedExecutor) -> None:
-    """Create ``node_cls()`` and spin it until SIGINT/SIGTERM; exit code 0 on a clean stop."""
-    # rclpy's own handlers (SIGINT and SIGTERM) shut the context down and wake the executor.
+    """Create ``node_cls()`` and spin it until SIGINT/SIGTERM; exit code 0 on a clean stop.
+
+    rclpy's own handlers (SIGINT and SIGTERM) shut the context down. The executor spins with a
+    0.1 s timeout and re-checks the context, so a wake-up that is missed while a signal races
+    with a callback delays the exit by at most 0.1 s instead of hanging (seen with both
+    sim-time timers and plain subscriptions). SIGUSR1 dumps every thread's stack to stderr.
+    """
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.ALL)
     node = None
     try:
         node = node_cls()
         executor = executor_cls()
         executor.add_node(node)
-        executor.spin()
+        while rclpy.ok():
+            try:
+                executor.spin_once(timeout_sec=0.1)
+            except Exception:  # noqa: BLE001
+                if rclpy.ok():
+                    raise
+                # The context was shut down between ok() and the wait (the RCLError "context
+                # is not valid"): that is the shutdown we were waiting for.
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except SystemExit as exc:

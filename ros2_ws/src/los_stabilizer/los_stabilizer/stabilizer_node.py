@@ -15,7 +15,8 @@ from std_msgs.msg import Float64MultiArray
 
 from gimbal_model.kinematics import inverse_kinematics, los_vector
 from gimbal_model.params import load_params
-from gimbal_ros.messages import (REFERENCE_LAYOUT, MessageError, Throttle, finite_array,
+from gimbal_ros.messages import (MAX_RATE_RAD_S, REFERENCE_LAYOUT, MessageError, Throttle,
+                                 bounded, finite_array,
                                  float_array, labelled_array, parse_joint_state, stamp_to_s)
 from gimbal_ros.parameters import declare_all, guarded
 from gimbal_ros.qos import STREAM_QOS
@@ -52,6 +53,9 @@ PARAMETERS = {
 }
 
 
+
+#: Consecutive out-of-order IMU samples after which the node re-synchronizes to the stream.
+RESYNC_AFTER = 50
 
 #: /los/error fields: estimated pointing error (from IMU attitude and joint states) and the
 #: world-frame LOS target it is measured against (azimuth, polar angle).
@@ -97,6 +101,7 @@ class LosStabilizerNode(Node):
         self.q = None
         self.t_imu = None
         self.pending_imu = None
+        self.backwards = 0
         self.get_logger().info('los_stabilizer ready: waiting for joint states and IMU')
 
     def _make_loop(self, v) -> OuterLoop:
@@ -160,9 +165,19 @@ class LosStabilizerNode(Node):
             omega = np.array([w.x, w.y, w.z], dtype=float)
             if not np.all(np.isfinite(omega)):
                 raise MessageError(f'base_imu: non-finite angular velocity {omega.tolist()}')
+            bounded(omega, MAX_RATE_RAD_S, 'base_imu angular velocity')
             t = stamp_to_s(msg.header.stamp)
             if self.t_imu is not None and t <= self.t_imu:
-                raise MessageError(f'base_imu: out-of-order stamp {t:.6f} <= {self.t_imu:.6f}')
+                self.backwards += 1
+                if self.backwards < RESYNC_AFTER:
+                    raise MessageError(f'base_imu: out-of-order stamp {t:.6f} <= '
+                                       f'{self.t_imu:.6f}')
+                # A long run of "old" samples means the last accepted stamp was the bad one
+                # (a spoofed or corrupt future stamp): follow the stream again.
+                self.get_logger().warning(f'base_imu: {self.backwards} samples behind '
+                                          f'{self.t_imu:.6f} s: re-synchronizing to {t:.6f} s')
+                self.loop.t_last = None
+            self.backwards = 0
         except MessageError as exc:
             self.throttle.warn('imu', f'rejected IMU sample: {exc}')
             return

@@ -1,0 +1,201 @@
+"""Faults and bad input: kill -9 of nodes, SIGINT to the whole stack, fuzzed messages."""
+import math
+import os
+import signal
+import subprocess
+import threading
+import time
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from rosbags.highlevel import AnyReader
+from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import Float64MultiArray
+
+from dds import RELIABLE, NodeProcess, Probe
+
+pytestmark = [pytest.mark.dds, pytest.mark.slow]
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+GAINS = os.path.join(ROOT, 'ros2_ws', 'src', 'gimbal_control', 'config', 'gains_tuned.yaml')
+LIMIT_NM = 1.5
+
+
+class StackWatch:
+    """Records joint states (applied torque in effort) and torque commands."""
+
+    def __init__(self, probe):
+        self.states, self.torques, self.ctl_tau = [], [], []
+        probe.node.create_subscription(
+            Float64MultiArray, '/gimbal/controller_state',
+            lambda m: self.ctl_tau.append(list(m.data[5:7])), RELIABLE)
+        probe.node.create_subscription(
+            JointState, '/gimbal/joint_states',
+            lambda m: self.states.append((time.monotonic(), list(m.position), list(m.effort))),
+            RELIABLE)
+        probe.node.create_subscription(
+            Float64MultiArray, '/gimbal/torque_command',
+            lambda m: self.torques.append((time.monotonic(), list(m.data))), RELIABLE)
+
+
+def realtime_stack():
+    ctl = NodeProcess('gimbal_control', 'gimbal_controller_node', params_file=GAINS)
+    stab = NodeProcess('los_stabilizer', 'los_stabilizer_node')
+    sim = NodeProcess('gimbal_sim', 'gimbal_sim_node', {'mode': 'realtime',
+                                                        'initial_position_rad': [0.3, 1.2]})
+    return ctl, stab, sim
+
+
+def test_controller_kill9_zero_torque_then_clean_resume():
+    probe = Probe()
+    watch = StackWatch(probe)
+    ctl, stab, sim = realtime_stack()
+    try:
+        probe.wait_for(lambda: len(watch.torques) > 1500, timeout=30, what='loop running')
+        ctl.proc.kill()  # SIGKILL: no goodbye
+        t_kill = time.monotonic()
+        probe.wait_for(lambda: watch.states[-1][0] > t_kill and watch.states[-1][2] == [0.0, 0.0],
+                       timeout=2.0, what='zero applied torque')
+        zero_at = next(t for t, _, e in watch.states if t > t_kill and e == [0.0, 0.0])
+        assert zero_at - t_kill <= 0.1 + 0.1  # command_timeout_s plus scheduling margin
+        time.sleep(0.3)
+        assert 'no torque command' in sim.output()
+        n_before = len(watch.torques)
+        ctl2 = NodeProcess('gimbal_control', 'gimbal_controller_node', params_file=GAINS)
+        try:
+            probe.wait_for(lambda: len(watch.torques) > n_before + 3000, timeout=30,
+                           what='restarted controller')
+            after = np.array([tau for _, tau in watch.torques[n_before:]])
+            assert np.all(np.isfinite(after)) and np.abs(after).max() <= LIMIT_NM
+            q_end = np.array(watch.states[-1][1])
+            assert np.all(np.abs(q_end - [0.3, 1.2]) < 2e-3), q_end  # back on the held LOS
+        finally:
+            assert ctl2.stop() == 0
+    finally:
+        sim.stop()
+        stab.stop()
+        ctl.stop()
+        probe.close()
+
+
+def test_stabilizer_kill9_controller_holds_position():
+    probe = Probe()
+    watch = StackWatch(probe)
+    ctl, stab, sim = realtime_stack()
+    try:
+        probe.wait_for(lambda: len(watch.torques) > 1500, timeout=30, what='loop running')
+        q_before = np.array(watch.states[-1][1])
+        stab.proc.kill()
+        time.sleep(1.5)
+        assert ctl.alive() and sim.alive()
+        q_after = np.array(watch.states[-1][1])
+        assert np.all(np.abs(q_after - q_before) < 2e-3)
+        assert all(np.all(np.isfinite(t)) for _, t in watch.torques)
+    finally:
+        sim.stop()
+        stab.stop()
+        assert ctl.stop() == 0
+        probe.close()
+
+
+def test_sigint_to_the_whole_stack_finalizes_the_bag(tmp_path):
+    proc = subprocess.Popen(['bash', os.path.join(ROOT, 'scripts', 'run_stack.sh'),
+                             '--scenario', 'shake_hold', '--duration', '60', '--out',
+                             str(tmp_path)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
+    time.sleep(8.0)
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 130, out
+    left = subprocess.run(['pgrep', '-f', str(tmp_path)], capture_output=True, text=True)
+    assert left.stdout.strip() == '', left.stdout
+    with AnyReader([tmp_path / 'bag']) as reader:
+        n = sum(1 for c, _, _ in reader.messages() if c.topic == '/gimbal/joint_states')
+    assert n > 100
+
+
+# ---------------------------------------------------------------------------------------- fuzz
+floats = st.one_of(st.floats(allow_nan=True, allow_infinity=True),
+                   st.sampled_from([0.0, 1e300, -1e300, math.nan, math.inf, 5e-324]))
+arrays = st.lists(floats, min_size=0, max_size=8)
+names = st.lists(st.sampled_from(['azimuth', 'elevation', 'yaw', 'pitch', '']), max_size=4)
+
+
+@pytest.fixture(scope='module')
+def fuzz_rig():
+    """Controller + stabilizer + realtime simulator, and a probe that injects garbage."""
+    probe = Probe('fuzzer')
+    watch = StackWatch(probe)
+    node = probe.node
+    pubs = {t: node.create_publisher(Float64MultiArray, t, RELIABLE)
+            for t in ('/gimbal/torque_command', '/gimbal/joint_reference',
+                      '/gimbal/joint_target', '/los/target')}
+    pubs['/gimbal/joint_states'] = node.create_publisher(JointState, '/gimbal/joint_states',
+                                                         RELIABLE)
+    pubs['/gimbal/base_imu'] = node.create_publisher(Imu, '/gimbal/base_imu', RELIABLE)
+    ctl, stab, sim = realtime_stack()
+    probe.wait_for(lambda: len(watch.torques) > 1000, timeout=30, what='loop running')
+    yield probe, watch, pubs, (ctl, stab, sim)
+    for n in (sim, stab, ctl):
+        assert n.alive(), n.output()[-2000:]
+    for n in (sim, stab, ctl):
+        assert n.stop() == 0
+    probe.close()
+
+
+FUZZ = settings(max_examples=60, deadline=None,
+                suppress_health_check=[HealthCheck.function_scoped_fixture,
+                                       HealthCheck.too_slow])
+
+
+@FUZZ
+@given(topic=st.sampled_from(['/gimbal/torque_command', '/gimbal/joint_reference',
+                              '/gimbal/joint_target', '/los/target']), data=arrays)
+def test_fuzz_array_topics(fuzz_rig, topic, data):
+    probe, watch, pubs, nodes = fuzz_rig
+    msg = Float64MultiArray()
+    msg.data = [float(v) for v in data]
+    pubs[topic].publish(msg)
+    time.sleep(0.002)
+
+
+@FUZZ
+@given(joint_names=names, pos=arrays, vel=arrays, sec=st.integers(0, 2**31 - 1),
+       nanosec=st.integers(0, 999_999_999))
+def test_fuzz_joint_states(fuzz_rig, joint_names, pos, vel, sec, nanosec):
+    probe, watch, pubs, nodes = fuzz_rig
+    msg = JointState(name=joint_names, position=[float(v) for v in pos],
+                     velocity=[float(v) for v in vel])
+    msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
+    pubs['/gimbal/joint_states'].publish(msg)
+    time.sleep(0.002)
+
+
+@FUZZ
+@given(q=st.lists(floats, min_size=4, max_size=4), w=st.lists(floats, min_size=3, max_size=3),
+       sec=st.integers(0, 2**31 - 1))
+def test_fuzz_imu(fuzz_rig, q, w, sec):
+    probe, watch, pubs, nodes = fuzz_rig
+    msg = Imu()
+    msg.header.stamp.sec = sec
+    msg.orientation.x, msg.orientation.y, msg.orientation.z, msg.orientation.w = q
+    msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z = w
+    pubs['/gimbal/base_imu'].publish(msg)
+    time.sleep(0.002)
+
+
+def test_fuzz_left_no_trace(fuzz_rig):
+    """After all fuzzing: every node alive, nothing non-finite was ever published."""
+    probe, watch, pubs, nodes = fuzz_rig
+    time.sleep(0.5)
+    assert all(n.alive() for n in nodes)
+    # What the controller published (controller_state carries its torque; the fuzzer's own
+    # garbage on /gimbal/torque_command is not the controller's output).
+    torques = np.array(watch.ctl_tau)
+    assert len(torques) > 1000
+    assert np.all(np.isfinite(torques)) and np.abs(torques).max() <= LIMIT_NM
+    # The simulator's joint states are the ones with efforts (the fuzzer sends none).
+    sim_states = [(p, e) for _, p, e in watch.states if len(e) == 2]
+    assert len(sim_states) > 1000
+    assert all(np.all(np.isfinite(p)) and np.all(np.isfinite(e)) for p, e in sim_states)
