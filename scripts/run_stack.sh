@@ -46,7 +46,10 @@ run() {  # run PKG EXE ARGS... : the command line for one node
 sim_time=false; sync=false
 [ "$mode" = lockstep ] && { sim_time=true; sync=true; }
 sim_args=(-p "mode:=$mode" -p exit_when_done:=true)
-[ -n "$duration" ] && sim_args+=(-p "duration_s:=$duration")
+if [ -n "$duration" ]; then
+  case "$duration" in *.*|*e*) ;; *) duration="$duration.0";; esac  # a DOUBLE parameter
+  sim_args+=(-p "duration_s:=$duration")
+fi
 stab_args=()
 [ -n "$stabilization" ] && stab_args+=(-p "stabilization:=$stabilization")
 

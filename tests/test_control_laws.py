@@ -254,3 +254,17 @@ def test_bumpless_switch_at_steady_tracking(truth, nominal):
         step = np.abs(r.torque_nm[k] - r.torque_nm[k - 1])
         assert np.all(step <= 0.05), (k, step)
     assert np.all(np.abs(r.error_rad[-1]) < 1e-4)
+
+
+@pytest.mark.parametrize('name', LAW_NAMES)
+@pytest.mark.parametrize('x0', [[0.3, -1.5, 0.0, -3.0], [1.5, 2.8, 2.0, 3.0]])
+def test_large_upset_is_recovered_gently(truth, nominal, name, x0):
+    """From radians away and moving (a released or restarted gimbal): approach at <= ~3 rad/s,
+    no more than 0.05 rad of overshoot, settled within 4 s (the error clamp and anti-windup)."""
+    hold = (np.array([0.3, 1.2]), np.zeros(2), np.zeros(2))
+    r = simulate(truth, make_law(name, nominal, gain_set('tuned')), lambda t, x: hold, 4.0, x0=x0)
+    assert np.all(np.abs(r.error_rad[-1]) < 1e-4)
+    tail = r.qd_rad_s[int(0.5 / 1e-3):]  # after the initial velocity has been braked
+    assert np.abs(tail).max() <= 3.2
+    over = np.sign(np.array(x0[:2]) - [0.3, 1.2]) * (r.q_rad - [0.3, 1.2])  # < 0: passed it
+    assert over.min() >= -0.05

@@ -49,7 +49,7 @@ class LockstepPlantProbe:
 def run_sim(params, n_steps, tmp_path=None, torque=torque_sequence, corrupt_at=()):
     probe = Probe()
     plant = LockstepPlantProbe(probe, torque, n_steps, corrupt_at)
-    base = {'mode': 'lockstep', 'lockstep_start_delay_s': 0.5,
+    base = {'mode': 'lockstep', 'start_delay_s': 0.5,
             'duration_s': n_steps / 1000.0 + 0.0005, 'lockstep_timeout_s': 5.0}
     sim = NodeProcess('gimbal_sim', 'gimbal_sim_node', dict(base, **params))
     try:

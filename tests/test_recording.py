@@ -57,7 +57,7 @@ def test_bag_opens_with_rosbags_and_mcap_and_counts_match(lockstep_bag):
         assert {c.message_encoding for c in summary.channels.values()} == {'cdr'}
         mcap_counts = {summary.channels[cid].topic: n
                        for cid, n in summary.statistics.channel_message_counts.items()}
-    assert mcap_counts == {k: v for k, v in expected.items() if v}
+    assert {k: v for k, v in mcap_counts.items() if v} == {k: v for k, v in expected.items() if v}
     assert counts['/gimbal/joint_states'] == published_states(lockstep_bag)
 
 

@@ -41,7 +41,7 @@ def run_stack(stabilization: bool, duration_s: float = 6.0):
     stab = NodeProcess('los_stabilizer', 'los_stabilizer_node',
                        dict(sim_time, stabilization=stabilization))
     sim = NodeProcess('gimbal_sim', 'gimbal_sim_node', {
-        'mode': 'lockstep', 'duration_s': duration_s, 'lockstep_start_delay_s': 1.5,
+        'mode': 'lockstep', 'duration_s': duration_s, 'start_delay_s': 1.5,
         'initial_position_rad': list(TARGET), 'base_motion.profile': 'sinusoid',
         'base_motion.amplitude_rad': [0.05, 0.05, 0.05],
         'base_motion.frequency_hz': [1.0, 1.0, 1.0], 'base_motion.phase_rad': [0.0, 1.0, 2.0]})

@@ -21,7 +21,7 @@ from gimbal_ros.messages import (MAX_ACCELERATION_RAD_S2, MAX_ANGLE_RAD, MAX_RAT
                                  TORQUE_LAYOUT, MessageError, Throttle, bounded, finite_array,
                                  float_array, labelled_array, parse_joint_state, stamp_to_s)
 from gimbal_ros.parameters import declare_all, guarded
-from gimbal_ros.qos import STREAM_QOS
+from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
 
 from .laws import LAW_NAMES, ControllerConfigError
 from .laws.settings import LAW_PARAMETERS, settings_from_flat
@@ -83,9 +83,9 @@ class GimbalControllerNode(Node):
         self.pub_torque = self.create_publisher(Float64MultiArray, '/gimbal/torque_command', qos)
         self.pub_state = self.create_publisher(Float64MultiArray, '/gimbal/controller_state', qos)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_subscription(JointState, '/gimbal/joint_states', self._on_state, qos)
+        self.create_subscription(JointState, '/gimbal/joint_states', self._on_state, CONTROL_QOS)
         self.create_subscription(Float64MultiArray, '/gimbal/joint_reference', self._on_reference,
-                                 qos)
+                                 CONTROL_QOS)
         self.reference = None           # (q_d, qd_d, qdd_d)
         self.reference_time = None      # node clock (s) at arrival
         self.reference_fresh = False
@@ -95,6 +95,7 @@ class GimbalControllerNode(Node):
         self.stopped = True
         self.compute_stats, self.latency_stats = RollingStats(), RollingStats()
         self.n_states = 0
+        self._diag_wall, self._diag_states = None, 0
         # Steady-clock timers that read the node's clock (sim time with use_sim_time): timers on
         # sim time stall when /clock stops and were seen to block shutdown on SIGTERM.
         steady = Clock(clock_type=ClockType.STEADY_TIME)
@@ -213,12 +214,17 @@ class GimbalControllerNode(Node):
     def _publish_diagnostics(self) -> None:
         c50, c99 = self.compute_stats.percentiles(50, 99)
         l50, l99 = self.latency_stats.percentiles(50, 99)
+        now = time.monotonic()
+        window = now - self._diag_wall if self._diag_wall is not None else float('nan')
+        rate_hz = (self.n_states - self._diag_states) / window if window > 0 else float('nan')
+        self._diag_wall, self._diag_states = now, self.n_states
         level, message = (STALE, 'no joint states') if self.stopped else (OK, 'running')
         if not self.stopped and c99 > 5e-4:
             level, message = WARN, 'compute time p99 above 0.5 ms'
         self.pub_diag.publish(diagnostic_array(
             self.get_clock().now().to_msg(), 'gimbal_controller: inner loop', 'gimbal', level,
             message, {'controller': self.selector.active_name, 'states_total': self.n_states,
+                      'state_rate_hz_wall': f'{rate_hz:.1f}',
                       'compute_time_p50_s': f'{c50:.3g}', 'compute_time_p99_s': f'{c99:.3g}',
                       'state_to_torque_latency_p50_s': f'{l50:.3g}',
                       'state_to_torque_latency_p99_s': f'{l99:.3g}'}))

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from typing import Any, Callable
 
+from rclpy.exceptions import InvalidParameterTypeException
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
 
@@ -53,7 +54,11 @@ def declare_all(node, spec: dict[str, tuple], overrides: dict[str, Any] | None =
         kwargs = entry[2] if len(entry) > 2 else {}
         if overrides and name in overrides:
             default = overrides[name]
-        node.declare_parameter(name, default, descriptor(description, default, **kwargs))
+        try:
+            node.declare_parameter(name, default, descriptor(description, default, **kwargs))
+        except InvalidParameterTypeException as exc:
+            raise SystemExit(f'{node.get_name()}: parameter {name!r} has the wrong type: {exc} '
+                             f'(write 60.0, not 60, for a double)') from None
         values[name] = node.get_parameter(name).value
     return values
 

@@ -1,8 +1,14 @@
 """QoS of the stack's streams (one definition for every node)."""
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-#: 1 kHz streams: reliable, 100 samples of history (0.1 s), so that a subscriber that falls
-#: behind for a moment (a recorder, a loaded core) does not lose samples.
-STREAM_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+#: 1 kHz streams: reliable, 1000 samples of history (1 s at 1 kHz), so that a subscriber that
+#: falls behind for a moment (the recorder on a loaded core) does not lose samples: with
+#: KEEP_LAST the writer overwrites what a slow reader has not acknowledged. Depth 100 lost 4.6 %
+#: of the joint states to the recorder in real time on a loaded 2-core machine.
+STREAM_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 #: Subscriptions that must never drop (the recorder): a deep reliable queue.
 RECORDER_QOS = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
+#: Subscriptions of the control nodes: reliable but shallow, so that a node that fell behind
+#: (a restart, a loaded core) acts on the newest sample instead of working through a backlog
+#: of stale ones (seen: a restarted controller controlling on 1-4 s old joint states diverged).
+CONTROL_QOS = QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE)

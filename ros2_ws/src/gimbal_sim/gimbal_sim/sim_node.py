@@ -27,7 +27,7 @@ from gimbal_model.truth import TruthModel
 from gimbal_ros.diagnostics import OK, WARN, RollingStats, diagnostic_array
 from gimbal_ros.messages import JOINT_NAMES, MessageError, Throttle, finite_array, s_to_stamp
 from gimbal_ros.parameters import declare_all, guarded
-from gimbal_ros.qos import STREAM_QOS
+from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
 
 from .base_motion import PROFILES, BaseMotionConfig, make_base_motion
 from .imu import ImuConfig, ImuModel
@@ -43,8 +43,9 @@ SIM_PARAMETERS = {
                           {'minimum': 1e-3, 'maximum': 10.0}),
     'lockstep_timeout_s': ('Lockstep: step anyway if no torque answers within this (s, wall)',
                            1.0, {'minimum': 1e-3, 'maximum': 60.0}),
-    'lockstep_start_delay_s': ('Lockstep: wall time to wait after the controller is discovered '
-                               'before the first step (s)', 0.5, {'minimum': 0.0, 'maximum': 60.0}),
+    'start_delay_s': ('Wall time to wait, once /gimbal/joint_states has a subscriber, before the '
+                      'first step (s): lets every peer (recorder, stabilizer) be discovered',
+                      0.5, {'minimum': 0.0, 'maximum': 60.0}),
     'duration_s': ('Stop stepping after this much sim time (s); 0 = run forever', 0.0,
                    {'read_only': True, 'minimum': 0.0}),
     'exit_when_done': ('Shut the node down once duration_s of sim time is done (scripts)', False,
@@ -174,7 +175,7 @@ class GimbalSimNode(Node):
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.pub_clock = self.create_publisher(Clock, '/clock', qos) if self.lockstep else None
         self.create_subscription(Float64MultiArray, '/gimbal/torque_command', self._on_torque,
-                                 qos)
+                                 CONTROL_QOS)
         self.js_msg = JointState()
         self.js_msg.name = list(JOINT_NAMES)
         self.imu_msg, self.truth_msg = self._imu_template(), self._imu_template(truth=True)
@@ -187,7 +188,6 @@ class GimbalSimNode(Node):
             clock = Clock()  # /clock at 0 so that sim-time nodes start from t = 0
             self.pub_clock.publish(clock)
         else:
-            self._publish_outputs()
             self.running = True
             self.thread = threading.Thread(target=self._realtime_loop, daemon=True)
             self.thread.start()
@@ -200,7 +200,7 @@ class GimbalSimNode(Node):
         return RclClock(clock_type=ClockType.STEADY_TIME)
 
     def _validate(self, changes: dict) -> None:
-        for k in ('command_timeout_s', 'lockstep_timeout_s', 'lockstep_start_delay_s'):
+        for k in ('command_timeout_s', 'lockstep_timeout_s', 'start_delay_s'):
             if k in changes:
                 self.values[k] = float(changes[k])
 
@@ -320,7 +320,7 @@ class GimbalSimNode(Node):
                 if self.start_ready_since is None:
                     self.start_ready_since = time.monotonic()
                 if time.monotonic() - self.start_ready_since >= \
-                        self.values['lockstep_start_delay_s']:
+                        self.values['start_delay_s']:
                     self.lockstep_started = True
                     self._publish_outputs()
             return
@@ -333,16 +333,26 @@ class GimbalSimNode(Node):
                                            f'({self.lockstep_timeouts} timeouts)')
             self._lockstep_step()
 
+    def _wait_for_peers(self) -> None:
+        """Block the stepping thread until a subscriber is there, plus ``start_delay_s``."""
+        while self.running and self.pub_js.get_subscription_count() == 0:
+            time.sleep(0.01)
+        time.sleep(self.values['start_delay_s'])
+
     def _realtime_loop(self) -> None:
+        self._wait_for_peers()
+        self._publish_outputs()  # state 0
         period = self.dt
         next_deadline = time.perf_counter() + period
         while self.running and not self.finished:
             now = time.perf_counter()
             remaining = next_deadline - now
-            if remaining > 3e-4:
-                time.sleep(remaining - 2.5e-4)
+            if remaining > 2e-4:
+                time.sleep(remaining - 1.5e-4)
+            # Finish the wait yielding the GIL (a pure busy-wait starved the executor thread
+            # that takes the torque commands).
             while time.perf_counter() < next_deadline:
-                pass
+                time.sleep(0)
             self._step()
             next_deadline += period
             lag = time.perf_counter() - next_deadline

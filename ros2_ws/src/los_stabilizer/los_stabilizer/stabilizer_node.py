@@ -19,7 +19,7 @@ from gimbal_ros.messages import (MAX_RATE_RAD_S, REFERENCE_LAYOUT, MessageError,
                                  bounded, finite_array,
                                  float_array, labelled_array, parse_joint_state, stamp_to_s)
 from gimbal_ros.parameters import declare_all, guarded
-from gimbal_ros.qos import STREAM_QOS
+from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
 
 from .outer_loop import OuterLoop, ScanConfig, TargetError, los_error
 from .stabilization import StabilizerConfig
@@ -92,12 +92,12 @@ class LosStabilizerNode(Node):
         qos = STREAM_QOS
         self.pub_ref = self.create_publisher(Float64MultiArray, '/gimbal/joint_reference', qos)
         self.pub_err = self.create_publisher(Float64MultiArray, '/los/error', qos)
-        self.create_subscription(Imu, '/gimbal/base_imu', self._on_imu, qos)
-        self.create_subscription(JointState, '/gimbal/joint_states', self._on_state, qos)
+        self.create_subscription(Imu, '/gimbal/base_imu', self._on_imu, CONTROL_QOS)
+        self.create_subscription(JointState, '/gimbal/joint_states', self._on_state, CONTROL_QOS)
         self.create_subscription(Float64MultiArray, '/gimbal/joint_target',
-                                 lambda m: self._on_target(m, 'joint'), qos)
+                                 lambda m: self._on_target(m, 'joint'), CONTROL_QOS)
         self.create_subscription(Float64MultiArray, '/los/target',
-                                 lambda m: self._on_target(m, 'los'), qos)
+                                 lambda m: self._on_target(m, 'los'), CONTROL_QOS)
         self.q = None
         self.t_imu = None
         self.pending_imu = None

@@ -14,3 +14,7 @@ gimbal_sim:
 scenario_commander:
   ros__parameters:
     commands: ["0.05 /los/target 0.3 1.2"]
+gimbal_controller:
+  ros__parameters:
+    # The controller's model is 30 % off in inertia (the standard condition of the tests).
+    model.inertia_scale: 1.3

@@ -19,3 +19,7 @@ los_stabilizer:
 scenario_commander:
   ros__parameters:
     commands: ["0.05 /los/target 0.3 1.2", "3.0 /los/target 0.9 0.9"]
+gimbal_controller:
+  ros__parameters:
+    # The controller's model is 30 % off in inertia (the standard condition of the tests).
+    model.inertia_scale: 1.3

@@ -12,3 +12,7 @@ los_stabilizer:
 scenario_commander:
   ros__parameters:
     commands: ["0.2 /gimbal/joint_target 1.0 1.2"]
+gimbal_controller:
+  ros__parameters:
+    # The controller's model is 30 % off in inertia (the standard condition of the tests).
+    model.inertia_scale: 1.3

@@ -83,8 +83,9 @@ class ControlLaw(abc.ABC):
 class ComputedTorqueLaw(ControlLaw):
     """Shared part of eq. (6)-(10)/(25): ``tau = D_hat(q) y + N_hat``, ``y`` a PID on ``e = q_d - q``.
 
-    The error integral uses conditional integration (anti-windup): an axis whose torque is
-    saturated does not integrate an error that would push it further into saturation.
+    The position error is clamped to ``max_position_error_rad``. The error integral uses
+    conditional integration (anti-windup): an axis whose torque is saturated does not integrate
+    an error that would push it further into saturation, nor an error beyond the clamp.
     """
 
     def __init__(self, nominal, common, gains):
@@ -102,10 +103,14 @@ class ComputedTorqueLaw(ControlLaw):
     def _errors(self, state, reference, dt):
         q, qd = np.asarray(state[0], dtype=float), np.asarray(state[1], dtype=float)
         q_d, qd_d, qdd_d = (np.asarray(r, dtype=float) for r in reference)
-        e = q_d - q
+        e_max = self.common.max_position_error_rad
+        raw = q_d - q
+        e = np.clip(raw, -e_max, e_max)
         e_dot = qd_d - qd
-        # Conditional integration: freeze axes saturated in the direction the error pushes.
-        winding = self._last_saturated & (np.sign(e) == np.sign(self._last_tau))
+        # Conditional integration: freeze axes saturated in the direction the error pushes, and
+        # axes whose error is clamped (a large upset is not an offset to integrate away).
+        winding = (self._last_saturated & (np.sign(e) == np.sign(self._last_tau))) | \
+            (np.abs(raw) > e_max)
         self.integral += np.where(winding, 0.0, e * dt)
         return q, qd, qdd_d, e, e_dot
 

@@ -48,12 +48,19 @@ class CommonConfig:
         Symmetric saturation of the commanded torque (N m), > 0.
     friction_smoothing_rad_s : float
         Velocity scale of the smooth sign used in friction compensation (rad/s), > 0.
+    max_position_error_rad : float
+        Clamp of the position error the laws act on (rad), > 0. Never active in tracking; after
+        a large upset (a restarted controller, a released gimbal) it turns the saturated PID's
+        violent swing into an approach at about ``K_P e_max / K_D`` (adaptive: ``Lambda e_max``).
     """
 
     torque_limit_nm: np.ndarray = field(default_factory=lambda: np.array([1.5, 1.5]))
     friction_smoothing_rad_s: float = 0.005
+    max_position_error_rad: float = 0.1
 
     def __post_init__(self):
+        if not (np.isfinite(self.max_position_error_rad) and self.max_position_error_rad > 0):
+            raise ControllerConfigError('max_position_error_rad must be > 0')
         object.__setattr__(self, 'torque_limit_nm',
                            _vec(self.torque_limit_nm, 2, 'torque_limit_nm', positive=True))
         if not (np.isfinite(self.friction_smoothing_rad_s) and self.friction_smoothing_rad_s > 0):
@@ -148,13 +155,21 @@ class AdaptiveConfig:
     km : (16,) or scalar
         Adaptation weights ``K_m`` per parameter (``Gamma = K_m^-1``), > 0; the paper uses 0.01.
         ``inf`` freezes a parameter at its nominal value (``Gamma = 0``).
+    bound_ratio : float
+        Projection box around the nominal model, > 1: inertias within ``[nominal / r,
+        nominal r]``, friction within ``[0, r nominal + 0.02]``, first moments within
+        ``nominal +- r max(|nominal|, 1 mm kg)``. It stops noise-driven drift of ``pi_hat``
+        (gyro noise in the reference makes ``Y^T s`` biased); the truth must lie inside.
     """
 
     lambda_: np.ndarray = field(default_factory=lambda: np.array([5.0, 5.0]))
     kd: np.ndarray = field(default_factory=lambda: np.array([2.5, 2.5]))
     km: np.ndarray = field(default_factory=lambda: np.full(16, 0.01))
+    bound_ratio: float = 2.0
 
     def __post_init__(self):
+        if not (np.isfinite(self.bound_ratio) and self.bound_ratio > 1.0):
+            raise ControllerConfigError(f'bound_ratio must be > 1, got {self.bound_ratio}')
         object.__setattr__(self, 'lambda_', _vec(self.lambda_, 2, 'lambda', positive=True))
         object.__setattr__(self, 'kd', _vec(self.kd, 2, 'adaptive kd', positive=True))
         object.__setattr__(self, 'km', _vec(self.km, 16, 'km', positive=True, allow_inf=True))

@@ -22,6 +22,8 @@ LAW_PARAMETERS: dict[str, tuple[str, Any]] = {
                         [1.5, 1.5]),
     'friction_smoothing_rad_s': ('Velocity scale of the smooth sign tanh(qd/v) in friction '
                                  'compensation (rad/s)', 0.005),
+    'max_position_error_rad': ('Clamp of the position error the laws act on (rad): gentle '
+                               'recovery from large upsets', 0.1),
     'inverse_dynamics.kp': ('Computed-torque PID proportional gain K_P per axis (1/s^2), eq. (8)',
                             [20.0, 20.0]),
     'inverse_dynamics.kd': ('Computed-torque PID derivative gain K_D per axis (1/s), eq. (8)',
@@ -41,6 +43,8 @@ LAW_PARAMETERS: dict[str, tuple[str, Any]] = {
     'adaptive.kd': ('Damping gain K_D on s per axis (N m s/rad), eq. (38)', [2.5, 2.5]),
     'adaptive.km': (f'Adaptation weights K_m, {N_PARAMETERS} values (Gamma = 1/K_m; .inf '
                     'freezes a parameter), eq. (43)', [0.01] * N_PARAMETERS),
+    'adaptive.bound_ratio': ('Projection box of pi_hat around the nominal model (factor > 1)',
+                             2.0),
 }
 
 
@@ -59,7 +63,8 @@ def settings_from_flat(values: Mapping[str, Any]) -> LawSettings:
     try:
         return LawSettings(
             common=CommonConfig(torque_limit_nm=v['torque_limit_nm'],
-                                friction_smoothing_rad_s=float(v['friction_smoothing_rad_s'])),
+                                friction_smoothing_rad_s=float(v['friction_smoothing_rad_s']),
+                                max_position_error_rad=float(v['max_position_error_rad'])),
             inverse_dynamics=PidGains(kp=v['inverse_dynamics.kp'], kd=v['inverse_dynamics.kd'],
                                       ki=v['inverse_dynamics.ki']),
             robust_pid=PidGains(kp=v['robust.kp'], kd=v['robust.kd'], ki=v['robust.ki']),
@@ -67,7 +72,8 @@ def settings_from_flat(values: Mapping[str, Any]) -> LawSettings:
                                 p_scale=float(v['robust.p_scale']),
                                 mass_matrix_estimate=str(v['robust.mass_matrix_estimate'])),
             adaptive=AdaptiveConfig(lambda_=v['adaptive.lambda'], kd=v['adaptive.kd'],
-                                    km=np.asarray(v['adaptive.km'], dtype=float)),
+                                    km=np.asarray(v['adaptive.km'], dtype=float),
+                                    bound_ratio=float(v['adaptive.bound_ratio'])),
         )
     except (TypeError, ValueError) as exc:
         if isinstance(exc, ControllerConfigError):
