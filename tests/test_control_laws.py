@@ -259,7 +259,7 @@ def test_bumpless_switch_at_steady_tracking(truth, nominal):
 @pytest.mark.parametrize('name', LAW_NAMES)
 @pytest.mark.parametrize('x0', [[0.3, -1.5, 0.0, -3.0], [1.5, 2.8, 2.0, 3.0]])
 def test_large_upset_is_recovered_gently(truth, nominal, name, x0):
-    """From radians away and moving (a released or restarted gimbal): approach at <= ~3 rad/s,
+    """From radians away and moving (a released or restarted gimbal): approach at <= ~1.5 rad/s,
     no more than 0.05 rad of overshoot, settled within 4 s (the error clamp and anti-windup)."""
     hold = (np.array([0.3, 1.2]), np.zeros(2), np.zeros(2))
     r = simulate(truth, make_law(name, nominal, gain_set('tuned')), lambda t, x: hold, 4.0, x0=x0)

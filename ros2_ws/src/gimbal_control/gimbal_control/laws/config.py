@@ -56,7 +56,7 @@ class CommonConfig:
 
     torque_limit_nm: np.ndarray = field(default_factory=lambda: np.array([1.5, 1.5]))
     friction_smoothing_rad_s: float = 0.005
-    max_position_error_rad: float = 0.1
+    max_position_error_rad: float = 0.05
 
     def __post_init__(self):
         if not (np.isfinite(self.max_position_error_rad) and self.max_position_error_rad > 0):

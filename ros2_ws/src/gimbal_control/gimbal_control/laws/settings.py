@@ -23,7 +23,7 @@ LAW_PARAMETERS: dict[str, tuple[str, Any]] = {
     'friction_smoothing_rad_s': ('Velocity scale of the smooth sign tanh(qd/v) in friction '
                                  'compensation (rad/s)', 0.005),
     'max_position_error_rad': ('Clamp of the position error the laws act on (rad): gentle '
-                               'recovery from large upsets', 0.1),
+                               'recovery from large upsets', 0.05),
     'inverse_dynamics.kp': ('Computed-torque PID proportional gain K_P per axis (1/s^2), eq. (8)',
                             [20.0, 20.0]),
     'inverse_dynamics.kd': ('Computed-torque PID derivative gain K_D per axis (1/s), eq. (8)',
