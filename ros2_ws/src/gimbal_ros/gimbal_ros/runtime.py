@@ -20,7 +20,7 @@ def spin_node(node_cls, args=None, executor_cls=SingleThreadedExecutor) -> None:
     """
     faulthandler.register(signal.SIGUSR1, all_threads=True)
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.ALL)
-    node = None
+    node = executor = None
     try:
         node = node_cls()
         executor = executor_cls()
@@ -40,6 +40,10 @@ def spin_node(node_cls, args=None, executor_cls=SingleThreadedExecutor) -> None:
         rclpy.try_shutdown()
         sys.exit(2)
     finally:
+        # Release the node from the executor first: destroy_node() waits until no executor
+        # holds the node's handle (seen hanging there in rclpy's destroy_when_not_in_use()).
+        if executor is not None:
+            executor.shutdown(timeout_sec=1.0)
         if node is not None:
             if hasattr(node, 'close'):
                 node.close()
