@@ -19,36 +19,15 @@ from multiprocessing import Pool
 
 import numpy as np
 
-from gimbal_analysis.closed_loop import rms, simulate
-from gimbal_analysis.experiments import LOS_TARGET, STANDARD_SHAKE
-from gimbal_control.laws import LAW_NAMES, make_law
-from gimbal_control.laws.settings import load_gain_set
+from gimbal_analysis.closed_loop import rms
+from gimbal_analysis.experiments import shake_scenario
+from gimbal_control.laws import LAW_NAMES
 from gimbal_model.params import GimbalParams
-from gimbal_sim.base_motion import BaseMotion
-from gimbal_sim.imu import ImuConfig, ImuModel
-from los_stabilizer.stabilization import LosStabilizer, StabilizerConfig, world_target_derivatives
+from gimbal_sim.imu import ImuConfig
 
 
 def shake_run(law_name, truth, imu_cfg, duration_s=10.0):
-    nominal = GimbalParams.from_urdf().scaled_inertia(1.3)
-    motion = BaseMotion(STANDARD_SHAKE)
-    u_w, ud, udd = world_target_derivatives(np.array(LOS_TARGET), np.zeros(2), np.zeros(2))
-    imu = ImuModel(imu_cfg, truth.gravity_m_s2)
-    st = LosStabilizer(StabilizerConfig(), LOS_TARGET[0])
-    last = [None]
-
-    def reference(t, x):
-        s = imu.measure(t, motion(t))
-        dt = 0.0 if last[0] is None else t - last[0]
-        last[0] = t
-        return st.reference(u_w, ud, udd, s.rotation_world_from_base, s.angular_velocity_rad_s,
-                            dt)
-    b0 = motion(0.0)
-    q0, qd0, _ = LosStabilizer(StabilizerConfig(), LOS_TARGET[0]).reference(
-        u_w, ud, udd, b0.rotation_world_from_base, b0.angular_velocity_base_rad_s, 0.0)
-    law = make_law(law_name, nominal, load_gain_set('tuned'))
-    return simulate(truth, law, reference, duration_s, x0=np.concatenate((q0, qd0)),
-                    base_motion=motion, los_target_world=lambda t: u_w)
+    return shake_scenario(law_name, 'tuned', True, duration_s, truth=truth, imu_cfg=imu_cfg)
 
 
 def perturbed(seed):

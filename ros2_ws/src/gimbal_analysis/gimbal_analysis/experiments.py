@@ -43,12 +43,18 @@ def trapezoid_scenario(law_name: str, gains: str, duration_s: float = 4.0):
 
 
 def shake_scenario(law_name: str, gains: str, stabilize: bool, duration_s: float = 10.0,
-                   motion_cfg: BaseMotionConfig = STANDARD_SHAKE):
-    """LOS held at ``LOS_TARGET`` (world frame) while the base moves; IMU-driven outer loop."""
-    truth, nominal = plant_and_model()
+                   motion_cfg: BaseMotionConfig = STANDARD_SHAKE, truth=None,
+                   imu_cfg: ImuConfig | None = None):
+    """LOS held at ``LOS_TARGET`` (world frame) while the base moves; IMU-driven outer loop.
+
+    ``truth`` (default: the URDF) and ``imu_cfg`` (default: ``ImuConfig()``) let the Monte Carlo
+    benchmark perturb the plant; the controller's model is always the URDF 30 % off.
+    """
+    urdf_truth, nominal = plant_and_model()
+    truth = urdf_truth if truth is None else truth
     motion = BaseMotion(motion_cfg)
     u_w, ud, udd = world_target_derivatives(np.array(LOS_TARGET), np.zeros(2), np.zeros(2))
-    imu = ImuModel(ImuConfig(), truth.gravity_m_s2)
+    imu = ImuModel(imu_cfg or ImuConfig(), truth.gravity_m_s2)
     st = LosStabilizer(StabilizerConfig(), LOS_TARGET[0])
     previous = [None]
 
