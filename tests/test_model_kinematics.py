@@ -95,3 +95,14 @@ def test_geometric_jacobian_matches_finite_differences(rng):
         jac = kin.geometric_jacobian(q)
         np.testing.assert_allclose(jac[3:] @ qd, omega_fd, atol=1e-8)
         np.testing.assert_allclose(jac[:3], 0.0)
+
+
+def test_quaternion_round_trip(rng):
+    from gimbal_model.rotations import quaternion_matrix, quaternion_xyzw
+    for _ in range(500):
+        r = kin.rot_z(rng.uniform(-3, 3)) @ kin.rot_x(rng.uniform(-3, 3)) @ kin.rot_z(rng.uniform(-3, 3))
+        q = quaternion_xyzw(r)
+        assert abs(np.linalg.norm(q) - 1.0) < 1e-12
+        np.testing.assert_allclose(quaternion_matrix(*q), r, atol=1e-12)
+    with pytest.raises(ValueError):
+        quaternion_matrix(0.0, 0.0, 0.0, 0.0)

@@ -8,18 +8,10 @@ from pathlib import Path
 import numpy as np
 from rosbags.highlevel import AnyReader
 
+from gimbal_model.rotations import quaternion_matrices
+
 NEEDED = ('/gimbal/joint_states', '/gimbal/controller_state', '/gimbal/torque_command',
           '/sim/base_truth', '/los/error', '/gimbal/joint_target', '/los/target', '/gimbal/joint_reference')
-
-
-def _quat_to_matrix(q):
-    """(N, 4) quaternions [x, y, z, w] -> (N, 3, 3) rotation matrices."""
-    q = q / np.linalg.norm(q, axis=1, keepdims=True)
-    x, y, z, w = q.T
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1)], 1)
 
 
 @dataclass
@@ -102,7 +94,7 @@ def read_bag(path: str, progress: bool = True) -> BagData:
     data.ref_t = np.array(times['/gimbal/joint_reference'])
     data.ref = np.array(rows['/gimbal/joint_reference']).reshape(-1, 6)
     tr = np.array(rows['/sim/base_truth']).reshape(-1, 5)
-    data.truth_t, data.truth_r = tr[:, 0], _quat_to_matrix(tr[:, 1:5]) if len(tr) else None
+    data.truth_t, data.truth_r = tr[:, 0], quaternion_matrices(tr[:, 1:5]) if len(tr) else None
     data.los_t = np.array(times['/los/error'])
     data.los = np.array(rows['/los/error']).reshape(-1, 5) if rows['/los/error'] else \
         np.zeros((0, 5))

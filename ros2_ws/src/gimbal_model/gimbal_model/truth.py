@@ -17,6 +17,7 @@ import pinocchio as pin
 
 from .base_state import BaseState
 from .params import GimbalParams
+from .rotations import quaternion_xyzw
 
 
 class TruthModel:
@@ -47,9 +48,7 @@ class TruthModel:
         self._vs = params.friction_smoothing_rad_s
 
     def _set_base(self, base: BaseState) -> None:
-        quat = pin.Quaternion(np.asarray(base.rotation_world_from_base, dtype=float))
-        quat.normalize()
-        self._q[3:7] = quat.coeffs()
+        self._q[3:7] = quaternion_xyzw(np.asarray(base.rotation_world_from_base, dtype=float))
         self._v[3:6] = base.angular_velocity_base_rad_s
         self._a[0:3] = np.asarray(base.rotation_world_from_base).T @ \
             np.asarray(base.linear_acceleration_world_m_s2)

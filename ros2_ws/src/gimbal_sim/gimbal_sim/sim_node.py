@@ -23,6 +23,7 @@ from std_msgs.msg import Float64MultiArray
 from gimbal_model.integrators import integrate_zoh
 from gimbal_model.params import load_params
 from gimbal_model.plant import GimbalPlant, PlantParams
+from gimbal_model.rotations import quaternion_xyzw
 from gimbal_model.truth import TruthModel
 from gimbal_ros.diagnostics import OK, WARN, RollingStats, diagnostic_array
 from gimbal_ros.messages import JOINT_NAMES, MessageError, Throttle, finite_array, s_to_stamp
@@ -105,24 +106,6 @@ def _imu_config(v) -> ImuConfig:
                      accel_noise_density_m_s2_sqrt_hz=v['imu.accel_noise_density'],
                      orientation_noise_rad=v['imu.orientation_noise_rad'],
                      latency_s=v['imu.latency_s'], seed=int(v['imu.seed']))
-
-
-def quaternion_xyzw(r: np.ndarray) -> tuple[float, float, float, float]:
-    """Unit quaternion (x, y, z, w) of a rotation matrix (Shepperd's method)."""
-    tr = r[0, 0] + r[1, 1] + r[2, 2]
-    if tr > 0:
-        s = 2.0 * np.sqrt(tr + 1.0)
-        return ((r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s,
-                0.25 * s)
-    i = int(np.argmax([r[0, 0], r[1, 1], r[2, 2]]))
-    j, k = (i + 1) % 3, (i + 2) % 3
-    s = 2.0 * np.sqrt(1.0 + r[i, i] - r[j, j] - r[k, k])
-    q = [0.0, 0.0, 0.0, 0.0]
-    q[i] = 0.25 * s
-    q[j] = (r[j, i] + r[i, j]) / s
-    q[k] = (r[k, i] + r[i, k]) / s
-    q[3] = (r[k, j] - r[j, k]) / s
-    return tuple(q)
 
 
 class GimbalSimNode(Node):

@@ -13,6 +13,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
 
+from gimbal_model import rotations
 from gimbal_model.kinematics import inverse_kinematics, los_vector
 from gimbal_model.params import load_params
 from gimbal_ros.messages import (MAX_RATE_RAD_S, REFERENCE_LAYOUT, MessageError, Throttle,
@@ -64,15 +65,11 @@ LOS_ERROR_FIELDS = ('total_rad', 'azimuth_rad', 'elevation_rad', 'target_azimuth
 
 
 def quaternion_matrix(o) -> np.ndarray:
-    """Rotation matrix of a geometry_msgs/Quaternion (normalized; rejects a zero quaternion)."""
-    x, y, z, w = o.x, o.y, o.z, o.w
-    n = math.sqrt(x * x + y * y + z * z + w * w)
-    if not (math.isfinite(n) and n > 1e-6):
-        raise MessageError(f'base_imu: invalid orientation quaternion {[x, y, z, w]}')
-    x, y, z, w = x / n, y / n, z / n, w / n
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    """Rotation matrix of a geometry_msgs/Quaternion; MessageError for a zero or NaN one."""
+    try:
+        return rotations.quaternion_matrix(o.x, o.y, o.z, o.w)
+    except ValueError as exc:
+        raise MessageError(f'base_imu: {exc}') from None
 
 
 class LosStabilizerNode(Node):
