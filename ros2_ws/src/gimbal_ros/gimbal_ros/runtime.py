@@ -4,6 +4,7 @@ from __future__ import annotations
 import faulthandler
 import signal
 import sys
+import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -29,10 +30,12 @@ def spin_node(node_cls, args=None, executor_cls=SingleThreadedExecutor) -> None:
             try:
                 executor.spin_once(timeout_sec=0.1)
             except Exception:  # noqa: BLE001
+                # rclpy raises from inside the executor while a shutdown is under way (RCLError
+                # "context is not valid"; a pybind11 conversion error in take_message). Give a
+                # shutdown in progress a moment to complete; a real error still propagates.
+                time.sleep(0.2)
                 if rclpy.ok():
                     raise
-                # The context was shut down between ok() and the wait (the RCLError "context
-                # is not valid"): that is the shutdown we were waiting for.
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except SystemExit as exc:

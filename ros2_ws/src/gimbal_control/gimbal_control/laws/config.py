@@ -1,7 +1,7 @@
 """Validated, frozen configuration of the inner-loop control laws (paper section 5)."""
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -173,7 +173,3 @@ class AdaptiveConfig:
         object.__setattr__(self, 'lambda_', _vec(self.lambda_, 2, 'lambda', positive=True))
         object.__setattr__(self, 'kd', _vec(self.kd, 2, 'adaptive kd', positive=True))
         object.__setattr__(self, 'km', _vec(self.km, 16, 'km', positive=True, allow_inf=True))
-
-
-def config_field_names(cls) -> tuple[str, ...]:
-    return tuple(f.name for f in fields(cls))
