@@ -78,6 +78,10 @@ class GimbalControllerNode(Node):
         except ControllerConfigError as exc:
             raise SystemExit(f'gimbal_controller: invalid start-up parameters: {exc}') from exc
         self.add_on_set_parameters_callback(guarded(self._apply_parameters))
+        # controller_state layouts, built once per law (not in the 1 kHz path).
+        self.state_layouts = {
+            name: labelled_array(STATE_FIELDS + tuple(law.extra_names), []).layout
+            for name, law in self.selector.laws.items()}
 
         qos = STREAM_QOS
         self.pub_torque = self.create_publisher(Float64MultiArray, '/gimbal/torque_command', qos)
@@ -187,8 +191,10 @@ class GimbalControllerNode(Node):
         self.n_states += 1
         values = [float(LAW_NAMES.index(self.selector.active_name)), *out.error_rad,
                   *out.error_rate_rad_s, *tau, *out.saturated.astype(float), t1 - t0]
-        names = STATE_FIELDS + tuple(self.selector.active.extra_names)
-        self.pub_state.publish(labelled_array(names, values + list(out.extra)))
+        msg = Float64MultiArray()
+        msg.layout = self.state_layouts[self.selector.active_name]
+        msg.data = values + [float(v) for v in out.extra]
+        self.pub_state.publish(msg)
 
     def _current_reference(self, state):
         if self.reference is None:  # no reference yet: hold the current position
