@@ -11,6 +11,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from dds import RELIABLE, NodeProcess, Probe
+from gimbal_ros.messages import s_to_stamp
 
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
 CONFIG = __import__('os').path.join(__import__('os').path.dirname(__file__), '..', 'ros2_ws',
@@ -44,8 +45,7 @@ class FakePlant:
             if not self.paused:
                 msg = JointState()
                 self.t += 0.002
-                msg.header.stamp.sec = int(self.t)
-                msg.header.stamp.nanosec = int(round((self.t % 1.0) * 1e9)) % 1_000_000_000
+                s_to_stamp(self.t, msg.header.stamp)
                 msg.name = list(self.names)
                 msg.position = list(self.q)
                 msg.velocity = [0.0, 0.0]

@@ -10,6 +10,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray
 
 from dds import RELIABLE, NodeProcess, Probe
+from gimbal_ros.messages import s_to_stamp
 
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
 
@@ -40,12 +41,11 @@ class FakeGimbal:
     def loop(self):
         while self.running:
             self.t += 0.001
-            sec, nsec = int(self.t), int(round((self.t % 1) * 1e9)) % 1_000_000_000
             js = JointState(name=['azimuth', 'elevation'], position=list(self.q),
                             velocity=[0.0, 0.0])
-            js.header.stamp.sec, js.header.stamp.nanosec = sec, nsec
+            s_to_stamp(self.t, js.header.stamp)
             imu = Imu()
-            imu.header.stamp.sec, imu.header.stamp.nanosec = sec, nsec
+            s_to_stamp(self.t, imu.header.stamp)
             imu.orientation.w = 1.0
             self.pub_js.publish(js)
             self.pub_imu.publish(imu)

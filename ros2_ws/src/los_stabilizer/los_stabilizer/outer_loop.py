@@ -64,6 +64,15 @@ class OuterLoop:
         self.t_last = None
         self.initialized = False
 
+    def reconfigure(self, other: 'OuterLoop') -> None:
+        """Take the settings of ``other`` (a freshly validated loop), keeping this one's state
+        (mode, current slew, estimator, azimuth continuity). New slew limits apply to the next
+        target."""
+        self.profile, self.limits, self.scan = other.profile, other.limits, other.scan
+        self.stabilize = other.stabilize
+        self.stabilizer.cfg = other.stabilizer.cfg
+        self.stabilizer.accel.tau = other.stabilizer.accel.tau
+
     # ------------------------------------------------------------------ initialisation
     def initialize(self, t: float, q_rad, rotation_world_from_base) -> None:
         """Hold the LOS where the gimbal points now (first joint state + IMU sample)."""

@@ -122,12 +122,8 @@ class LosStabilizerNode(Node):
     def _apply(self, changes: dict) -> None:
         merged = dict(self.values, **{k: (list(v) if hasattr(v, '__len__') and not
                                           isinstance(v, str) else v) for k, v in changes.items()})
-        fresh = self._make_loop(merged)  # validates everything; raises ValueError with reason
-        loop = self.loop
-        loop.profile, loop.limits, loop.scan = fresh.profile, fresh.limits, fresh.scan
-        loop.stabilize = fresh.stabilize
-        loop.stabilizer.cfg = fresh.stabilizer.cfg
-        loop.stabilizer.accel.tau = fresh.stabilizer.accel.tau
+        # Validates everything (ValueError with the reason), then applies it to the live loop.
+        self.loop.reconfigure(self._make_loop(merged))
         self.values = merged
 
     # ------------------------------------------------------------------ callbacks
