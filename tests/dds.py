@@ -7,9 +7,10 @@ import threading
 import time
 
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from gimbal_ros.runtime import executor_from_env
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 INSTALL = os.path.join(ROOT, 'ros2_ws', 'install')
@@ -34,13 +35,13 @@ def _fmt(value) -> str:
 class NodeProcess:
     """A node started as its installed executable (what ``ros2 run`` runs)."""
 
-    def __init__(self, pkg, exe, params=None, params_file=None, log_dir='/tmp'):
+    def __init__(self, pkg, exe, params=None, params_file=None, log_dir='/tmp', env=None):
         args = [executable(pkg, exe), '--ros-args']
         if params_file:
             args += ['--params-file', params_file]
         for k, v in (params or {}).items():
             args += ['-p', f'{k}:={_fmt(v)}']
-        env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+        env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', **(env or {}))
         self.log_path = os.path.join(log_dir, f'{exe}-{os.getpid()}-{time.time_ns()}.log')
         self.log = open(self.log_path, 'w')
         self.proc = subprocess.Popen(args, stdout=self.log, stderr=subprocess.STDOUT, env=env)
@@ -72,7 +73,7 @@ class Probe:
         if not rclpy.ok():
             rclpy.init()
         self.node = Node(name)
-        self.executor = SingleThreadedExecutor()
+        self.executor = executor_from_env()()
         self.executor.add_node(self.node)
         self._run = True
         self.thread = threading.Thread(target=self._spin, daemon=True)

@@ -106,3 +106,14 @@ def test_quaternion_round_trip(rng):
         np.testing.assert_allclose(quaternion_matrix(*q), r, atol=1e-12)
     with pytest.raises(ValueError):
         quaternion_matrix(0.0, 0.0, 0.0, 0.0)
+
+
+def test_cross3_and_angle_between_match_numpy(rng):
+    from gimbal_model.vec3 import angle_between, cross3
+    for _ in range(50):
+        a, b = rng.normal(size=3), rng.normal(size=3)
+        np.testing.assert_allclose(cross3(a, b), np.cross(a, b), rtol=0, atol=1e-15)
+        u, v = a / np.linalg.norm(a), b / np.linalg.norm(b)
+        assert angle_between(u, v) == pytest.approx(math.acos(np.clip(u @ v, -1, 1)), abs=1e-7)
+    assert angle_between([0, 0, 1], [0, 0, 1]) == 0.0
+    assert angle_between([0, 0, 1.0], [0, 1e-9, 1.0]) == pytest.approx(1e-9, rel=1e-6)

@@ -154,3 +154,30 @@ def test_state_watchdog_publishes_zero_torque_and_resumes(stack):
     plant.paused = False
     probe.wait_for(lambda: np.any(latest_torque(plant) != 0.0), timeout=5.0, what='resume')
     assert 'no joint state' in ctl.output()
+
+
+@pytest.mark.parametrize('executor', ['events', 'single_threaded'])
+def test_controller_runs_and_stops_cleanly_with_either_executor(executor):
+    """Both executors of ``GIMBAL_EXECUTOR`` answer states and stop with exit code 0."""
+    probe = Probe()
+    plant = FakePlant(probe)
+    ctl = NodeProcess('gimbal_control', 'gimbal_controller_node', params_file=CONFIG,
+                      env={'GIMBAL_EXECUTOR': executor})
+    try:
+        probe.wait_for(lambda: len(plant.torques) > 100, timeout=30, what='torques')
+        assert np.all(np.isfinite(latest_torque(plant)))
+    finally:
+        plant.stop()
+        rc = ctl.stop()
+        probe.close()
+    assert rc == 0, ctl.output()
+
+
+def test_unknown_executor_is_refused_with_the_choices():
+    ctl = NodeProcess('gimbal_control', 'gimbal_controller_node', params_file=CONFIG,
+                      env={'GIMBAL_EXECUTOR': 'turbo'})
+    rc = ctl.proc.wait(20)
+    out = ctl.output()
+    ctl.stop()
+    assert rc == 2, out
+    assert "GIMBAL_EXECUTOR='turbo' is not one of ('events', 'single_threaded')" in out

@@ -138,3 +138,25 @@ def test_imu_noise_and_bias_statistics():
     cov = run.imu[0].angular_velocity_covariance
     assert cov[0] == pytest.approx(sigma ** 2)
     assert run.imu[0].header.frame_id == 'base_link'
+
+
+def test_base_motion_memo_returns_the_same_state_as_a_fresh_evaluation():
+    """The memo (keyed by t to 1 ns) must not change any value, and must be bounded."""
+    from gimbal_sim.base_motion import BaseMotion, BaseMotionConfig
+    cfg = BaseMotionConfig(profile='sinusoid', amplitude_rad=(0.05, 0.04, 0.03),
+                           frequency_hz=(1.0, 2.0, 3.0), phase_rad=(0.0, 1.0, 2.0))
+    memo, fresh = BaseMotion(cfg), BaseMotion(cfg)
+    dt = 1e-3
+    for k in range(50):
+        for t in (k * dt, k * dt + 0.25 * dt, k * dt + 0.5 * dt, (k * dt + 0.5 * dt) + 0.5 * dt):
+            a = memo(t)
+            fresh._memo.clear()
+            b = fresh(t)
+            np.testing.assert_allclose(a.rotation_world_from_base, b.rotation_world_from_base,
+                                       atol=1e-12)
+            np.testing.assert_allclose(a.angular_velocity_base_rad_s,
+                                       b.angular_velocity_base_rad_s, atol=1e-12)
+            np.testing.assert_allclose(a.angular_acceleration_base_rad_s2,
+                                       b.angular_acceleration_base_rad_s2, atol=1e-9)
+    assert len(memo._memo) <= 8
+    assert memo(0.3) is memo(0.1 + 0.2)  # 0.30000000000000004: same instant to 1 ns

@@ -15,6 +15,7 @@ from gimbal_model.integrators import integrate_zoh
 from gimbal_model.kinematics import los_vector
 from gimbal_model.plant import GimbalPlant, PlantParams
 from gimbal_model.truth import TruthModel
+from gimbal_model.vec3 import angle_between
 
 from .metrics import rms, total_variation  # noqa: F401  (re-exported for callers)
 
@@ -89,7 +90,7 @@ def simulate(truth_params, law, reference: Callable[[float, np.ndarray], Referen
         if los_err is not None:
             u_true = plant.base_state(t).rotation_world_from_base @ los_vector(x[:2])
             u_goal = los_target_world(t)
-            los_err[k] = np.arctan2(np.linalg.norm(np.cross(u_true, u_goal)), u_true @ u_goal)
+            los_err[k] = angle_between(u_true, u_goal)
         if step_hook is not None:
             step_hook(k, t, x, out)
         x = integrate_zoh(plant, t, x, out.torque_nm, dt_s, substeps)

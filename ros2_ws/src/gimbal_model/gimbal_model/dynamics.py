@@ -35,6 +35,7 @@ import numpy as np
 
 from .kinematics import link_transforms
 from .params import GimbalParams
+from .vec3 import cross3
 
 #: Names of the entries of the base-parameter vector ``pi`` (eq. (34)); see :func:`parameter_vector`.
 PARAMETER_NAMES = (
@@ -157,7 +158,7 @@ class ClosedFormDynamics:
         p = r01 @ self._h1 + p2
         z0 = np.array([0.0, 0.0, 1.0])
         z1 = r01[:, 2]
-        return np.array([-gb @ np.cross(z0, p), -gb @ np.cross(z1, p2)])
+        return np.array([-gb @ cross3(z0, p), -gb @ cross3(z1, p2)])
 
     def potential_energy(self, q, gravity_base_m_s2=None) -> float:
         """Gravitational potential ``V = -g_B . (R_01 h_1 + R_02 h_2)`` (J), eq. (4)."""
@@ -230,7 +231,7 @@ def regressor(q, qd, v, a, gravity_base_m_s2, friction_smoothing_rad_s: float,
     r01, r02 = t01[:3, :3], t02[:3, :3]
     gb = np.asarray(gravity_base_m_s2, dtype=float)
     g_x_z0 = np.array([gb[1], -gb[0], 0.0])  # g_B x [0, 0, 1]
-    g_x_z1 = np.cross(gb, r01[:, 2])
+    g_x_z1 = cross3(gb, r01[:, 2])
     y[0, 6:9] = -(r01.T @ g_x_z0)
     y[0, 9:12] = -(r02.T @ g_x_z0)
     y[1, 9:12] = -(r02.T @ g_x_z1)

@@ -46,22 +46,18 @@ def plant_derivative(t: float, x: np.ndarray, u: np.ndarray, params: PlantParams
 class GimbalPlant:
     """Callable form ``f(t, x, u)`` of :func:`plant_derivative` for the integrators.
 
-    The base state is evaluated once per distinct ``t`` (RK4 calls ``f`` twice at mid-step).
+    The base motion callable is expected to memoize repeated instants (``BaseMotion`` does).
     """
 
     def __init__(self, params: PlantParams):
         self.params = params
-        self._cache_t = None
-        self._cache_base = BaseState.static()
+        self._static = BaseState.static()
 
     def base_state(self, t: float) -> BaseState:
-        """Base state at ``t`` (cached for repeated evaluation at the same time)."""
+        """Base state at ``t`` (static and upright without a base motion)."""
         if self.params.base_motion is None:
-            return self._cache_base
-        if t != self._cache_t:
-            self._cache_base = self.params.base_motion(t)
-            self._cache_t = t
-        return self._cache_base
+            return self._static
+        return self.params.base_motion(t)
 
     def __call__(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         p = self.params

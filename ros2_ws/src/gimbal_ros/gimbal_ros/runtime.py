@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import faulthandler
+import os
 import signal
 import sys
 import time
@@ -11,7 +12,28 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
 
-def spin_node(node_cls, args=None, executor_cls=SingleThreadedExecutor) -> None:
+EXECUTORS = ('events', 'single_threaded')
+
+
+def executor_from_env():
+    """The executor class named by ``GIMBAL_EXECUTOR``: ``events`` (default) or ``single_threaded``.
+
+    ``events`` is rclpy's C++ ``EventsExecutor`` (``rclpy.experimental``, in Jazzy's rclpy 7.1).
+    Measured on the whole stack at 1 kHz in real time (``scripts/bench_realtime.sh``): 100 % of
+    the states answered and 1.14 cores, against 98.7 % and 1.61 cores with the Python
+    ``SingleThreadedExecutor``, whose wait-set rebuild per callback costs about 0.2 ms. The
+    Python executor stays available as the fallback.
+    """
+    name = os.environ.get('GIMBAL_EXECUTOR', 'events')
+    if name == 'single_threaded':
+        return SingleThreadedExecutor
+    if name == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor
+    raise SystemExit(f'GIMBAL_EXECUTOR={name!r} is not one of {EXECUTORS}')
+
+
+def spin_node(node_cls, args=None, executor_cls=None) -> None:
     """Create ``node_cls()`` and spin it until SIGINT/SIGTERM; exit code 0 on a clean stop.
 
     rclpy's own handlers (SIGINT and SIGTERM) shut the context down. The executor spins with a
@@ -23,8 +45,8 @@ def spin_node(node_cls, args=None, executor_cls=SingleThreadedExecutor) -> None:
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.ALL)
     node = executor = None
     try:
+        executor = (executor_cls or executor_from_env())()
         node = node_cls()
-        executor = executor_cls()
         executor.add_node(node)
         while rclpy.ok():
             try:

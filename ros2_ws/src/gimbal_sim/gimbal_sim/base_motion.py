@@ -126,6 +126,7 @@ class BaseMotion:
 
     def __init__(self, cfg: BaseMotionConfig):
         self.cfg = cfg
+        self._memo: dict[int, BaseState] = {}
         self.sines = None
         if cfg.profile in ('sinusoid', 'shake'):
             self.sines = SumOfSines(np.array(cfg.amplitude_rad, dtype=float)[:, None],
@@ -174,9 +175,22 @@ class BaseMotion:
         return e, ed, edd
 
     def __call__(self, t: float) -> BaseState:
-        e, ed, edd = self.euler(t)
-        omega, omega_dot = body_rate_and_acceleration(e, ed, edd)
-        return BaseState(euler_zyx_matrix(*e), omega, omega_dot, np.zeros(3))
+        """Base state at ``t`` (s): attitude, body rate and angular acceleration in base frame.
+
+        Memoized over the last few instants, keyed by ``t`` rounded to 1 ns: one control step
+        asks for the same instants several times (RK4 mid-stages, the IMU, the outputs), and a
+        step's end ``t + 2 (dt/2)`` differs from the next start ``(k + 1) dt`` in the last bit.
+        """
+        key = round(t * 1e9)
+        base = self._memo.get(key)
+        if base is None:
+            if len(self._memo) >= 8:
+                del self._memo[next(iter(self._memo))]
+            e, ed, edd = self.euler(t)
+            omega, omega_dot = body_rate_and_acceleration(e, ed, edd)
+            base = self._memo[key] = BaseState(euler_zyx_matrix(*e), omega, omega_dot,
+                                               np.zeros(3))
+        return base
 
 
 def make_base_motion(cfg: BaseMotionConfig):

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gimbal_model.kinematics import inverse_kinematics, los_vector, wrap_to_nearest
+from gimbal_model.vec3 import angle_between
 
 from .stabilization import LosStabilizer, StabilizerConfig, world_target_derivatives
 from .trajectories import Slew, SlewLimits, TrajectoryError
@@ -164,7 +165,7 @@ class OuterLoop:
 def los_error(u_true_or_est, u_target) -> tuple[float, float, float]:
     """Pointing error: total angle (rad) and its azimuth and polar-angle parts (rad)."""
     u, g = np.asarray(u_true_or_est), np.asarray(u_target)
-    total = math.atan2(np.linalg.norm(np.cross(u, g)), float(u @ g))
+    total = angle_between(u, g)
     a_u = inverse_kinematics(u, 0.0)
     a_g = inverse_kinematics(g, a_u[0])
     return total, float(a_g[0] - a_u[0]), float(a_g[1] - a_u[1])

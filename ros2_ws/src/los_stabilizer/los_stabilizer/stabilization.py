@@ -21,6 +21,7 @@ import numpy as np
 
 from gimbal_model.kinematics import (inverse_kinematics, joint_rates_from_los_rate,
                                      los_acceleration_bias, los_jacobian, los_vector)
+from gimbal_model.vec3 import cross3
 
 
 @dataclass(frozen=True)
@@ -111,8 +112,8 @@ class LosStabilizer:
             w = np.asarray(omega_b, dtype=float)
             u = rt @ u_w
             v_w = rt @ u_w_dot
-            u_dot = v_w - np.cross(w, u)
-            u_ddot = rt @ u_w_ddot - np.cross(w, v_w) - np.cross(alpha, u) - np.cross(w, u_dot)
+            u_dot = v_w - cross3(w, u)
+            u_ddot = rt @ u_w_ddot - cross3(w, v_w) - cross3(alpha, u) - cross3(w, u_dot)
         else:
             u, u_dot, u_ddot = np.asarray(u_w), np.asarray(u_w_dot), np.asarray(u_w_ddot)
         return self._joint_reference(u, u_dot, u_ddot)
