@@ -115,6 +115,62 @@ def test_sigint_to_the_whole_stack_finalizes_the_bag(tmp_path):
     assert n > 100
 
 
+def test_recorder_kill9_bag_is_readable_up_to_that_moment(tmp_path):
+    """SIGKILL the recorder mid-run: ``reindex_bag`` recovers every message older than the flush
+    period (0.5 s), gap-free; the original file is kept; the recovered bag opens with rosbags
+    and the mcap reader and is analysable; a second reindex is a no-op."""
+    from mcap.reader import make_reader
+
+    from gimbal_analysis.analyze import main as analyze_main
+    from gimbal_analysis.bag_recovery import reindex
+    probe = Probe()
+    watch = StackWatch(probe)
+    ctl, stab, sim = realtime_stack()
+    bag = tmp_path / 'bag'
+    rec = NodeProcess('gimbal_analysis', 'bag_recorder', {'output_dir': str(bag)})
+    try:
+        probe.wait_for(lambda: len(watch.states) > 500, timeout=30, what='loop running')
+        time.sleep(3.0)
+        t_kill = time.time()  # the recorder stamps messages with the system clock
+        rec.proc.kill()
+        rec.proc.wait(5)
+        assert all(n.alive() for n in (ctl, stab, sim))
+    finally:
+        for n in (sim, stab, ctl):
+            n.stop()
+        rec.stop()
+        probe.close()
+    assert not (bag / 'metadata.yaml').exists()
+    with pytest.raises(Exception):
+        AnyReader([bag]).open()
+    assert analyze_main([str(bag), '--no-plots', '--quiet']) == 2  # says: run reindex_bag
+    report = reindex(bag)
+    assert not report.complete
+    lost_s = t_kill - report.last_time_ns * 1e-9
+    print(f'\nrecorder killed: last message kept {lost_s:.3f} s before the kill; '
+          f'{report.summary()}')
+    assert 0.0 <= lost_s <= 1.0, report.summary()
+    assert (bag / 'bag.mcap.truncated').exists()
+    stamps = []
+    with AnyReader([bag]) as reader:
+        for c, _, raw in reader.messages():
+            if c.topic == '/gimbal/joint_states':
+                h = reader.deserialize(raw, c.msgtype).header.stamp
+                stamps.append(h.sec + 1e-9 * h.nanosec)
+    assert len(stamps) == report.messages['/gimbal/joint_states'] > 2000
+    steps = np.round(np.diff(np.sort(stamps)) / 1e-3)
+    assert np.count_nonzero(steps != 1) <= 0.001 * len(stamps), 'gaps in the recovered states'
+    with open(bag / 'bag.mcap', 'rb') as fh:
+        stats = make_reader(fh).get_summary().statistics
+    assert stats.message_count == sum(report.messages.values())
+    assert reindex(bag).complete  # running it twice is harmless
+    assert analyze_main([str(bag), '--no-plots', '--quiet', '--out', str(tmp_path / 'a')]) == 0
+    cli = subprocess.run([os.path.join(ROOT, 'ros2_ws', 'install', 'gimbal_analysis', 'lib',
+                                       'gimbal_analysis', 'reindex_bag'), str(tmp_path / 'none')],
+                         capture_output=True, text=True)
+    assert cli.returncode == 1 and 'is not a bag folder' in cli.stderr
+
+
 # ---------------------------------------------------------------------------------------- fuzz
 floats = st.one_of(st.floats(allow_nan=True, allow_infinity=True),
                    st.sampled_from([0.0, 1e300, -1e300, math.nan, math.inf, 5e-324]))

@@ -24,6 +24,7 @@ setup(
         'bag_recorder = gimbal_analysis.recorder_node:main',
         'scenario_commander = gimbal_analysis.commander_node:main',
         'analyze_bag = gimbal_analysis.analyze:main',
+        'reindex_bag = gimbal_analysis.bag_recovery:main',
         'paper_experiments_offline = gimbal_analysis.experiments:main',
     ]},
 )

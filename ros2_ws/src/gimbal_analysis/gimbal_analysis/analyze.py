@@ -238,7 +238,12 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     for bag in args.bags:
         if not os.path.isfile(os.path.join(bag, 'metadata.yaml')):
-            print(f'analyze_bag: {bag} is not a rosbag2 folder (no metadata.yaml)', file=sys.stderr)
+            hint = (' (an .mcap without metadata.yaml: the recorder was killed? run '
+                    f'`reindex_bag {bag}` first)'
+                    if os.path.isdir(bag) and any(f.endswith('.mcap') for f in os.listdir(bag))
+                    else '')
+            print(f'analyze_bag: {bag} is not a rosbag2 folder (no metadata.yaml){hint}',
+                  file=sys.stderr)
             return 2
     out = args.out or (os.path.join(os.path.dirname(os.path.abspath(args.bags[0])), 'analysis'))
     rows = analyze(args.bags, out, plots=not args.no_plots, progress=not args.quiet)

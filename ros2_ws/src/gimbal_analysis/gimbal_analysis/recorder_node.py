@@ -4,18 +4,23 @@ Subscribes to the stack's topics as serialized messages (no deserialization) and
 rosbag2 bag with MCAP storage (``metadata.yaml`` + ``.mcap``, ``ros2msg`` schemas, ``cdr``
 encoding) with rosbags, so ``ros2 bag info``/``play``, rosbags and Foxglove open it. The
 callbacks only queue the bytes; a writer thread writes them. SIGINT/SIGTERM finalize the bag.
+Every ``flush_period_s`` the writer closes the open MCAP chunk and flushes the file, so a
+recorder killed with SIGKILL loses at most that much: ``reindex_bag BAG`` then makes the bag
+readable (see :mod:`gimbal_analysis.bag_recovery`).
 Timestamps are the recorder's receive time on its clock (sim time with ``use_sim_time``).
 """
 from __future__ import annotations
 
 import os
 import threading
+import time
 from collections import deque
 
 from rclpy.node import Node
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
 
+from gimbal_analysis.bag_recovery import flush_chunk
 from gimbal_ros.parameters import declare_all
 from gimbal_ros.qos import RECORDER_QOS
 
@@ -38,6 +43,9 @@ PARAMETERS = {
     'output_dir': ('Bag folder to create (must not exist)', 'bag', {'read_only': True}),
     'topics': ('Topics to record (default: every stack topic)', list(STACK_TOPICS),
                {'read_only': True}),
+    'flush_period_s': ('Close the MCAP chunk and flush the file at this period (s, wall): the '
+                       'most a killed recorder loses', 0.5,
+                       {'read_only': True, 'minimum': 0.05, 'maximum': 60.0}),
 }
 
 
@@ -57,6 +65,7 @@ class BagRecorder(Node):
         if unknown:
             raise SystemExit(f'bag_recorder: unknown topics {unknown}; known: {list(STACK_TOPICS)}')
         self.path = v['output_dir']
+        self.flush_period_s = v['flush_period_s']
         if os.path.exists(self.path):
             raise SystemExit(f'bag_recorder: {self.path} exists; refusing to overwrite')
         typestore = get_typestore(Stores.ROS2_JAZZY)
@@ -64,7 +73,6 @@ class BagRecorder(Node):
         self.writer.open()
         self.queue: deque = deque()
         self.counts = {}
-        self.cv = threading.Condition()
         self.running = True
         for topic in v['topics']:
             ros_type = STACK_TOPICS[topic]
@@ -86,11 +94,16 @@ class BagRecorder(Node):
         return on_message
 
     def _write_loop(self) -> None:
+        idle = threading.Event()
+        next_flush = time.monotonic() + self.flush_period_s
         while self.running or self.queue:
+            if time.monotonic() >= next_flush:
+                flush_chunk(self.writer)
+                next_flush = time.monotonic() + self.flush_period_s
             try:
                 conn, stamp, raw = self.queue.popleft()
             except IndexError:
-                threading.Event().wait(0.002)
+                idle.wait(0.002)
                 continue
             self.writer.write(conn, stamp, raw)
 
