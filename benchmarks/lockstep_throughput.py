@@ -86,7 +86,7 @@ def main():
     ap.add_argument('--stack', choices=('sim+controller', 'full', 'full+recorder'),
                     default='full')
     args = ap.parse_args()
-    print(f"stack {args.stack}, executor {os.environ.get('GIMBAL_EXECUTOR', 'single_threaded')}, "
+    print(f"stack {args.stack}, executor {os.environ.get('GIMBAL_EXECUTOR', 'events')}, "
           f'{args.sim_seconds} s of sim time per repeat')
     ratios = []
     for i in range(args.repeat):

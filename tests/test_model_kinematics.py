@@ -108,6 +108,15 @@ def test_quaternion_round_trip(rng):
         quaternion_matrix(0.0, 0.0, 0.0, 0.0)
 
 
+def test_scalar_and_vectorized_quaternion_matrices_agree(rng):
+    """The scalar path (stabilizer, per IMU sample) and the vectorized one (bag analysis)."""
+    from gimbal_model.rotations import quaternion_matrices, quaternion_matrix
+    q = rng.normal(size=(200, 4)) * rng.uniform(0.1, 10.0, size=(200, 1))  # not normalized
+    many = quaternion_matrices(q)
+    for qi, ri in zip(q, many):
+        np.testing.assert_allclose(quaternion_matrix(*qi), ri, atol=1e-14)
+
+
 def test_cross3_and_angle_between_match_numpy(rng):
     from gimbal_model.vec3 import angle_between, cross3
     for _ in range(50):

@@ -160,3 +160,25 @@ def test_base_motion_memo_returns_the_same_state_as_a_fresh_evaluation():
                                        b.angular_acceleration_base_rad_s2, atol=1e-9)
     assert len(memo._memo) <= 8
     assert memo(0.3) is memo(0.1 + 0.2)  # 0.30000000000000004: same instant to 1 ns
+
+
+@pytest.mark.parametrize('profile', ['sinusoid', 'shake', 'random_swing', 'aircraft'])
+def test_base_motion_rate_and_acceleration_are_exact_derivatives(profile):
+    """``omega_B`` equals vee(R^T dR/dt) and ``omega_dot_B`` the derivative of ``omega_B``
+    (central differences, h = 1e-5 s), for every profile."""
+    from gimbal_sim.base_motion import BaseMotion, BaseMotionConfig
+    cfg = BaseMotionConfig(profile=profile, amplitude_rad=(0.05, 0.04, 0.03),
+                           frequency_hz=(1.0, 2.0, 3.0), phase_rad=(0.0, 1.0, 2.0),
+                           start_s=0.5, stop_s=3.0, ramp_s=0.5, rms_rad=0.03,
+                           bandwidth_hz=2.0, maneuver_start_s=1.0, maneuver_duration_s=2.0,
+                           bank_rad=0.3, heading_change_rad=0.5, seed=3)
+    motion, h = BaseMotion(cfg), 1e-5
+    for t in np.linspace(0.2, 3.8, 37) + 0.0137:  # off the C2 window edges (FD is O(h) there)
+        b, bp, bm = motion(t), motion(t + h), motion(t - h)
+        r_dot = (bp.rotation_world_from_base - bm.rotation_world_from_base) / (2 * h)
+        w_hat = b.rotation_world_from_base.T @ r_dot
+        np.testing.assert_allclose([w_hat[2, 1], w_hat[0, 2], w_hat[1, 0]],
+                                   b.angular_velocity_base_rad_s, atol=1e-7)
+        np.testing.assert_allclose(
+            (bp.angular_velocity_base_rad_s - bm.angular_velocity_base_rad_s) / (2 * h),
+            b.angular_acceleration_base_rad_s2, atol=1e-5)

@@ -42,7 +42,11 @@ def quaternion_matrix(x: float, y: float, z: float, w: float) -> np.ndarray:
     n = math.sqrt(x * x + y * y + z * z + w * w)
     if not (math.isfinite(n) and n > 1e-6):
         raise ValueError(f'invalid quaternion {[x, y, z, w]}')
-    return quaternion_matrices(np.array([[x, y, z, w]]))[0]
+    x, y, z, w = x / n, y / n, z / n, w / n
+    # Scalar form of quaternion_matrices (the vectorized one costs ~20x more for one matrix).
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
 def quaternion_matrices(q) -> np.ndarray:

@@ -31,16 +31,21 @@ def euler_zyx_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
 
 
 def body_rate_and_acceleration(e, e_dot, e_ddot) -> tuple[np.ndarray, np.ndarray]:
-    """``omega_B = E(e) e_dot`` and its exact time derivative for ZYX Euler angles."""
-    r, p = e[0], e[1]
-    rd, pd, yd = e_dot
+    """``omega_B = E(e) e_dot`` and its exact time derivative ``E_dot e_dot + E e_ddot``.
+
+    ZYX Euler angles: ``E = [[1, 0, -sp], [0, cr, sr cp], [0, -sr, cr cp]]`` (rows give
+    ``p, q, r`` of the body rate); written out in scalars (called at every integrator stage).
+    """
+    r, p = float(e[0]), float(e[1])
+    rd, pd, yd = float(e_dot[0]), float(e_dot[1]), float(e_dot[2])
+    rdd, pdd, ydd = float(e_ddot[0]), float(e_ddot[1]), float(e_ddot[2])
     cr, sr, cp, sp = math.cos(r), math.sin(r), math.cos(p), math.sin(p)
-    emat = np.array([[1.0, 0.0, -sp], [0.0, cr, sr * cp], [0.0, -sr, cr * cp]])
-    emat_dot = np.array([[0.0, 0.0, -cp * pd],
-                         [0.0, -sr * rd, cr * rd * cp - sr * sp * pd],
-                         [0.0, -cr * rd, -sr * rd * cp - cr * sp * pd]])
-    omega = emat @ e_dot
-    return omega, emat_dot @ e_dot + emat @ e_ddot
+    omega = np.array([rd - sp * yd, cr * pd + sr * cp * yd, -sr * pd + cr * cp * yd])
+    omega_dot = np.array([
+        rdd - sp * ydd - cp * pd * yd,
+        cr * pdd + sr * cp * ydd - sr * rd * pd + (cr * rd * cp - sr * sp * pd) * yd,
+        -sr * pdd + cr * cp * ydd - cr * rd * pd + (-sr * rd * cp - cr * sp * pd) * yd])
+    return omega, omega_dot
 
 
 @dataclass(frozen=True)
@@ -53,13 +58,25 @@ class SumOfSines:
     amplitude_rad: np.ndarray
     frequency_hz: np.ndarray
     phase_rad: np.ndarray
+    _w: np.ndarray = field(init=False, repr=False, compare=False)
+    _aw: np.ndarray = field(init=False, repr=False, compare=False)
+    _aww: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        w = 2.0 * math.pi * np.asarray(self.frequency_hz, dtype=float)
+        a = np.asarray(self.amplitude_rad, dtype=float)
+        object.__setattr__(self, '_w', w)
+        object.__setattr__(self, '_aw', a * w)
+        object.__setattr__(self, '_aww', a * w * w)
 
     def evaluate(self, t: float):
-        w = 2.0 * math.pi * self.frequency_hz
-        arg = w * t + self.phase_rad
+        """``(e, e_dot, e_ddot)`` at ``t`` (s): each (3,) in rad, rad/s, rad/s^2."""
+        arg = self._w * t + self.phase_rad
         s, c = np.sin(arg), np.cos(arg)
-        a = self.amplitude_rad
-        return (a * s).sum(1), (a * w * c).sum(1), -(a * w * w * s).sum(1)
+        if s.shape[1] == 1:
+            s, c = s[:, 0], c[:, 0]
+            return self.amplitude_rad[:, 0] * s, self._aw[:, 0] * c, -self._aww[:, 0] * s
+        return (self.amplitude_rad * s).sum(1), (self._aw * c).sum(1), -(self._aww * s).sum(1)
 
 
 def smooth_window(t: float, start: float, stop: float, ramp: float):
