@@ -2,7 +2,8 @@
 
 Run: scripts/bench_realtime.sh [--duration 30]. Prints the achieved joint-state rate, the
 inter-arrival jitter percentiles seen by a subscriber, the simulator's own step-period
-percentiles and overruns (from /diagnostics), the state-to-torque latency (at the subscriber:
+percentiles, overruns and stale steps (integrated with no torque received since the last state:
+the lost cycles as the plant sees them; from /diagnostics), the state-to-torque latency (at the subscriber:
 each torque's arrival minus the arrival of the newest joint state before it; and the
 controller's own receive-to-publish figure), lost cycles (states without a torque), and the CPU
 of every node (from /proc, in cores).
@@ -15,6 +16,7 @@ import time
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..', 'tests'))
 from dds import RELIABLE, NodeProcess, Probe  # noqa: E402
@@ -29,42 +31,47 @@ def cpu_seconds(pid: int) -> float:
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('--duration', type=float, default=30.0)
+    ap.add_argument('--rt-priority', type=int, default=0,
+                    help='SCHED_FIFO via chrt: sim N+1, controller N, stabilizer N-1 (0: off)')
     args = ap.parse_args()
     probe = Probe('bench')
-    arrivals, stamps, diags, torque_arrivals = [], [], {}, []
-
-    def on_state(msg):
-        arrivals.append(time.perf_counter())
-        stamps.append(msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec)
+    arrivals, diags, torque_arrivals = [], {}, []
+    # The 1 kHz subscriptions take the serialized bytes and note the arrival time only: a
+    # deserializing Python probe cost enough CPU to make the stack it measures miss cycles.
 
     def on_diag(msg):
         for st in msg.status:
             diags[st.name] = {kv.key: kv.value for kv in st.values}
 
-    probe.node.create_subscription(JointState, '/gimbal/joint_states', on_state, RELIABLE)
-    from std_msgs.msg import Float64MultiArray
+    probe.node.create_subscription(JointState, '/gimbal/joint_states',
+                                   lambda m: arrivals.append(time.perf_counter()), RELIABLE,
+                                   raw=True)
     probe.node.create_subscription(Float64MultiArray, '/gimbal/torque_command',
                                    lambda m: torque_arrivals.append(time.perf_counter()),
-                                   RELIABLE)
+                                   RELIABLE, raw=True)
     probe.node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
     gains = os.path.join(os.path.dirname(__file__), '..', 'ros2_ws', 'src', 'gimbal_control',
                          'config', 'gains_tuned.yaml')
-    ctl = NodeProcess('gimbal_control', 'gimbal_controller_node', params_file=gains)
-    stab = NodeProcess('los_stabilizer', 'los_stabilizer_node')
-    sim = NodeProcess('gimbal_sim', 'gimbal_sim_node', {'mode': 'realtime'})
+    def rt(offset):  # the plant's stepping above the inner loop above the outer loop
+        return ('chrt', '-f', str(args.rt_priority + offset)) if args.rt_priority else ()
+    ctl = NodeProcess('gimbal_control', 'gimbal_controller_node', params_file=gains,
+                      prefix=rt(0))
+    stab = NodeProcess('los_stabilizer', 'los_stabilizer_node', prefix=rt(-1))
+    sim = NodeProcess('gimbal_sim', 'gimbal_sim_node', {'mode': 'realtime'}, prefix=rt(1))
     nodes = {'gimbal_sim': sim, 'gimbal_controller': ctl, 'los_stabilizer': stab}
     try:
         probe.wait_for(lambda: len(arrivals) > 2000, timeout=30, what='joint states')
         arrivals.clear()
-        stamps.clear()
         torque_arrivals.clear()
         cpu0 = {n: cpu_seconds(p.proc.pid) for n, p in nodes.items()}
+        sim0 = dict(diags.get('gimbal_sim: plant', {}))
         t_cpu = time.perf_counter()
         time.sleep(args.duration)
-        a, s = np.array(arrivals), np.array(stamps)
+        a = np.array(arrivals)
         tq = np.array(torque_arrivals)
         cpu = {n: (cpu_seconds(p.proc.pid) - cpu0[n]) / (time.perf_counter() - t_cpu)
                for n, p in nodes.items()}
+        sim1 = dict(diags.get('gimbal_sim: plant', {}))
     finally:
         sim.stop()
         stab.stop()
@@ -74,8 +81,6 @@ def main():
     rate = (len(a) - 1) / (a[-1] - a[0])
     print(f'window {a[-1] - a[0]:.1f} s wall, {len(a)} joint states')
     print(f'achieved rate (subscriber): {rate:.1f} Hz ({100 * (rate / 1000 - 1):+.2f} % vs 1000)')
-    print(f'sim-time rate: {(len(s) - 1) / (s[-1] - s[0]):.1f} Hz of sim time per wall s: '
-          f'{(s[-1] - s[0]) / (a[-1] - a[0]):.4f}')
     print('inter-arrival ms p50/p90/p99/p99.9/max: ' +
           '/'.join(f'{v:.3f}' for v in np.percentile(dt, [50, 90, 99, 99.9, 100])))
     idx = np.searchsorted(a, tq, side='right') - 1
@@ -83,8 +88,18 @@ def main():
     lat = (tq[ok] - a[idx[ok]]) * 1e3
     print('state-to-torque latency at the subscriber ms p50/p99/max: ' +
           '/'.join(f'{v:.3f}' for v in np.percentile(lat, [50, 99, 100])))
-    print(f'cycles: {len(a)} states, {len(tq)} torques: '
-          f'{100 * min(len(tq), len(a)) / len(a):.3f} % answered')
+    # A cycle is answered when a torque arrives before the next state (late torques count as
+    # answering the state they followed, so a late answer to state k fills k + 1's slot).
+    answered = np.unique(idx[ok]).size
+    print(f'cycles: {len(a)} states, {len(tq)} torques: {100 * answered / len(a):.3f} % '
+          f'answered before the next state ({len(a) - answered} lost or late)')
+    if sim0 and sim1:
+        steps = int(sim1['steps']) - int(sim0['steps'])
+        stale = int(sim1['stale_steps']) - int(sim0['stale_steps'])
+        late = int(sim1['overruns']) - int(sim0['overruns'])
+        print(f'at the simulator (1 s diagnostics, same window): {steps} steps, {stale} integrated '
+              f'with no torque since the last state ({100 * (1 - stale / steps):.3f} % of cycles '
+              f'completed), {late} late deadlines')
     print('CPU (cores): ' + ', '.join(f'{n} {c:.2f}' for n, c in cpu.items()) +
           f'; stack total {sum(cpu.values()):.2f}')
     for name, values in diags.items():

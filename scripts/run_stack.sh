@@ -3,16 +3,19 @@
 #
 #   scripts/run_stack.sh --scenario shake_hold [--law robust] [--gains tuned]
 #                        [--mode lockstep|realtime] [--duration S] [--stabilization true|false]
-#                        [--out DIR]
+#                        [--out DIR] [--rt-priority N]
 #
 # Starts gimbal_controller, los_stabilizer, bag_recorder, scenario_commander and gimbal_sim
 # (with `ros2 run` where ros2cli exists, else from ros2_ws/install/<pkg>/lib/<pkg>/<exe>),
 # waits until the simulator has run the scenario, then stops every node with SIGTERM (the bag is
 # finalized). Ctrl-C stops everything cleanly. Exits non-zero if a node died. The bag is
 # DIR/bag (default runs/<timestamp>/<scenario>__<law>), node logs DIR/*.log.
+# --rt-priority N (realtime mode; N in 2..98) runs gimbal_sim at SCHED_FIFO N+1, the controller
+# at N and the stabilizer at N-1 (`chrt -f`; needs CAP_SYS_NICE or an rtprio limit).
 set -euo pipefail
 . "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 scenario=""; law=robust; gains=tuned; mode=lockstep; duration=""; stabilization=""; out=""
+rt_priority=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario=$2; shift 2;;
@@ -22,11 +25,19 @@ while [ $# -gt 0 ]; do
     --duration) duration=$2; shift 2;;
     --stabilization) stabilization=$2; shift 2;;
     --out) out=$2; shift 2;;
-    -h|--help) sed -n '2,13p' "$0"; exit 0;;
+    --rt-priority) rt_priority=$2; shift 2;;
+    -h|--help) sed -n '2,15p' "$0"; exit 0;;
     *) echo "run_stack.sh: unknown option $1" >&2; exit 2;;
   esac
 done
 [ -n "$scenario" ] || { echo "run_stack.sh: --scenario is required" >&2; exit 2; }
+case "$rt_priority" in ''|*[!0-9]*) echo "run_stack.sh: --rt-priority must be an integer" >&2; exit 2;; esac
+if [ "$rt_priority" != 0 ]; then
+  [ "$rt_priority" -ge 2 ] && [ "$rt_priority" -le 98 ] \
+    || { echo "run_stack.sh: --rt-priority must be in 2..98 (0: off)" >&2; exit 2; }
+  chrt -f "$rt_priority" true 2>/dev/null || { echo "run_stack.sh: SCHED_FIFO is not permitted" \
+    "here (needs CAP_SYS_NICE or an rtprio limit); run without --rt-priority" >&2; exit 2; }
+fi
 [ -f "$GIMBAL_ROOT/ros2_ws/install/setup.bash" ] || bash "$GIMBAL_ROOT/scripts/bootstrap.sh"
 gimbal_activate
 share=$GIMBAL_ROOT/ros2_ws/install
@@ -54,10 +65,13 @@ stab_args=()
 [ -n "$stabilization" ] && stab_args+=(-p "stabilization:=$stabilization")
 
 declare -A pids
-start() {  # start NAME PKG EXE ARGS...
-  local name=$1; shift
+rt() {  # rt OFFSET|- : the chrt prefix for a node; empty without --rt-priority or for -
+  [ "$rt_priority" = 0 ] || [ "$1" = - ] || echo chrt -f $(( rt_priority + $1 ))
+}
+start() {  # start NAME PRIORITY_OFFSET|- PKG EXE ARGS...
+  local name=$1 offset=$2; shift 2
   # shellcheck disable=SC2046
-  $(run "$@") >"$out/$name.log" 2>&1 &
+  $(rt "$offset") $(run "$@") >"$out/$name.log" 2>&1 &
   pids[$name]=$!
 }
 stop_all() {
@@ -79,14 +93,15 @@ trap 'echo "run_stack.sh: interrupted, stopping"; stop_all; exit 130' INT TERM
 # Every --params-file goes before every -p: rcl drops a later -p override of a file's value
 # when another -p precedes that file.
 common=(--ros-args --params-file "$scen" -p "use_sim_time:=$sim_time")
-start controller gimbal_control gimbal_controller_node --ros-args --params-file "$gain_file" \
+start controller 0 gimbal_control gimbal_controller_node --ros-args --params-file "$gain_file" \
   --params-file "$scen" -p "use_sim_time:=$sim_time" -p "controller:=$law" \
   -p "reference_sync:=$sync"
-start stabilizer los_stabilizer los_stabilizer_node "${common[@]}" "${stab_args[@]}"
-start recorder gimbal_analysis bag_recorder "${common[@]}" -p "output_dir:=$out/bag"
-start commander gimbal_analysis scenario_commander "${common[@]}"
-start sim gimbal_sim gimbal_sim_node --ros-args --params-file "$scen" "${sim_args[@]}"
-echo "[run_stack] $scenario law=$law gains=$gains mode=$mode domain=$ROS_DOMAIN_ID -> $out"
+start stabilizer -1 los_stabilizer los_stabilizer_node "${common[@]}" "${stab_args[@]}"
+start recorder - gimbal_analysis bag_recorder "${common[@]}" -p "output_dir:=$out/bag"
+start commander - gimbal_analysis scenario_commander "${common[@]}"
+start sim 1 gimbal_sim gimbal_sim_node --ros-args --params-file "$scen" "${sim_args[@]}"
+echo "[run_stack] $scenario law=$law gains=$gains mode=$mode rt_priority=$rt_priority" \
+  "domain=$ROS_DOMAIN_ID -> $out"
 
 status=0
 while kill -0 "${pids[sim]}" 2>/dev/null; do

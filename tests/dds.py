@@ -35,8 +35,9 @@ def _fmt(value) -> str:
 class NodeProcess:
     """A node started as its installed executable (what ``ros2 run`` runs)."""
 
-    def __init__(self, pkg, exe, params=None, params_file=None, log_dir='/tmp', env=None):
-        args = [executable(pkg, exe), '--ros-args']
+    def __init__(self, pkg, exe, params=None, params_file=None, log_dir='/tmp', env=None,
+                 prefix=()):
+        args = [*prefix, executable(pkg, exe), '--ros-args']
         if params_file:
             args += ['--params-file', params_file]
         for k, v in (params or {}).items():

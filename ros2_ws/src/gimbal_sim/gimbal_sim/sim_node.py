@@ -147,6 +147,8 @@ class GimbalSimNode(Node):
         self.k = 0
         self.torque = np.zeros(2)
         self.torque_time = None      # sim time of the last valid command
+        self.torque_fresh = False    # a valid command arrived since the last joint state
+        self.stale_steps = 0         # steps integrated with no command since the last state
         self.applied = np.zeros(2)
         self.lock = threading.Lock()
         self.command_timed_out = False
@@ -218,6 +220,7 @@ class GimbalSimNode(Node):
             if tau is not None:
                 self.torque = tau
                 self.torque_time = self.k * self.dt
+                self.torque_fresh = True
                 if self.command_timed_out:
                     self.get_logger().info('torque commands are back')
                     self.command_timed_out = False
@@ -241,6 +244,8 @@ class GimbalSimNode(Node):
         t = self.k * self.dt
         with self.lock:
             tau = self._current_torque(t)
+            if not self.torque_fresh and self.k > 0:
+                self.stale_steps += 1
         if self.lockstep:  # exogenous outputs of k + 1 first: see the module docstring
             self._publish_exogenous(self.k + 1)
         x_new = integrate_zoh(self.plant, t, self.x, tau, self.dt, self.values['substeps'])
@@ -294,6 +299,8 @@ class GimbalSimNode(Node):
         msg.position = [float(self.x[0]), float(self.x[1])]
         msg.velocity = [float(self.x[2]), float(self.x[3])]
         msg.effort = [float(self.applied[0]), float(self.applied[1])]
+        with self.lock:
+            self.torque_fresh = False
         if self.lockstep:
             self.awaiting = True
             self.await_since = time.monotonic()
@@ -355,12 +362,12 @@ class GimbalSimNode(Node):
         while self.running and not self.finished:
             now = time.perf_counter()
             remaining = next_deadline - now
-            if remaining > 2e-4:
-                time.sleep(remaining - 1.5e-4)
-            # Finish the wait yielding the GIL (a pure busy-wait starved the executor thread
-            # that takes the torque commands).
-            while time.perf_counter() < next_deadline:
-                time.sleep(0)
+            # A plain sleep to the deadline (hrtimer, ~50 us late at SCHED_OTHER, ~10 us at
+            # SCHED_FIFO). Tried and dropped: finishing the wait in a sleep(0) spin, which held
+            # the GIL against the executor thread that takes the torques (more stale steps,
+            # more CPU; scripts/bench_realtime.sh).
+            if remaining > 0:
+                time.sleep(remaining)
             self._step()
             next_deadline += period
             lag = time.perf_counter() - next_deadline
@@ -381,7 +388,8 @@ class GimbalSimNode(Node):
             {'mode': self.values['mode'], 'sim_time_s': f'{self.k * self.dt:.3f}',
              'steps': self.k, 'sim_per_wall': f'{self.k * self.dt / max(elapsed, 1e-9):.3f}',
              'step_period_p50_s': f'{p50:.6f}', 'step_period_p99_s': f'{p99:.6f}',
-             'overruns': self.overruns, 'lockstep_timeouts': self.lockstep_timeouts}))
+             'overruns': self.overruns, 'lockstep_timeouts': self.lockstep_timeouts,
+             'stale_steps': self.stale_steps}))
 
     def _exit(self) -> None:
         import rclpy
