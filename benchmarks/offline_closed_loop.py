@@ -74,10 +74,14 @@ def main():
     prof.disable()
     stats = pstats.Stats(prof)
     total = sum(v[3] for v in stats.stats.values() if v[3] > 0) or 1.0
-    parts = {'plant (truth RK4)': 'integrate_zoh', 'law': 'compute',
-             'outer loop': 'reference', 'IMU': 'measure', 'base motion': '__call__'}
-    cum = {k: max((v[3] for (f, l, fn), v in stats.stats.items() if fn == name), default=0.0)
-           for k, name in parts.items()}
+    # (file suffix, function) of each part; cumulative times overlap (the plant calls the
+    # base motion, the outer loop calls the kinematics), so the shares do not sum to 100 %.
+    parts = {'plant (truth RK4)': ('integrators.py', 'integrate_zoh'),
+             'law': ('', 'compute'), 'outer loop': ('stabilization.py', 'reference'),
+             'IMU': ('imu.py', 'measure'), 'base motion': ('base_motion.py', '__call__')}
+    cum = {k: max((v[3] for (f, l, fn), v in stats.stats.items()
+                   if fn == name and f.endswith(suffix)), default=0.0)
+           for k, (suffix, name) in parts.items()}
     run_total = max(v[3] for (f, l, fn), v in stats.stats.items() if fn == 'simulate')
     print('profile of one robust run (cumulative share of simulate): ' +
           ', '.join(f'{k} {100 * c / run_total:.0f} %' for k, c in cum.items()))

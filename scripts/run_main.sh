@@ -16,11 +16,17 @@ gimbal_activate
 mkdir -p "$out"
 export ROS_DOMAIN_ID=${ROS_DOMAIN_ID:-$(( ( $$ % 90 ) + 10 ))}
 
-# scenario  law  gains  stabilization  label
+# scenario[+overlay]  law  gains  stabilization  label
 runs=(
   "trapezoid_azimuth inverse_dynamics paper true inverse_dynamics"
   "trapezoid_azimuth robust paper true robust"
   "trapezoid_azimuth adaptive paper true adaptive"
+  "trapezoid_azimuth+encoder_16bit inverse_dynamics paper true inverse_dynamics"
+  "trapezoid_azimuth+encoder_16bit robust paper true robust"
+  "trapezoid_azimuth+encoder_16bit adaptive paper true adaptive"
+  "trapezoid_azimuth+encoder_19bit inverse_dynamics paper true inverse_dynamics"
+  "trapezoid_azimuth+encoder_19bit robust paper true robust"
+  "trapezoid_azimuth+encoder_19bit adaptive paper true adaptive"
   "trapezoid_elevation inverse_dynamics paper true inverse_dynamics"
   "trapezoid_elevation robust paper true robust"
   "trapezoid_elevation adaptive paper true adaptive"
@@ -37,9 +43,11 @@ t0=$(date +%s)
 bags=(); laws=()
 for r in "${runs[@]}"; do
   read -r scenario law gains stab label <<<"$r"
-  dir="$out/${scenario}__${label}"
-  bash "$GIMBAL_ROOT/scripts/run_stack.sh" --scenario "$scenario" --law "$law" --gains "$gains" \
-    --stabilization "$stab" --mode lockstep --out "$dir"
+  overlay_args=()
+  case "$scenario" in *+*) overlay_args=(--overlay "${scenario#*+}");; esac
+  dir="$out/${scenario/+/_}__${label}"
+  bash "$GIMBAL_ROOT/scripts/run_stack.sh" --scenario "${scenario%%+*}" --law "$law" \
+    --gains "$gains" --stabilization "$stab" --mode lockstep --out "$dir" "${overlay_args[@]}"
   bags+=("$dir/bag"); laws+=("$law")
 done
 echo "[main] ${#runs[@]} runs recorded in $(( $(date +%s) - t0 )) s; analysing"

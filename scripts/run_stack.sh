@@ -3,19 +3,21 @@
 #
 #   scripts/run_stack.sh --scenario shake_hold [--law robust] [--gains tuned]
 #                        [--mode lockstep|realtime] [--duration S] [--stabilization true|false]
-#                        [--out DIR] [--rt-priority N]
+#                        [--out DIR] [--rt-priority N] [--overlay NAME]
 #
 # Starts gimbal_controller, los_stabilizer, bag_recorder, scenario_commander and gimbal_sim
 # (with `ros2 run` where ros2cli exists, else from ros2_ws/install/<pkg>/lib/<pkg>/<exe>),
 # waits until the simulator has run the scenario, then stops every node with SIGTERM (the bag is
 # finalized). Ctrl-C stops everything cleanly. Exits non-zero if a node died. The bag is
 # DIR/bag (default runs/<timestamp>/<scenario>__<law>), node logs DIR/*.log.
+# --overlay NAME adds gimbal_analysis/config/overlays/NAME.yaml after the scenario file (its
+# values win), e.g. encoder_16bit.
 # --rt-priority N (realtime mode; N in 2..98) runs gimbal_sim at SCHED_FIFO N+1, the controller
 # at N and the stabilizer at N-1 (`chrt -f`; needs CAP_SYS_NICE or an rtprio limit).
 set -euo pipefail
 . "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 scenario=""; law=robust; gains=tuned; mode=lockstep; duration=""; stabilization=""; out=""
-rt_priority=0
+rt_priority=0; overlay=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario=$2; shift 2;;
@@ -26,7 +28,8 @@ while [ $# -gt 0 ]; do
     --stabilization) stabilization=$2; shift 2;;
     --out) out=$2; shift 2;;
     --rt-priority) rt_priority=$2; shift 2;;
-    -h|--help) sed -n '2,15p' "$0"; exit 0;;
+    --overlay) overlay=$2; shift 2;;
+    -h|--help) sed -n '2,17p' "$0"; exit 0;;
     *) echo "run_stack.sh: unknown option $1" >&2; exit 2;;
   esac
 done
@@ -45,6 +48,12 @@ scen=$share/gimbal_analysis/share/gimbal_analysis/config/scenarios/$scenario.yam
 gain_file=$share/gimbal_control/share/gimbal_control/config/gains_$gains.yaml
 [ -f "$scen" ] || { echo "run_stack.sh: no scenario $scenario ($scen)" >&2; exit 2; }
 [ -f "$gain_file" ] || { echo "run_stack.sh: no gain set $gains" >&2; exit 2; }
+scen_files=(--params-file "$scen")
+if [ -n "$overlay" ]; then
+  overlay_file=$share/gimbal_analysis/share/gimbal_analysis/config/overlays/$overlay.yaml
+  [ -f "$overlay_file" ] || { echo "run_stack.sh: no overlay $overlay ($overlay_file)" >&2; exit 2; }
+  scen_files+=(--params-file "$overlay_file")
+fi
 out=${out:-$GIMBAL_ROOT/runs/$(date +%Y%m%d-%H%M%S)/${scenario}__${law}}
 mkdir -p "$out"
 export ROS_DOMAIN_ID=${ROS_DOMAIN_ID:-$(( ( $$ % 90 ) + 10 ))}
@@ -92,16 +101,16 @@ trap 'echo "run_stack.sh: interrupted, stopping"; stop_all; exit 130' INT TERM
 
 # Every --params-file goes before every -p: rcl drops a later -p override of a file's value
 # when another -p precedes that file.
-common=(--ros-args --params-file "$scen" -p "use_sim_time:=$sim_time")
+common=(--ros-args "${scen_files[@]}" -p "use_sim_time:=$sim_time")
 start controller 0 gimbal_control gimbal_controller_node --ros-args --params-file "$gain_file" \
-  --params-file "$scen" -p "use_sim_time:=$sim_time" -p "controller:=$law" \
+  "${scen_files[@]}" -p "use_sim_time:=$sim_time" -p "controller:=$law" \
   -p "reference_sync:=$sync"
 start stabilizer -1 los_stabilizer los_stabilizer_node "${common[@]}" "${stab_args[@]}"
 start recorder - gimbal_analysis bag_recorder "${common[@]}" -p "output_dir:=$out/bag"
 start commander - gimbal_analysis scenario_commander "${common[@]}"
-start sim 1 gimbal_sim gimbal_sim_node --ros-args --params-file "$scen" "${sim_args[@]}"
-echo "[run_stack] $scenario law=$law gains=$gains mode=$mode rt_priority=$rt_priority" \
-  "domain=$ROS_DOMAIN_ID -> $out"
+start sim 1 gimbal_sim gimbal_sim_node --ros-args "${scen_files[@]}" "${sim_args[@]}"
+echo "[run_stack] $scenario${overlay:++$overlay} law=$law gains=$gains mode=$mode" \
+  "rt_priority=$rt_priority domain=$ROS_DOMAIN_ID -> $out"
 
 status=0
 while kill -0 "${pids[sim]}" 2>/dev/null; do

@@ -268,3 +268,17 @@ def test_large_upset_is_recovered_gently(truth, nominal, name, x0):
     assert np.abs(tail).max() <= 3.2
     over = np.sign(np.array(x0[:2]) - [0.3, 1.2]) * (r.q_rad - [0.3, 1.2])  # < 0: passed it
     assert over.min() >= -0.05
+
+
+@pytest.mark.parametrize('law', LAW_NAMES)
+def test_encoder_in_the_loop_the_law_reads_counts_not_the_truth(law):
+    """With a 16-bit encoder between plant and law (offline harness), every law still tracks
+    the paper trapezoid (RMS < 20 mrad) and its torque carries the quantization: the
+    high-frequency RMS rises above the ideal-sensor value."""
+    from gimbal_analysis.experiments import trapezoid_scenario
+    from gimbal_analysis.metrics import high_frequency_rms
+    from gimbal_sim.encoder import EncoderConfig
+    ideal = trapezoid_scenario(law, 'paper')
+    coded = trapezoid_scenario(law, 'paper', encoder=EncoderConfig(16, 0.002))
+    assert np.all(rms(coded.error_rad) < 0.02)
+    assert np.all(high_frequency_rms(coded.torque_nm) > high_frequency_rms(ideal.torque_nm))

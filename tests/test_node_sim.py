@@ -182,3 +182,38 @@ def test_base_motion_rate_and_acceleration_are_exact_derivatives(profile):
         np.testing.assert_allclose(
             (bp.angular_velocity_base_rad_s - bm.angular_velocity_base_rad_s) / (2 * h),
             b.angular_acceleration_base_rad_s2, atol=1e-5)
+
+
+def test_encoder_model_quantizes_and_estimates_the_rate():
+    """Core: ideal passthrough; angle error <= LSB/2; rate of a constant-rate ramp within
+    LSB/dt of the truth (raw) and within 2 % once filtered; bad settings rejected."""
+    from gimbal_sim.encoder import Encoder, EncoderConfig, EncoderConfigError
+    ideal = Encoder(EncoderConfig())
+    q, qd = ideal.measure([0.123456789, -1.0], [0.5, 0.25], 1e-3)
+    assert q.tolist() == [0.123456789, -1.0] and qd.tolist() == [0.5, 0.25]
+    cfg = EncoderConfig(resolution_bits=16, velocity_filter_tau_s=0.02)
+    lsb, dt, rate = cfg.lsb_rad, 1e-3, np.array([0.3, -0.1])
+    assert lsb == pytest.approx(2 * math.pi / 65536)
+    raw, filt = Encoder(EncoderConfig(16, 0.0)), Encoder(cfg)
+    for k in range(2000):
+        q_true = np.array([0.2, 1.1]) + rate * k * dt
+        qm, v_raw = raw.measure(q_true, rate, dt)
+        _, v_f = filt.measure(q_true, rate, dt)
+        assert np.all(np.abs(qm - q_true) <= lsb / 2 + 1e-15)
+        assert np.allclose(np.round(qm / lsb) * lsb, qm)
+        if k > 0:
+            assert np.all(np.abs(v_raw - rate) <= lsb / dt + 1e-12)
+    np.testing.assert_allclose(v_f, rate, rtol=0.02)
+    for bad in ({'resolution_bits': -1}, {'resolution_bits': 40},
+                {'velocity_filter_tau_s': -1.0}, {'velocity_filter_tau_s': math.nan}):
+        with pytest.raises(EncoderConfigError):
+            EncoderConfig(**bad)
+
+
+def test_sim_publishes_quantized_encoder_angles():
+    a, _ = run_sim({'encoder.resolution_bits': 12, 'encoder.velocity_filter_tau_s': 0.0}, 200)
+    lsb = 2 * math.pi / 4096
+    q = np.array([s[1] for s in a.states[:201]])
+    np.testing.assert_allclose(q / lsb, np.round(q / lsb), atol=1e-9)
+    q_off = offline(GimbalParams.from_urdf(), 200, [0.0, 1.2, 0.0, 0.0])[:, :2]
+    assert np.max(np.abs(q - q_off)) <= lsb / 2 + 1e-9  # the truth is integrated unchanged

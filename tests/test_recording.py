@@ -61,13 +61,19 @@ def test_bag_opens_with_rosbags_and_mcap_and_counts_match(lockstep_bag):
     assert counts['/gimbal/joint_states'] == published_states(lockstep_bag)
 
 
-def test_law_and_gain_set_reach_the_controller(tmp_path):
+def test_law_gain_set_and_overlay_reach_the_nodes(tmp_path):
     run_stack(tmp_path, '--scenario', 'trapezoid_azimuth', '--duration', '0.5', '--law',
-              'adaptive', '--gains', 'paper')
+              'adaptive', '--gains', 'paper', '--overlay', 'encoder_16bit')
     log = open(tmp_path / 'controller.log').read()
     assert "controller 'adaptive' ready" in log
     rows = analyze([str(tmp_path / 'bag')], str(tmp_path / 'a'), plots=False, progress=False)
     assert rows[0]['law'] == 'adaptive'
+    lsb = 2 * 3.141592653589793 / 65536  # the overlay's 16-bit encoder
+    with AnyReader([tmp_path / 'bag']) as reader:
+        q = [list(reader.deserialize(raw, c.msgtype).position)
+             for c, _, raw in reader.messages() if c.topic == '/gimbal/joint_states']
+    assert len(q) > 400
+    assert all(abs(v / lsb - round(v / lsb)) < 1e-6 for row in q for v in row)
 
 
 def test_recorder_keeps_up_at_1khz_realtime(tmp_path):

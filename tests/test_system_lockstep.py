@@ -34,6 +34,9 @@ def run_stack(stabilization: bool, duration_s: float = 6.0):
 
     probe.node.create_subscription(JointState, '/gimbal/joint_states', on_state, RELIABLE)
     probe.node.create_subscription(Imu, '/sim/base_truth', on_truth, RELIABLE)
+    estimated = []  # /los/error total (rad), in arrival order
+    probe.node.create_subscription(Float64MultiArray, '/los/error',
+                                   lambda m: estimated.append(m.data[0]), RELIABLE)
     target_pub = probe.node.create_publisher(Float64MultiArray, '/los/target', RELIABLE)
     sim_time = {'use_sim_time': True}
     ctl = NodeProcess('gimbal_control', 'gimbal_controller_node',
@@ -61,14 +64,20 @@ def run_stack(stabilization: bool, duration_s: float = 6.0):
     err = [math.atan2(np.linalg.norm(np.cross(truth[t] @ los_vector(states[t]), u_goal)),
                       float(truth[t] @ los_vector(states[t]) @ u_goal))
            for t in sorted(states) if t >= 2.0 and t in truth]
-    return np.array(err), logs
+    n_skip = len(estimated) - len(err)  # the estimate starts with the stack, the truth at 2 s
+    return np.array(err), logs, np.array(estimated[max(n_skip, 0):])
 
 
 def test_standard_shake_over_dds_in_lockstep():
-    on, log = run_stack(True)
+    on, log, est = run_stack(True)
     assert len(on) > 3000
     rms_on = float(np.sqrt(np.mean(on ** 2)))
-    off, _ = run_stack(False)
+    # /los/error pairs each IMU sample with the joint state of the same stamp: its RMS matches
+    # the true error up to the IMU attitude noise (1e-5 rad per axis).
+    rms_est = float(np.sqrt(np.mean(est ** 2)))
+    print(f'\n/los/error RMS {rms_est * 1e3:.3f} mrad vs true {rms_on * 1e3:.3f} mrad')
+    assert abs(rms_est - rms_on) < 0.05e-3, (rms_est, rms_on)
+    off, _, _ = run_stack(False)
     rms_off = float(np.sqrt(np.mean(off ** 2)))
     print(f"\nLOS error RMS over DDS, lockstep, t >= 2 s: stabilized {rms_on * 1e3:.3f} mrad, "
           f"unstabilized {rms_off * 1e3:.3f} mrad ({rms_off / rms_on:.0f}x)")

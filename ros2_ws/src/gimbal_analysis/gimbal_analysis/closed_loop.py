@@ -44,7 +44,7 @@ class ClosedLoopRun:
 def simulate(truth_params, law, reference: Callable[[float, np.ndarray], Reference],
              duration_s: float, *, dt_s: float = 1e-3, substeps: int = 2, x0=None,
              base_motion=None, los_target_world: Callable[[float], np.ndarray] | None = None,
-             step_hook: Callable | None = None) -> ClosedLoopRun:
+             step_hook: Callable | None = None, encoder=None) -> ClosedLoopRun:
     """Run ``law`` on the truth model for ``duration_s``.
 
     Parameters
@@ -66,6 +66,9 @@ def simulate(truth_params, law, reference: Callable[[float, np.ndarray], Referen
         recorded.
     step_hook : callable, optional
         ``step_hook(k, t, x, output)`` after each control step (for Lyapunov checks etc.).
+    encoder : gimbal_sim.encoder.Encoder, optional
+        Measurement model between the plant and the law (``measure(q, qd, dt)``); default the
+        true state. The recorded ``q_rad`` stays the true angle.
     """
     truth = TruthModel(truth_params)
     plant = GimbalPlant(PlantParams(truth, base_motion, truth_params.effort_limit_nm))
@@ -83,7 +86,8 @@ def simulate(truth_params, law, reference: Callable[[float, np.ndarray], Referen
     for k in range(n):
         t = t_axis[k]
         ref = reference(t, x)
-        out = law.compute((x[:2], x[2:]), ref, dt_s if k > 0 else 0.0)
+        measured = (x[:2], x[2:]) if encoder is None else encoder.measure(x[:2], x[2:], dt_s)
+        out = law.compute(measured, ref, dt_s if k > 0 else 0.0)
         rec['q'][k], rec['qd'][k] = x[:2], x[2:]
         rec['qr'][k], rec['qdr'][k] = ref[0], ref[1]
         rec['tau'][k], sat[k], extra[k] = out.torque_nm, out.saturated, out.extra

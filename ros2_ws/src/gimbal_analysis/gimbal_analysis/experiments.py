@@ -18,11 +18,13 @@ from gimbal_control.laws import LAW_NAMES, make_law
 from gimbal_control.laws.settings import load_gain_set
 from gimbal_model.params import GimbalParams
 from gimbal_sim.base_motion import BaseMotion, BaseMotionConfig
+from gimbal_sim.encoder import Encoder, EncoderConfig
 from gimbal_sim.imu import ImuConfig, ImuModel
 from los_stabilizer.stabilization import LosStabilizer, StabilizerConfig, world_target_derivatives
 from los_stabilizer.trajectories import MultiAxisTrapezoid
 
 from .closed_loop import rms, simulate, total_variation
+from .metrics import high_frequency_rms
 
 STANDARD_SHAKE = BaseMotionConfig(profile='sinusoid', amplitude_rad=(0.05, 0.05, 0.05),
                                   frequency_hz=(1.0, 1.0, 1.0), phase_rad=(0.0, 1.0, 2.0))
@@ -34,12 +36,17 @@ def plant_and_model(inertia_error: float = 1.3):
     return truth, truth.scaled_inertia(inertia_error)
 
 
-def trapezoid_scenario(law_name: str, gains: str, duration_s: float = 4.0):
-    """Fig. 9-12: 1 rad at 0.5 rad/s and 0.8 rad/s^2 on both axes (starts at 0.2 s)."""
+def trapezoid_scenario(law_name: str, gains: str, duration_s: float = 4.0,
+                       encoder: EncoderConfig | None = None):
+    """Fig. 9-12: 1 rad at 0.5 rad/s and 0.8 rad/s^2 on both axes (starts at 0.2 s).
+
+    ``encoder``: the joint encoder the law reads (default ideal: the true state).
+    """
     truth, nominal = plant_and_model()
     traj = MultiAxisTrapezoid([0.0, 0.5], [1.0, 1.5], 0.5, 0.8)
     law = make_law(law_name, nominal, load_gain_set(gains))
-    return simulate(truth, law, lambda t, x: traj.sample(t - 0.2), duration_s)
+    return simulate(truth, law, lambda t, x: traj.sample(t - 0.2), duration_s,
+                    encoder=None if encoder is None else Encoder(encoder))
 
 
 def shake_scenario(law_name: str, gains: str, stabilize: bool, duration_s: float = 10.0,
@@ -81,6 +88,7 @@ def metrics(run) -> dict:
            'tracking_p95_mrad': (np.percentile(np.abs(err), 95, axis=0) * 1e3).tolist(),
            'torque_rms_nm': rms(run.torque_nm).tolist(),
            'torque_total_variation_nm': total_variation(run.torque_nm).tolist(),
+           'torque_hf_rms_nm': high_frequency_rms(run.torque_nm).tolist(),
            'saturation_fraction': float(run.saturated.any(axis=1).mean())}
     if run.los_error_rad is not None:
         los = run.los_error_rad
@@ -106,16 +114,40 @@ def run_all() -> list[dict]:
     return rows
 
 
+#: Encoders of the study: ideal, then 19 and 16 bits per revolution (velocity from the
+#: differenced counts through a 2 ms low-pass). 16 bits is a low-cost gimbal encoder or a
+#: resolver-to-digital converter; 19-23 bits a precision one.
+ENCODER_STUDY = (('ideal', None), ('19 bit', EncoderConfig(19, 0.002)),
+                 ('16 bit', EncoderConfig(16, 0.002)))
+
+
+def encoder_study(gains: str = 'paper') -> list[dict]:
+    """Torque high-frequency activity per law on the trapezoid, per joint encoder.
+
+    The paper attributes the robust law's busier torque (Fig. 10b, 12b) to its high-gain
+    rejection acting on what the model misses; this study shows how much of it appears with an
+    ideal sensor and with quantized encoders (the angle to 1 count, the rate differenced).
+    """
+    rows = []
+    for label, enc in ENCODER_STUDY:
+        for law in LAW_NAMES:
+            m = metrics(trapezoid_scenario(law, gains, encoder=enc))
+            rows.append(dict(scenario=f'trapezoid, encoder {label}', gains=gains, law=law, **m))
+    return rows
+
+
 def table(rows) -> str:
     head = (f"{'scenario':26s} {'gains':6s} {'law':17s} {'trk rms az/el mrad':>20s} "
-            f"{'LOS rms mrad':>12s} {'tau TV az/el N m':>18s} {'sat':>5s}")
+            f"{'LOS rms mrad':>12s} {'tau TV az/el N m':>18s} {'tau HF az/el N m':>17s} "
+            f"{'sat':>5s}")
     lines = [head, '-' * len(head)]
     for r in rows:
         trk = '{:.4f}/{:.4f}'.format(*r['tracking_rms_mrad'])
         tv = '{:.2f}/{:.2f}'.format(*r['torque_total_variation_nm'])
         los = f"{r['los_rms_mrad']:.3f}" if 'los_rms_mrad' in r else '-'
+        hf = '{:.4f}/{:.4f}'.format(*r['torque_hf_rms_nm'])
         lines.append(f"{r['scenario']:26s} {r['gains']:6s} {r['law']:17s} {trk:>20s} {los:>12s} "
-                     f"{tv:>18s} {r['saturation_fraction']:5.3f}")
+                     f"{tv:>18s} {hf:>17s} {r['saturation_fraction']:5.3f}")
     return '\n'.join(lines)
 
 
@@ -123,9 +155,11 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--out', default=os.path.join('runs', time.strftime('%Y%m%d-%H%M%S')),
                     help='output folder (default runs/<timestamp>)')
+    ap.add_argument('--encoder-study', action='store_true',
+                    help='only the torque activity per law with ideal, 19- and 16-bit encoders')
     args = ap.parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
-    rows = run_all()
+    rows = encoder_study() if args.encoder_study else run_all()
     with open(os.path.join(args.out, 'metrics.json'), 'w') as fh:
         json.dump(rows, fh, indent=2)
     text = table(rows)

@@ -39,6 +39,7 @@ from gimbal_ros.parameters import declare_all, guarded
 from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
 
 from .base_motion import PROFILES, BaseMotionConfig, make_base_motion
+from .encoder import Encoder, EncoderConfig
 from .imu import ImuConfig, ImuModel
 
 READ_ONLY = {'read_only': True}
@@ -92,6 +93,12 @@ SIM_PARAMETERS = {
     'imu.orientation_noise_rad': ('Attitude output error std per axis (rad)', 1e-5, READ_ONLY),
     'imu.latency_s': ('IMU sample latency (s)', 0.0, READ_ONLY),
     'imu.seed': ('IMU noise seed', 7, READ_ONLY),
+    'encoder.resolution_bits': ('Joint encoder counts per revolution 2^bits; 0 = ideal (true '
+                                'angles and rates in the joint states)', 0,
+                                {'read_only': True, 'minimum': 0, 'maximum': 32}),
+    'encoder.velocity_filter_tau_s': ('Low-pass time constant of the rate differenced from the '
+                                      'quantized angle (s); 0 = raw difference', 0.002,
+                                      {'read_only': True, 'minimum': 0.0, 'maximum': 1.0}),
 }
 
 
@@ -128,6 +135,8 @@ class GimbalSimNode(Node):
             self.params = load_params(v['model.params_file'] or None)
             self.base_cfg = _base_motion_config(v)
             self.imu_cfg = _imu_config(v)
+            self.encoder = Encoder(EncoderConfig(
+                int(v['encoder.resolution_bits']), v['encoder.velocity_filter_tau_s']))
             ratio = v['rate_hz'] / self.imu_cfg.rate_hz
             if abs(ratio - round(ratio)) > 1e-9 or ratio < 1:
                 raise ValueError(f"imu.rate_hz ({self.imu_cfg.rate_hz}) must divide rate_hz "
@@ -296,8 +305,9 @@ class GimbalSimNode(Node):
         t = self.k * self.dt
         msg = self.js_msg
         s_to_stamp(t, msg.header.stamp)
-        msg.position = [float(self.x[0]), float(self.x[1])]
-        msg.velocity = [float(self.x[2]), float(self.x[3])]
+        q, qd = self.encoder.measure(self.x[:2], self.x[2:], self.dt)
+        msg.position = [float(q[0]), float(q[1])]
+        msg.velocity = [float(qd[0]), float(qd[1])]
         msg.effort = [float(self.applied[0]), float(self.applied[1])]
         with self.lock:
             self.torque_fresh = False

@@ -72,6 +72,13 @@ def quaternion_matrix(o) -> np.ndarray:
         raise MessageError(f'base_imu: {exc}') from None
 
 
+def _remember(recent: dict, key: int, value, keep: int = 50) -> None:
+    """Keep ``value`` under ``key``, dropping the oldest entries beyond ``keep``."""
+    recent[key] = value
+    while len(recent) > keep:
+        del recent[next(iter(recent))]
+
+
 class LosStabilizerNode(Node):
     """Thin adapter around :class:`OuterLoop`."""
 
@@ -96,6 +103,10 @@ class LosStabilizerNode(Node):
         self.create_subscription(Float64MultiArray, '/los/target',
                                  lambda m: self._on_target(m, 'los'), CONTROL_QOS)
         self.q = None
+        # /los/error pairs a joint state with the IMU sample of the same stamp (ns), whichever
+        # arrives second: {stamp_ns: q} and {stamp_ns: (R_WB, target_w, target az, polar)}.
+        self.recent_states: dict[int, np.ndarray] = {}
+        self.recent_imu: dict[int, tuple] = {}
         self.t_imu = None
         self.pending_imu = None
         self.backwards = 0
@@ -136,6 +147,12 @@ class LosStabilizerNode(Node):
         if self.pending_imu is not None:  # the first IMU sample came before the first state
             pending, self.pending_imu = self.pending_imu, None
             self._process(*pending)
+        key = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        imu = self.recent_imu.pop(key, None)
+        if imu is not None:
+            self._publish_error(self.q, *imu)
+        else:
+            _remember(self.recent_states, key, self.q)
 
     def _on_target(self, msg: Float64MultiArray, kind: str) -> None:
         try:
@@ -160,6 +177,7 @@ class LosStabilizerNode(Node):
                 raise MessageError(f'base_imu: non-finite angular velocity {omega.tolist()}')
             bounded(omega, MAX_RATE_RAD_S, 'base_imu angular velocity')
             t = stamp_to_s(msg.header.stamp)
+            key = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
             if self.t_imu is not None and t <= self.t_imu:
                 self.backwards += 1
                 if self.backwards < RESYNC_AFTER:
@@ -175,11 +193,13 @@ class LosStabilizerNode(Node):
             self.throttle.warn('imu', f'rejected IMU sample: {exc}')
             return
         if not self.loop.initialized and self.q is None:
-            self.pending_imu = (t, rot, omega)  # processed when the first joint state arrives
+            self.pending_imu = (t, rot, omega, key)  # processed at the first joint state
             return
-        self._process(t, rot, omega)
+        self._process(t, rot, omega, key)
 
-    def _process(self, t: float, rot: np.ndarray, omega: np.ndarray) -> None:
+    def _process(self, t: float, rot: np.ndarray, omega: np.ndarray, key: int) -> None:
+        """Reference for the IMU sample at ``t`` (s; ``key``: its stamp in ns), then the
+        ``/los/error`` of that instant once the joint state of the same stamp is in."""
         if not self.loop.initialized:
             self.loop.initialize(t, self.q, rot)
             self.get_logger().info(f'holding the current LOS (joints {self.q.round(4).tolist()})')
@@ -190,12 +210,18 @@ class LosStabilizerNode(Node):
             self.throttle.warn('nan', 'non-finite reference suppressed')
             return
         self.pub_ref.publish(float_array(np.concatenate((q_d, qd_d, qdd_d)), REFERENCE_LAYOUT))
-        if self.q is not None:
-            target = self.loop.los_target_world(t)
-            total, e_az, e_el = los_error(rot @ los_vector(self.q), target)
-            t_az, t_polar = inverse_kinematics(target, float(q_d[0]))
-            self.pub_err.publish(labelled_array(LOS_ERROR_FIELDS,
-                                                (total, e_az, e_el, t_az, t_polar)))
+        target = self.loop.los_target_world(t)
+        t_az, t_polar = inverse_kinematics(target, float(q_d[0]))
+        q = self.recent_states.pop(key, None)
+        if q is not None:
+            self._publish_error(q, rot, target, t_az, t_polar)
+        else:
+            _remember(self.recent_imu, key, (rot, target, t_az, t_polar))
+
+    def _publish_error(self, q, rot, target, t_az: float, t_polar: float) -> None:
+        """``/los/error`` from the IMU attitude and the joint angles of the same instant."""
+        total, e_az, e_el = los_error(rot @ los_vector(q), target)
+        self.pub_err.publish(labelled_array(LOS_ERROR_FIELDS, (total, e_az, e_el, t_az, t_polar)))
 
 
 def main(args=None) -> None:
