@@ -40,11 +40,16 @@ def true_los_error(d: BagData):
     ks, ts = np.array([k for k, _ in idx]), np.array([i for _, i in idx])
     t = d.js_t[ks]
     u_true = np.einsum('nij,nj->ni', d.truth_r[ts], _los_vectors(d.q[ks]))
-    # Target at each state time: the latest /los/error sample received by then (same step in
-    # lockstep: the stabilizer answers each IMU sample before the controller's torque).
-    j = np.clip(np.searchsorted(d.los_t, t + 5e-4, side='right') - 1, 0, len(d.los_t) - 1)
+    if d.los_stamp is not None:
+        # The target of the same instant: /los/error carries its stamp.
+        by_stamp = {round(s, 6): i for i, s in enumerate(d.los_stamp)}
+        j = np.array([by_stamp.get(round(x, 6), -1) for x in t])
+        valid = j >= 0
+        j = np.where(valid, j, 0)
+    else:  # bags from before stamp_s: the latest /los/error received by then (can be 1 step off)
+        j = np.clip(np.searchsorted(d.los_t, t + 5e-4, side='right') - 1, 0, len(d.los_t) - 1)
+        valid = t >= d.los_t[0]
     u_goal = np.array([los_vector(g) for g in d.los[j, 3:5]])
-    valid = t >= d.los_t[0]
     return t[valid], angle_between(u_true[valid], u_goal[valid])
 
 
@@ -141,7 +146,8 @@ def plot_bag(d: BagData, out_dir: str, title: str) -> list[str]:
         fig, ax = plt.subplots(figsize=(8, 3.2))
         ax.plot(t_los, los * 1e3, 'm-', lw=0.8, label='true LOS error (base truth)')
         if len(d.los):
-            ax.plot(d.los_t, d.los[:, 0] * 1e3, 'c-', lw=0.6, alpha=0.7,
+            t_est = d.los_t if d.los_stamp is None else d.los_stamp
+            ax.plot(t_est, d.los[:, 0] * 1e3, 'c-', lw=0.6, alpha=0.7,
                     label='estimated (/los/error, from IMU)')
         ax.set_ylabel('LOS error (mrad)')
         ax.set_xlabel('time (s)')
@@ -163,15 +169,16 @@ def summary_row(name: str, m: dict) -> dict:
             'track_max_mrad': m['tracking_error_mrad']['max'],
             'los_rms_mrad': los.get('rms'), 'los_max_mrad': los.get('max'),
             'settling_s': m['settling_time_s'], 'torque_rms_nm': m['torque']['rms_nm'],
-            'torque_hf_rms_nm': m['torque']['hf_rms_nm'], 'sat': m['saturation_fraction'],
+            'torque_hf_rms_nm': m['torque']['hf_rms_nm'],
+            'torque_tv_nm': m['torque']['total_variation_nm'], 'sat': m['saturation_fraction'],
             'rate_hz': m['loop']['state_rate_hz'], 'missing': m['loop']['missing_steps']}
 
 
 def markdown_table(rows: list[dict]) -> str:
     head = ('| run | law | track RMS az/el (mrad) | track max az/el (mrad) | LOS RMS (mrad) | '
             'LOS max (mrad) | settle (s) | torque RMS az/el (N m) | torque HF RMS az/el (N m) '
-            '| sat | rate (Hz) | missing |')
-    lines = [head, '|' + '---|' * 12]
+            '| torque TV az/el (N m) | sat | rate (Hz) | missing |')
+    lines = [head, '|' + '---|' * 13]
     for r in rows:
         los = '-' if r['los_rms_mrad'] is None else f"{r['los_rms_mrad']:.3f}"
         los_max = '-' if r['los_max_mrad'] is None else f"{r['los_max_mrad']:.3f}"
@@ -180,18 +187,21 @@ def markdown_table(rows: list[dict]) -> str:
         lines.append(f"| {r['run']} | {r['law']} | {_fmt_pair(r['track_rms_mrad'])} | "
                      f"{_fmt_pair(r['track_max_mrad'], '{:.3f}')} | {los} | {los_max} | {settle} | "
                      f"{_fmt_pair(r['torque_rms_nm'])} | {_fmt_pair(r['torque_hf_rms_nm'], '{:.5f}')}"
+                     f" | {_fmt_pair(r['torque_tv_nm'], '{:.2f}')}"
                      f" | {r['sat']:.3f} | {r['rate_hz']:.1f} | {r['missing']} |")
     return '\n'.join(lines)
 
 
 def plain_table(rows: list[dict]) -> str:
-    head = (f"{'run':40s} {'law':17s} {'trk rms az/el mrad':>20s} {'LOS rms mrad':>12s} "
-            f"{'tau HF rms az/el N m':>22s} {'sat':>6s}")
+    w = max([3] + [len(r['run']) for r in rows])
+    head = (f"{'run':{w}s} {'law':17s} {'trk rms az/el mrad':>20s} {'LOS rms mrad':>12s} "
+            f"{'tau HF rms az/el N m':>22s} {'tau TV az/el N m':>18s} {'sat':>6s}")
     out = [head, '-' * len(head)]
     for r in rows:
         los = '-' if r['los_rms_mrad'] is None else f"{r['los_rms_mrad']:.3f}"
-        out.append(f"{r['run'][:40]:40s} {r['law']:17s} {_fmt_pair(r['track_rms_mrad']):>20s} {los:>12s} "
-                   f"{_fmt_pair(r['torque_hf_rms_nm'], '{:.5f}'):>22s} {r['sat']:6.3f}")
+        out.append(f"{r['run']:{w}s} {r['law']:17s} {_fmt_pair(r['track_rms_mrad']):>20s} "
+                   f"{los:>12s} {_fmt_pair(r['torque_hf_rms_nm'], '{:.5f}'):>22s} "
+                   f"{_fmt_pair(r['torque_tv_nm'], '{:.2f}'):>18s} {r['sat']:6.3f}")
     return '\n'.join(out)
 
 

@@ -34,6 +34,7 @@ class BagData:
     truth_t: np.ndarray = None
     truth_r: np.ndarray = None       # (T, 3, 3) R_WB
     los_t: np.ndarray = None
+    los_stamp: np.ndarray = None     # /los/error stamp_s (the IMU/joint-state pair), if recorded
     los: np.ndarray = None           # (L, 5) /los/error
     commands: list = field(default_factory=list)   # (t, topic, [az, el])
     counts: dict = field(default_factory=dict)
@@ -96,6 +97,10 @@ def read_bag(path: str, progress: bool = True) -> BagData:
     tr = np.array(rows['/sim/base_truth']).reshape(-1, 5)
     data.truth_t, data.truth_r = tr[:, 0], quaternion_matrices(tr[:, 1:5]) if len(tr) else None
     data.los_t = np.array(times['/los/error'])
-    data.los = np.array(rows['/los/error']).reshape(-1, 5) if rows['/los/error'] else \
-        np.zeros((0, 5))
+    # 6 fields since stamp_s was added (the pair's stamp); bags recorded before have 5.
+    width = len(rows['/los/error'][0]) if rows['/los/error'] else 6
+    los = np.array(rows['/los/error']).reshape(-1, width) if rows['/los/error'] else \
+        np.zeros((0, 6))
+    data.los = los[:, :5]
+    data.los_stamp = los[:, 5] if width >= 6 else None
     return data

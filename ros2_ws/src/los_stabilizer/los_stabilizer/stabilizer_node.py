@@ -58,10 +58,11 @@ PARAMETERS = {
 #: Consecutive out-of-order IMU samples after which the node re-synchronizes to the stream.
 RESYNC_AFTER = 50
 
-#: /los/error fields: estimated pointing error (from IMU attitude and joint states) and the
-#: world-frame LOS target it is measured against (azimuth, polar angle).
+#: /los/error fields: estimated pointing error (from the IMU attitude and the joint state of
+#: the same stamp), the world-frame LOS target it is measured against (azimuth, polar angle),
+#: and that stamp (s; Float64MultiArray has no header), so a bag pairs it exactly.
 LOS_ERROR_FIELDS = ('total_rad', 'azimuth_rad', 'elevation_rad', 'target_azimuth_rad',
-                    'target_polar_rad')
+                    'target_polar_rad', 'stamp_s')
 
 
 def quaternion_matrix(o) -> np.ndarray:
@@ -150,7 +151,7 @@ class LosStabilizerNode(Node):
         key = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         imu = self.recent_imu.pop(key, None)
         if imu is not None:
-            self._publish_error(self.q, *imu)
+            self._publish_error(self.q, *imu, key)
         else:
             _remember(self.recent_states, key, self.q)
 
@@ -214,14 +215,15 @@ class LosStabilizerNode(Node):
         t_az, t_polar = inverse_kinematics(target, float(q_d[0]))
         q = self.recent_states.pop(key, None)
         if q is not None:
-            self._publish_error(q, rot, target, t_az, t_polar)
+            self._publish_error(q, rot, target, t_az, t_polar, key)
         else:
             _remember(self.recent_imu, key, (rot, target, t_az, t_polar))
 
-    def _publish_error(self, q, rot, target, t_az: float, t_polar: float) -> None:
-        """``/los/error`` from the IMU attitude and the joint angles of the same instant."""
+    def _publish_error(self, q, rot, target, t_az: float, t_polar: float, key: int) -> None:
+        """``/los/error`` from the IMU attitude and the joint angles of the stamp ``key`` (ns)."""
         total, e_az, e_el = los_error(rot @ los_vector(q), target)
-        self.pub_err.publish(labelled_array(LOS_ERROR_FIELDS, (total, e_az, e_el, t_az, t_polar)))
+        self.pub_err.publish(labelled_array(LOS_ERROR_FIELDS,
+                                            (total, e_az, e_el, t_az, t_polar, key * 1e-9)))
 
 
 def main(args=None) -> None:

@@ -6,6 +6,11 @@ gimbal_sim:
     duration_s: 4.0
 los_stabilizer:
   ros__parameters:
+    # A joint-space experiment on a static base: no IMU compensation. With it, the hold before
+    # the command follows gyro noise, and the slew starts from that noisy reference state at
+    # whichever step the command lands on: identical runs then differed 15x in the idle
+    # axis's error (0.03-0.46 mrad).
+    stabilization: false
     trajectory.profile: trapezoid
     trajectory.max_velocity_rad_s: 0.5
     trajectory.max_acceleration_rad_s2: 0.8
