@@ -1,12 +1,17 @@
 """Benchmark: the stack in realtime mode at 1 kHz over DDS (sim + controller + stabilizer).
 
-Run: scripts/bench_realtime.sh [--duration 30]. Prints the achieved joint-state rate, the
-inter-arrival jitter percentiles seen by a subscriber, the simulator's own step-period
-percentiles, overruns and stale steps (integrated with no torque received since the last state:
-the lost cycles as the plant sees them; from /diagnostics), the state-to-torque latency (at the subscriber:
-each torque's arrival minus the arrival of the newest joint state before it; and the
-controller's own receive-to-publish figure), lost cycles (states without a torque), and the CPU
-of every node (from /proc, in cores).
+Run: scripts/bench_realtime.sh [--duration 30] [--rt-priority N] [--no-probe]. Prints
+
+* at a probe subscriber (raw bytes, arrival times only): the achieved joint-state rate, the
+  inter-arrival jitter percentiles, the state-to-torque latency (each torque's arrival minus
+  the arrival of the newest joint state before it) and the states answered before the next;
+* from the nodes' /diagnostics: the simulator's step period, late deadlines and stale steps
+  (steps integrated with no torque received since the last state: the lost cycles as the plant
+  sees them), the controller's receive-to-publish latency and compute time;
+* the CPU of every node (from /proc, in cores).
+
+``--no-probe`` drops the 1 kHz subscriptions (which cost the stack cycles) and keeps the
+diagnostics-based figures; ``--rt-priority N`` starts the nodes at SCHED_FIFO (``chrt -f``).
 """
 import argparse
 import os
@@ -33,6 +38,9 @@ def main():
     ap.add_argument('--duration', type=float, default=30.0)
     ap.add_argument('--rt-priority', type=int, default=0,
                     help='SCHED_FIFO via chrt: sim N+1, controller N, stabilizer N-1 (0: off)')
+    ap.add_argument('--no-probe', action='store_true',
+                    help='no 1 kHz subscriptions here: figures from the nodes\' diagnostics only '
+                         '(the probe itself costs the stack cycles)')
     args = ap.parse_args()
     probe = Probe('bench')
     arrivals, diags, torque_arrivals = [], {}, []
@@ -43,12 +51,13 @@ def main():
         for st in msg.status:
             diags[st.name] = {kv.key: kv.value for kv in st.values}
 
-    probe.node.create_subscription(JointState, '/gimbal/joint_states',
-                                   lambda m: arrivals.append(time.perf_counter()), RELIABLE,
-                                   raw=True)
-    probe.node.create_subscription(Float64MultiArray, '/gimbal/torque_command',
-                                   lambda m: torque_arrivals.append(time.perf_counter()),
-                                   RELIABLE, raw=True)
+    if not args.no_probe:
+        probe.node.create_subscription(JointState, '/gimbal/joint_states',
+                                       lambda m: arrivals.append(time.perf_counter()), RELIABLE,
+                                       raw=True)
+        probe.node.create_subscription(Float64MultiArray, '/gimbal/torque_command',
+                                       lambda m: torque_arrivals.append(time.perf_counter()),
+                                       RELIABLE, raw=True)
     probe.node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
     gains = os.path.join(os.path.dirname(__file__), '..', 'ros2_ws', 'src', 'gimbal_control',
                          'config', 'gains_tuned.yaml')
@@ -60,7 +69,11 @@ def main():
     sim = NodeProcess('gimbal_sim', 'gimbal_sim_node', {'mode': 'realtime'}, prefix=rt(1))
     nodes = {'gimbal_sim': sim, 'gimbal_controller': ctl, 'los_stabilizer': stab}
     try:
-        probe.wait_for(lambda: len(arrivals) > 2000, timeout=30, what='joint states')
+        if args.no_probe:
+            probe.wait_for(lambda: int(diags.get('gimbal_sim: plant', {}).get('steps', 0))
+                           > 2000, timeout=30, what='simulator diagnostics')
+        else:
+            probe.wait_for(lambda: len(arrivals) > 2000, timeout=30, what='joint states')
         arrivals.clear()
         torque_arrivals.clear()
         cpu0 = {n: cpu_seconds(p.proc.pid) for n, p in nodes.items()}
@@ -77,6 +90,23 @@ def main():
         stab.stop()
         ctl.stop()
         probe.close()
+    if not args.no_probe:
+        subscriber_figures(a, tq)
+    if sim0 and sim1:
+        steps = int(sim1['steps']) - int(sim0['steps'])
+        stale = int(sim1['stale_steps']) - int(sim0['stale_steps'])
+        late = int(sim1['overruns']) - int(sim0['overruns'])
+        print(f'at the simulator (1 s diagnostics, same window): {steps} steps, {stale} integrated '
+              f'with no torque since the last state ({100 * (1 - stale / steps):.3f} % of cycles '
+              f'completed), {late} late deadlines')
+    print('CPU (cores): ' + ', '.join(f'{n} {c:.2f}' for n, c in cpu.items()) +
+          f'; stack total {sum(cpu.values()):.2f}')
+    for name, values in diags.items():
+        print(f'{name}: {values}')
+
+
+def subscriber_figures(a, tq) -> None:
+    """Rate, jitter, latency and answered cycles from the arrival times at the probe."""
     dt = np.diff(a) * 1e3
     rate = (len(a) - 1) / (a[-1] - a[0])
     print(f'window {a[-1] - a[0]:.1f} s wall, {len(a)} joint states')
@@ -93,17 +123,6 @@ def main():
     answered = np.unique(idx[ok]).size
     print(f'cycles: {len(a)} states, {len(tq)} torques: {100 * answered / len(a):.3f} % '
           f'answered before the next state ({len(a) - answered} lost or late)')
-    if sim0 and sim1:
-        steps = int(sim1['steps']) - int(sim0['steps'])
-        stale = int(sim1['stale_steps']) - int(sim0['stale_steps'])
-        late = int(sim1['overruns']) - int(sim0['overruns'])
-        print(f'at the simulator (1 s diagnostics, same window): {steps} steps, {stale} integrated '
-              f'with no torque since the last state ({100 * (1 - stale / steps):.3f} % of cycles '
-              f'completed), {late} late deadlines')
-    print('CPU (cores): ' + ', '.join(f'{n} {c:.2f}' for n, c in cpu.items()) +
-          f'; stack total {sum(cpu.values()):.2f}')
-    for name, values in diags.items():
-        print(f'{name}: {values}')
 
 
 if __name__ == '__main__':
