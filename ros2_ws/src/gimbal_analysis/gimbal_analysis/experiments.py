@@ -51,18 +51,21 @@ def trapezoid_scenario(law_name: str, gains: str, duration_s: float = 4.0,
 
 def shake_scenario(law_name: str, gains: str, stabilize: bool, duration_s: float = 10.0,
                    motion_cfg: BaseMotionConfig = STANDARD_SHAKE, truth=None,
-                   imu_cfg: ImuConfig | None = None):
+                   imu_cfg: ImuConfig | None = None,
+                   stabilizer_cfg: StabilizerConfig | None = None):
     """LOS held at ``LOS_TARGET`` (world frame) while the base moves; IMU-driven outer loop.
 
     ``truth`` (default: the URDF) and ``imu_cfg`` (default: ``ImuConfig()``) let the Monte Carlo
     benchmark perturb the plant; the controller's model is always the URDF 30 % off.
+    ``stabilizer_cfg`` (default ``StabilizerConfig()``) sets the outer loop.
     """
+    stabilizer_cfg = stabilizer_cfg or StabilizerConfig()
     urdf_truth, nominal = plant_and_model()
     truth = urdf_truth if truth is None else truth
     motion = BaseMotion(motion_cfg)
     u_w, ud, udd = world_target_derivatives(np.array(LOS_TARGET), np.zeros(2), np.zeros(2))
     imu = ImuModel(imu_cfg or ImuConfig(), truth.gravity_m_s2)
-    st = LosStabilizer(StabilizerConfig(), LOS_TARGET[0])
+    st = LosStabilizer(stabilizer_cfg, LOS_TARGET[0])
     previous = [None]
 
     def reference(t, x):
@@ -73,7 +76,7 @@ def shake_scenario(law_name: str, gains: str, stabilize: bool, duration_s: float
                             sample.angular_velocity_rad_s, dt, stabilize=stabilize)
 
     base0 = motion(0.0)
-    q0, qd0, _ = LosStabilizer(StabilizerConfig(), LOS_TARGET[0]).reference(
+    q0, qd0, _ = LosStabilizer(stabilizer_cfg, LOS_TARGET[0]).reference(
         u_w, ud, udd, base0.rotation_world_from_base, base0.angular_velocity_base_rad_s, 0.0)
     law = make_law(law_name, nominal, load_gain_set(gains))
     return simulate(truth, law, reference, duration_s, x0=np.concatenate((q0, qd0)),
@@ -136,6 +139,23 @@ def encoder_study(gains: str = 'paper') -> list[dict]:
     return rows
 
 
+def filter_study(taus_s=(0.005, 0.01, 0.02, 0.04, 0.08), duration_s: float = 6.0) -> list[dict]:
+    """LOS error against torque activity for the stabilizer's angular-acceleration filter.
+
+    The feedforward ``u_B_ddot`` needs the base angular acceleration, a dirty derivative of the
+    gyro with time constant ``tau`` (``accel_filter_time_constant_s``): a short ``tau`` passes
+    gyro noise into the torque, a long one delays the feedforward. Standard shake, tuned gains.
+    """
+    rows = []
+    for tau in taus_s:
+        cfg = StabilizerConfig(accel_filter_time_constant_s=tau)
+        for law in ('robust', 'adaptive'):
+            m = metrics(shake_scenario(law, 'tuned', True, duration_s, stabilizer_cfg=cfg))
+            rows.append(dict(scenario=f'shake, accel filter {tau * 1e3:g} ms', gains='tuned',
+                             law=law, **m))
+    return rows
+
+
 def table(rows) -> str:
     head = (f"{'scenario':26s} {'gains':6s} {'law':17s} {'trk rms az/el mrad':>20s} "
             f"{'LOS rms mrad':>12s} {'tau TV az/el N m':>18s} {'tau HF az/el N m':>17s} "
@@ -155,11 +175,16 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--out', default=os.path.join('runs', time.strftime('%Y%m%d-%H%M%S')),
                     help='output folder (default runs/<timestamp>)')
-    ap.add_argument('--encoder-study', action='store_true',
-                    help='only the torque activity per law with ideal, 19- and 16-bit encoders')
+    study = ap.add_mutually_exclusive_group()
+    study.add_argument('--encoder-study', action='store_true',
+                       help='only the torque activity per law with ideal, 19- and 16-bit encoders')
+    study.add_argument('--filter-study', action='store_true',
+                       help="only LOS error vs torque activity over the stabilizer's "
+                            'acceleration filter time constant')
     args = ap.parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
-    rows = encoder_study() if args.encoder_study else run_all()
+    rows = encoder_study() if args.encoder_study else \
+        filter_study() if args.filter_study else run_all()
     with open(os.path.join(args.out, 'metrics.json'), 'w') as fh:
         json.dump(rows, fh, indent=2)
     text = table(rows)
