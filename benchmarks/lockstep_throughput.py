@@ -21,17 +21,13 @@ from diagnostic_msgs.msg import DiagnosticArray
 from std_msgs.msg import Float64MultiArray
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..', 'tests'))
-from dds import RELIABLE, NodeProcess, Probe  # noqa: E402
+from dds import NodeProcess, Probe, cpu_seconds  # noqa: E402
+from gimbal_ros.runtime import executor_from_env  # noqa: E402
 
 ROOT = os.path.join(os.path.dirname(__file__), '..')
 GAINS = os.path.join(ROOT, 'ros2_ws', 'src', 'gimbal_control', 'config', 'gains_tuned.yaml')
 SHAKE = {'base_motion.profile': 'sinusoid', 'base_motion.amplitude_rad': [0.05, 0.05, 0.05],
          'base_motion.frequency_hz': [1.0, 1.0, 1.0], 'base_motion.phase_rad': [0.0, 1.0, 2.0]}
-
-
-def cpu_seconds(pid: int) -> float:
-    fields = open(f'/proc/{pid}/stat').read().rsplit(')', 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
 def one_run(stack: str, sim_seconds: float, out_dir: str):
@@ -86,7 +82,7 @@ def main():
     ap.add_argument('--stack', choices=('sim+controller', 'full', 'full+recorder'),
                     default='full')
     args = ap.parse_args()
-    print(f"stack {args.stack}, executor {os.environ.get('GIMBAL_EXECUTOR', 'events')}, "
+    print(f'stack {args.stack}, executor {executor_from_env().__name__}, '
           f'{args.sim_seconds} s of sim time per repeat')
     ratios = []
     for i in range(args.repeat):

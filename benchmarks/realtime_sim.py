@@ -24,13 +24,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..', 'tests'))
-from dds import RELIABLE, NodeProcess, Probe  # noqa: E402
-
-
-def cpu_seconds(pid: int) -> float:
-    """utime + stime of a process (s), from /proc."""
-    fields = open(f'/proc/{pid}/stat').read().rsplit(')', 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+from dds import RELIABLE, NodeProcess, Probe, cpu_seconds  # noqa: E402
 
 
 def main():

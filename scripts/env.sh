@@ -18,3 +18,10 @@ gimbal_activate() {
   fi
   return 0
 }
+
+gimbal_benchmark() {  # gimbal_benchmark SCRIPT.py ARGS... : bootstrap, activate, own domain, run
+  bash "$GIMBAL_ROOT/scripts/bootstrap.sh" >/dev/null
+  gimbal_activate
+  export ROS_DOMAIN_ID=${ROS_DOMAIN_ID:-$(( ( $$ % 90 ) + 10 ))}
+  python "$GIMBAL_ROOT/benchmarks/$1" "${@:2}"
+}

@@ -17,6 +17,12 @@ INSTALL = os.path.join(ROOT, 'ros2_ws', 'install')
 RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
 
+def cpu_seconds(pid: int) -> float:
+    """utime + stime of a process (s), from /proc (the benchmarks' CPU figures)."""
+    fields = open(f'/proc/{pid}/stat').read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
 def executable(pkg: str, exe: str) -> str:
     path = os.path.join(INSTALL, pkg, 'lib', pkg, exe)
     if not os.path.exists(path):

@@ -17,9 +17,10 @@ import time
 import numpy as np
 
 from gimbal_model.kinematics import los_vector
+from gimbal_model.vec3 import angles_between
 
 from .bag_io import BagData, read_bag
-from .metrics import angle_between, error_stats, high_frequency_rms, rms, settling_time, \
+from .metrics import error_stats, high_frequency_rms, rms, settling_time, \
     total_variation
 
 LAW_NAMES = ('inverse_dynamics', 'robust', 'adaptive')
@@ -50,7 +51,7 @@ def true_los_error(d: BagData):
         j = np.clip(np.searchsorted(d.los_t, t + 5e-4, side='right') - 1, 0, len(d.los_t) - 1)
         valid = t >= d.los_t[0]
     u_goal = np.array([los_vector(g) for g in d.los[j, 3:5]])
-    return t[valid], angle_between(u_true[valid], u_goal[valid])
+    return t[valid], angles_between(u_true[valid], u_goal[valid])
 
 
 def bag_metrics(d: BagData) -> dict:

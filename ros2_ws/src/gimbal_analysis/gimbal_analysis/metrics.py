@@ -43,12 +43,6 @@ def settling_time(t, error_norm, t_command, band):
     return float('nan') if last + 1 >= len(t) else float(t[last + 1] - t_command)
 
 
-def angle_between(u, v):
-    """Angle (rad) between rows of unit vectors ``u`` and ``v`` (robust near 0)."""
-    cross = np.linalg.norm(np.cross(u, v), axis=-1)
-    return np.arctan2(cross, np.sum(u * v, axis=-1))
-
-
 def error_stats(x) -> dict:
     """RMS, max |.|, p95 |.| (per column for 2-D input)."""
     a = np.abs(np.asarray(x, dtype=float))

@@ -22,3 +22,9 @@ def angle_between(u, v) -> float:
     """Angle (rad) between two 3-vectors, ``atan2(|u x v|, u . v)`` (accurate near 0 and pi)."""
     c = cross3(u, v)
     return math.atan2(math.sqrt(float(c @ c)), float(np.dot(u, v)))
+
+
+def angles_between(u, v) -> np.ndarray:
+    """Row-wise :func:`angle_between` of (N, 3) arrays (the bag analysis)."""
+    cross = np.linalg.norm(np.cross(u, v), axis=-1)
+    return np.arctan2(cross, np.sum(np.asarray(u) * np.asarray(v), axis=-1))

@@ -90,6 +90,11 @@ def stamp_to_s(stamp) -> float:
     return stamp.sec + 1e-9 * stamp.nanosec
 
 
+def stamp_to_ns(stamp) -> int:
+    """Exact integer form of a stamp (ns), for matching messages of the same instant."""
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
 def s_to_stamp(t_s: float, stamp) -> None:
     sec = math.floor(t_s)
     stamp.sec = int(sec)

@@ -187,8 +187,8 @@ class GimbalSimNode(Node):
             self.start_ready_since = None
             self.lockstep_started = False
             self.create_timer(0.01, self._lockstep_tick, clock=self._wall_clock())
-            clock = Clock()  # /clock at 0 so that sim-time nodes start from t = 0
-            self.pub_clock.publish(clock)
+            self.clock_msg = Clock()  # reused every step; first at 0 so sim-time nodes start there
+            self.pub_clock.publish(self.clock_msg)
         else:
             self.running = True
             self.thread = threading.Thread(target=self._realtime_loop, daemon=True)
@@ -316,9 +316,8 @@ class GimbalSimNode(Node):
             self.await_since = time.monotonic()
         self.pub_js.publish(msg)
         if self.pub_clock is not None:
-            clock = Clock()
-            s_to_stamp(t, clock.clock)
-            self.pub_clock.publish(clock)
+            s_to_stamp(t, self.clock_msg.clock)
+            self.pub_clock.publish(self.clock_msg)
 
     @staticmethod
     def _fill_imu(msg: Imu, sample) -> None:

@@ -17,8 +17,8 @@ from gimbal_model import rotations
 from gimbal_model.kinematics import inverse_kinematics, los_vector
 from gimbal_model.params import load_params
 from gimbal_ros.messages import (MAX_RATE_RAD_S, REFERENCE_LAYOUT, MessageError, Throttle,
-                                 bounded, finite_array,
-                                 float_array, labelled_array, parse_joint_state, stamp_to_s)
+                                 bounded, finite_array, float_array, labelled_array,
+                                 parse_joint_state, stamp_to_ns, stamp_to_s)
 from gimbal_ros.parameters import declare_all, guarded
 from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
 
@@ -148,7 +148,7 @@ class LosStabilizerNode(Node):
         if self.pending_imu is not None:  # the first IMU sample came before the first state
             pending, self.pending_imu = self.pending_imu, None
             self._process(*pending)
-        key = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        key = stamp_to_ns(msg.header.stamp)
         imu = self.recent_imu.pop(key, None)
         if imu is not None:
             self._publish_error(self.q, *imu, key)
@@ -178,7 +178,7 @@ class LosStabilizerNode(Node):
                 raise MessageError(f'base_imu: non-finite angular velocity {omega.tolist()}')
             bounded(omega, MAX_RATE_RAD_S, 'base_imu angular velocity')
             t = stamp_to_s(msg.header.stamp)
-            key = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+            key = stamp_to_ns(msg.header.stamp)
             if self.t_imu is not None and t <= self.t_imu:
                 self.backwards += 1
                 if self.backwards < RESYNC_AFTER:
