@@ -23,7 +23,11 @@ LIMIT_NM = 1.5
 
 
 class StackWatch:
-    """Records joint states (applied torque in effort) and torque commands."""
+    """Records joint states (applied torque in effort) and torque commands.
+
+    The probe's own discovery of each publisher can lag the nodes' discovery of each other by a
+    few seconds (Fast DDS participant announcements), so :meth:`running` waits for both streams.
+    """
 
     def __init__(self, probe):
         self.states, self.torques, self.ctl_tau = [], [], []
@@ -37,6 +41,10 @@ class StackWatch:
         probe.node.create_subscription(
             Float64MultiArray, '/gimbal/torque_command',
             lambda m: self.torques.append((time.monotonic(), list(m.data))), RELIABLE)
+
+    def running(self, n: int) -> bool:
+        """Both the states and the torques have been seen at least ``n`` times."""
+        return len(self.torques) > n and len(self.states) > n
 
 
 def realtime_stack():
@@ -52,7 +60,7 @@ def test_controller_kill9_zero_torque_then_clean_resume():
     watch = StackWatch(probe)
     ctl, stab, sim = realtime_stack()
     try:
-        probe.wait_for(lambda: len(watch.torques) > 1500, timeout=30, what='loop running')
+        probe.wait_for(lambda: watch.running(1500), timeout=30, what='loop running')
         ctl.proc.kill()  # SIGKILL: no goodbye
         t_kill = time.monotonic()
         probe.wait_for(lambda: watch.states[-1][0] > t_kill and watch.states[-1][2] == [0.0, 0.0],
@@ -84,7 +92,7 @@ def test_stabilizer_kill9_controller_holds_position():
     watch = StackWatch(probe)
     ctl, stab, sim = realtime_stack()
     try:
-        probe.wait_for(lambda: len(watch.torques) > 1500, timeout=30, what='loop running')
+        probe.wait_for(lambda: watch.running(1500), timeout=30, what='loop running')
         q_before = np.array(watch.states[-1][1])
         stab.proc.kill()
         time.sleep(1.5)
@@ -191,7 +199,7 @@ def fuzz_rig():
                                                          RELIABLE)
     pubs['/gimbal/base_imu'] = node.create_publisher(Imu, '/gimbal/base_imu', RELIABLE)
     ctl, stab, sim = realtime_stack()
-    probe.wait_for(lambda: len(watch.torques) > 1000, timeout=30, what='loop running')
+    probe.wait_for(lambda: watch.running(1000), timeout=30, what='loop running')
     yield probe, watch, pubs, (ctl, stab, sim)
     for n in (sim, stab, ctl):
         assert n.alive(), n.output()[-2000:]

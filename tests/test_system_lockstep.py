@@ -34,22 +34,31 @@ def run_stack(stabilization: bool, duration_s: float = 6.0):
 
     probe.node.create_subscription(JointState, '/gimbal/joint_states', on_state, RELIABLE)
     probe.node.create_subscription(Imu, '/sim/base_truth', on_truth, RELIABLE)
-    estimated = []  # /los/error total (rad), in arrival order
-    probe.node.create_subscription(Float64MultiArray, '/los/error',
-                                   lambda m: estimated.append(m.data[0]), RELIABLE)
+    estimated = {}  # /los/error total (rad) by the stamp of its IMU sample (field 5, s)
+    probe.node.create_subscription(
+        Float64MultiArray, '/los/error',
+        lambda m: estimated.__setitem__(round(m.data[5], 6), m.data[0]), RELIABLE)
     target_pub = probe.node.create_publisher(Float64MultiArray, '/los/target', RELIABLE)
     sim_time = {'use_sim_time': True}
     ctl = NodeProcess('gimbal_control', 'gimbal_controller_node',
                       dict(sim_time, reference_sync=True), params_file=GAINS)
     stab = NodeProcess('los_stabilizer', 'los_stabilizer_node',
                        dict(sim_time, stabilization=stabilization))
-    sim = NodeProcess('gimbal_sim', 'gimbal_sim_node', {
-        'mode': 'lockstep', 'duration_s': duration_s, 'start_delay_s': 1.5,
-        'initial_position_rad': list(TARGET), 'base_motion.profile': 'sinusoid',
-        'base_motion.amplitude_rad': [0.05, 0.05, 0.05],
-        'base_motion.frequency_hz': [1.0, 1.0, 1.0], 'base_motion.phase_rad': [0.0, 1.0, 2.0]})
-    nodes = (sim, ctl, stab)
+    nodes = [ctl, stab]
     try:
+        # The probe's discovery of a peer can lag the nodes' discovery of each other by seconds
+        # (Fast DDS participant announcements). So the simulator starts only once the probe has
+        # matched the stabilizer, and its first step waits for three joint-state subscribers
+        # (controller, stabilizer, probe): the probe sees state 0 and can command on time.
+        probe.wait_for(lambda: target_pub.get_subscription_count() > 0, timeout=60,
+                       what='stabilizer discovered')
+        nodes.append(NodeProcess('gimbal_sim', 'gimbal_sim_node', {
+            'mode': 'lockstep', 'duration_s': duration_s, 'start_delay_s': 1.0,
+            'min_subscribers': 3, 'initial_position_rad': list(TARGET),
+            'base_motion.profile': 'sinusoid', 'base_motion.amplitude_rad': [0.05, 0.05, 0.05],
+            'base_motion.frequency_hz': [1.0, 1.0, 1.0],
+            'base_motion.phase_rad': [0.0, 1.0, 2.0]}))
+        sim = nodes[-1]
         # The LOS target is commanded once the loop runs (the stabilizer first holds the LOS).
         probe.wait_for(lambda: len(states) > 100, timeout=60, what='stack running')
         target_pub.publish(Float64MultiArray(data=list(TARGET)))
@@ -61,16 +70,15 @@ def run_stack(stabilization: bool, duration_s: float = 6.0):
             n.stop()
         probe.close()
     u_goal = los_vector(TARGET)
+    stamps = [t for t in sorted(states) if t >= 2.0 and t in truth]
     err = [math.atan2(np.linalg.norm(np.cross(truth[t] @ los_vector(states[t]), u_goal)),
-                      float(truth[t] @ los_vector(states[t]) @ u_goal))
-           for t in sorted(states) if t >= 2.0 and t in truth]
-    n_skip = len(estimated) - len(err)  # the estimate starts with the stack, the truth at 2 s
-    return np.array(err), logs, np.array(estimated[max(n_skip, 0):])
+                      float(truth[t] @ los_vector(states[t]) @ u_goal)) for t in stamps]
+    return np.array(err), logs, np.array([estimated[t] for t in stamps if t in estimated])
 
 
 def test_standard_shake_over_dds_in_lockstep():
     on, log, est = run_stack(True)
-    assert len(on) > 3000
+    assert len(on) > 3000 and len(est) > 3000
     rms_on = float(np.sqrt(np.mean(on ** 2)))
     # /los/error pairs each IMU sample with the joint state of the same stamp: its RMS matches
     # the true error up to the IMU attitude noise (1e-5 rad per axis).

@@ -53,9 +53,12 @@ SIM_PARAMETERS = {
                           {'minimum': 1e-3, 'maximum': 10.0}),
     'lockstep_timeout_s': ('Lockstep: step anyway if no torque answers within this (s, wall)',
                            1.0, {'minimum': 1e-3, 'maximum': 60.0}),
-    'start_delay_s': ('Wall time to wait, once /gimbal/joint_states has a subscriber, before the '
-                      'first step (s): lets every peer (recorder, stabilizer) be discovered',
+    'start_delay_s': ('Wall time to wait, once /gimbal/joint_states has min_subscribers, before '
+                      'the first step (s): lets every peer (recorder, stabilizer) be discovered',
                       0.5, {'minimum': 0.0, 'maximum': 60.0}),
+    'min_subscribers': ('Subscribers /gimbal/joint_states must have before the first step (the '
+                        'controller, plus e.g. a recorder or a test probe that needs state 0)',
+                        1, {'read_only': True, 'minimum': 1, 'maximum': 64}),
     'duration_s': ('Stop stepping after this much sim time (s); 0 = run forever', 0.0,
                    {'read_only': True, 'minimum': 0.0}),
     'exit_when_done': ('Shut the node down once duration_s of sim time is done (scripts)', False,
@@ -340,7 +343,7 @@ class GimbalSimNode(Node):
         if not self.lockstep_started:
             # State 0 goes out once a controller has subscribed (plus a settling delay for the
             # other peers' discovery), so that the first step is not lost.
-            if self.pub_js.get_subscription_count() > 0:
+            if self._peers_ready():
                 if self.start_ready_since is None:
                     self.start_ready_since = time.monotonic()
                 if time.monotonic() - self.start_ready_since >= \
@@ -357,9 +360,12 @@ class GimbalSimNode(Node):
                                            f'({self.lockstep_timeouts} timeouts)')
             self._lockstep_step()
 
+    def _peers_ready(self) -> bool:
+        return self.pub_js.get_subscription_count() >= self.values['min_subscribers']
+
     def _wait_for_peers(self) -> None:
-        """Block the stepping thread until a subscriber is there, plus ``start_delay_s``."""
-        while self.running and self.pub_js.get_subscription_count() == 0:
+        """Block the stepping thread until ``min_subscribers`` are there, plus ``start_delay_s``."""
+        while self.running and not self._peers_ready():
             time.sleep(0.01)
         time.sleep(self.values['start_delay_s'])
 
