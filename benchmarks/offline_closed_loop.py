@@ -1,12 +1,16 @@
 """Benchmark: offline closed loop (plant + controller + stabilizer, one process, no DDS).
 
-Run: scripts/bench_offline.sh [--monte-carlo N ...]. Prints
+Run: scripts/bench_offline.sh [--engine compiled|python|both] [--monte-carlo N ...]. Prints
 
 * throughput: simulated seconds per wall second at 1 kHz for the standard shake (median of
-  repeats), with the split between plant, law and outer loop from a profile of one run;
+  repeats) per law and engine. ``compiled`` is :mod:`gimbal_analysis.compiled_loop` (the same
+  kernels compiled with numba; its first call, compile or cache load, is timed separately, and
+  the scenario set-up is split off); ``python`` is :func:`gimbal_analysis.closed_loop.simulate`
+  with the Pinocchio plant, with the split between plant, law and outer loop from a profile;
 * Monte Carlo (``--monte-carlo N``): N runs per law with perturbed inertia (+-20 %), Coulomb
   friction (0.02-0.06 N m), imbalance (CoM offsets +-3 mm) and IMU noise (x0.5-2), seeded;
-  spread of tracking and LOS error per law, and the wall cost per run as N grows (2 workers).
+  spread of tracking and LOS error per law, and the wall cost per run as N grows (2 workers,
+  ``--mc-engine``, default compiled).
 """
 import argparse
 import cProfile
@@ -17,17 +21,20 @@ import sys
 import time
 from multiprocessing import Pool
 
+import numba
 import numpy as np
 
 from gimbal_analysis.closed_loop import rms
+from gimbal_analysis.compiled_loop import kernel_cache_dir
 from gimbal_analysis.experiments import shake_scenario
 from gimbal_control.laws import LAW_NAMES
 from gimbal_model.params import GimbalParams
 from gimbal_sim.imu import ImuConfig
 
 
-def shake_run(law_name, truth, imu_cfg, duration_s=10.0):
-    return shake_scenario(law_name, 'tuned', True, duration_s, truth=truth, imu_cfg=imu_cfg)
+def shake_run(law_name, truth, imu_cfg, duration_s=10.0, engine='python'):
+    return shake_scenario(law_name, 'tuned', True, duration_s, truth=truth, imu_cfg=imu_cfg,
+                          engine=engine)
 
 
 def perturbed(seed):
@@ -41,39 +48,49 @@ def perturbed(seed):
 
 
 def mc_job(args):
-    law, seed, duration = args
+    law, seed, duration, engine = args
     truth, imu = perturbed(seed)
     t0 = time.perf_counter()
-    r = shake_run(law, truth, imu, duration)
+    r = shake_run(law, truth, imu, duration, engine)
     wall = time.perf_counter() - t0
     return law, float(np.max(rms(r.error_rad))), float(rms(r.los_error_rad)), \
         bool(r.saturated.any()), wall
 
 
-def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument('--repeat', type=int, default=3)
-    ap.add_argument('--monte-carlo', type=int, nargs='*', default=[],
-                    help='Monte Carlo sizes N (e.g. 4 8 16)')
-    ap.add_argument('--mc-duration', type=float, default=4.0)
-    args = ap.parse_args()
-    truth = GimbalParams.from_urdf()
-    print(f'machine: {os.cpu_count()} cores, python {sys.version.split()[0]}')
+def timed(fn, repeat):
+    walls = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        walls.append(time.perf_counter() - t0)
+    return statistics.median(walls)
+
+
+def bench_compiled(truth, repeat, duration_s):
+    t0 = time.perf_counter()
+    shake_run('robust', truth, ImuConfig(), 0.01, 'compiled')
+    print(f'compiled: first call (numba compile, or load from the cache in '
+          f'{kernel_cache_dir()}): {time.perf_counter() - t0:.2f} s')
     for law in LAW_NAMES:
-        walls = []
-        for _ in range(args.repeat):
-            t0 = time.perf_counter()
-            shake_run(law, truth, ImuConfig(), 5.0)
-            walls.append(time.perf_counter() - t0)
-        med = statistics.median(walls)
-        print(f'throughput {law:17s}: {5.0 / med:6.2f} x real time (median of {args.repeat}, '
-              f'{1e6 * med / 5000:.0f} us per 1 kHz step; goal >= 50 x)')
+        setup = timed(lambda: shake_run(law, truth, ImuConfig(), 0.001, 'compiled'), repeat)
+        total = timed(lambda: shake_run(law, truth, ImuConfig(), duration_s, 'compiled'), repeat)
+        loop = total - setup
+        print(f'throughput compiled {law:17s}: {duration_s / total:6.1f} x real time for the '
+              f'whole {duration_s:.0f} s scenario (median of {repeat}; goal >= 50 x); loop alone '
+              f'{duration_s / loop:6.1f} x ({1e6 * loop / (1000 * duration_s):.1f} us per 1 kHz '
+              f'step), set-up {1e3 * setup:.0f} ms')
+
+
+def bench_python(truth, repeat):
+    for law in LAW_NAMES:
+        med = timed(lambda: shake_run(law, truth, ImuConfig(), 5.0), repeat)
+        print(f'throughput python   {law:17s}: {5.0 / med:6.2f} x real time (median of {repeat}, '
+              f'{1e6 * med / 5000:.0f} us per 1 kHz step)')
     prof = cProfile.Profile()
     prof.enable()
     shake_run('robust', truth, ImuConfig(), 2.0)
     prof.disable()
     stats = pstats.Stats(prof)
-    total = sum(v[3] for v in stats.stats.values() if v[3] > 0) or 1.0
     # (file suffix, function) of each part; cumulative times overlap (the plant calls the
     # base motion, the outer loop calls the kinematics), so the shares do not sum to 100 %.
     parts = {'plant (truth RK4)': ('integrators.py', 'integrate_zoh'),
@@ -83,16 +100,39 @@ def main():
                    if fn == name and f.endswith(suffix)), default=0.0)
            for k, (suffix, name) in parts.items()}
     run_total = max(v[3] for (f, l, fn), v in stats.stats.items() if fn == 'simulate')
-    print('profile of one robust run (cumulative share of simulate): ' +
+    print('profile of one python robust run (cumulative share of simulate): ' +
           ', '.join(f'{k} {100 * c / run_total:.0f} %' for k, c in cum.items()))
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument('--repeat', type=int, default=3)
+    ap.add_argument('--engine', choices=('compiled', 'python', 'both'), default='both')
+    ap.add_argument('--duration', type=float, default=20.0,
+                    help='simulated seconds per compiled throughput run')
+    ap.add_argument('--monte-carlo', type=int, nargs='*', default=[],
+                    help='Monte Carlo sizes N (e.g. 4 8 16)')
+    ap.add_argument('--mc-duration', type=float, default=4.0)
+    ap.add_argument('--mc-engine', choices=('compiled', 'python'), default='compiled')
+    args = ap.parse_args()
+    truth = GimbalParams.from_urdf()
+    print(f'machine: {os.cpu_count()} cores, python {sys.version.split()[0]}, '
+          f'numba {numba.__version__}')
+    if args.engine in ('compiled', 'both'):
+        bench_compiled(truth, args.repeat, args.duration)
+    if args.engine in ('python', 'both'):
+        bench_python(truth, args.repeat)
+    if args.monte_carlo and args.mc_engine == 'compiled':
+        shake_run('robust', truth, ImuConfig(), 0.01, 'compiled')  # compile once, not per worker
     for n in args.monte_carlo:
-        jobs = [(law, 1000 + i, args.mc_duration) for law in LAW_NAMES for i in range(n)]
+        jobs = [(law, 1000 + i, args.mc_duration, args.mc_engine) for law in LAW_NAMES
+                for i in range(n)]
         t0 = time.perf_counter()
         with Pool(2) as pool:
             res = pool.map(mc_job, jobs)
         wall = time.perf_counter() - t0
-        print(f'\nMonte Carlo N={n} per law ({len(jobs)} runs of {args.mc_duration} s, 2 workers):'
-              f' {wall:.1f} s wall, {wall / len(jobs):.2f} s per run')
+        print(f'\nMonte Carlo N={n} per law ({len(jobs)} runs of {args.mc_duration} s, '
+              f'{args.mc_engine}, 2 workers): {wall:.1f} s wall, {wall / len(jobs):.3f} s per run')
         for law in LAW_NAMES:
             trk = np.array([r[1] for r in res if r[0] == law]) * 1e3
             los = np.array([r[2] for r in res if r[0] == law]) * 1e3

@@ -52,13 +52,17 @@ def trapezoid_scenario(law_name: str, gains: str, duration_s: float = 4.0,
 def shake_scenario(law_name: str, gains: str, stabilize: bool, duration_s: float = 10.0,
                    motion_cfg: BaseMotionConfig = STANDARD_SHAKE, truth=None,
                    imu_cfg: ImuConfig | None = None,
-                   stabilizer_cfg: StabilizerConfig | None = None):
+                   stabilizer_cfg: StabilizerConfig | None = None, engine: str = 'python'):
     """LOS held at ``LOS_TARGET`` (world frame) while the base moves; IMU-driven outer loop.
 
     ``truth`` (default: the URDF) and ``imu_cfg`` (default: ``ImuConfig()``) let the Monte Carlo
     benchmark perturb the plant; the controller's model is always the URDF 30 % off.
-    ``stabilizer_cfg`` (default ``StabilizerConfig()``) sets the outer loop.
+    ``stabilizer_cfg`` (default ``StabilizerConfig()``) sets the outer loop. ``engine``:
+    ``'python'`` (:func:`.closed_loop.simulate`, Pinocchio plant) or ``'compiled'``
+    (:func:`.compiled_loop.simulate_los_hold`, the same kernels compiled with numba).
     """
+    if engine not in ('python', 'compiled'):
+        raise ValueError(f"engine must be 'python' or 'compiled', got {engine!r}")
     stabilizer_cfg = stabilizer_cfg or StabilizerConfig()
     urdf_truth, nominal = plant_and_model()
     truth = urdf_truth if truth is None else truth
@@ -79,8 +83,14 @@ def shake_scenario(law_name: str, gains: str, stabilize: bool, duration_s: float
     q0, qd0, _ = LosStabilizer(stabilizer_cfg, LOS_TARGET[0]).reference(
         u_w, ud, udd, base0.rotation_world_from_base, base0.angular_velocity_base_rad_s, 0.0)
     law = make_law(law_name, nominal, load_gain_set(gains))
-    return simulate(truth, law, reference, duration_s, x0=np.concatenate((q0, qd0)),
-                    base_motion=motion, los_target_world=lambda t: u_w)
+    x0 = np.concatenate((q0, qd0))
+    if engine == 'compiled':
+        from .compiled_loop import simulate_los_hold  # numba compiles on first use
+        return simulate_los_hold(truth, law, motion, imu, stabilizer_cfg, u_w, ud, udd,
+                                 duration_s, stabilize=stabilize, x0=x0,
+                                 initial_azimuth_rad=LOS_TARGET[0])
+    return simulate(truth, law, reference, duration_s, x0=x0, base_motion=motion,
+                    los_target_world=lambda t: u_w)
 
 
 def metrics(run) -> dict:

@@ -33,9 +33,10 @@ import math
 
 import numpy as np
 
-from .kinematics import link_transforms
+from .jit import jitable
+from .kinematics import link_rotations, link_transforms
 from .params import GimbalParams
-from .vec3 import cross3
+from .vec3 import cross3, mat3_vec, mat3t_vec
 
 #: Names of the entries of the base-parameter vector ``pi`` (eq. (34)); see :func:`parameter_vector`.
 PARAMETER_NAMES = (
@@ -89,6 +90,188 @@ def parameter_vector(params: GimbalParams) -> np.ndarray:
     ])
 
 
+# --------------------------------------------------------------------------------------------
+# Packed model and per-step kernels (plain Python from Python, compiled in the offline loop).
+# Layout of the float64 model array of :func:`model_array` (offsets of each block):
+MODEL_J1, MODEL_J2 = 0, 9        # link inertias about the centre, link frames, row-major 3x3
+MODEL_H1, MODEL_H2 = 18, 21      # first moments m_i c_i, link frames (kg m)
+MODEL_FC, MODEL_B = 24, 26       # Coulomb (N m) and viscous (N m s/rad) friction per joint
+MODEL_VS = 28                    # smooth-sign velocity scale (rad/s)
+MODEL_GB = 29                    # gravity in the base frame for a static base (m/s^2)
+MODEL_G = 32                     # gravity magnitude (m/s^2)
+MODEL_SIZE = 33
+
+
+def model_array(params: GimbalParams, gravity_base_m_s2=None) -> np.ndarray:
+    """Pack ``params`` into the flat array the kernels take (layout: the ``MODEL_*`` offsets)."""
+    m = np.zeros(MODEL_SIZE)
+    m[MODEL_J1:MODEL_J1 + 9] = params.links[0].inertia_origin_kgm2.ravel()
+    m[MODEL_J2:MODEL_J2 + 9] = params.links[1].inertia_origin_kgm2.ravel()
+    m[MODEL_H1:MODEL_H1 + 3] = params.links[0].first_moment_kgm
+    m[MODEL_H2:MODEL_H2 + 3] = params.links[1].first_moment_kgm
+    m[MODEL_FC:MODEL_FC + 2] = params.coulomb_friction_nm
+    m[MODEL_B:MODEL_B + 2] = params.viscous_friction_nm_s_rad
+    m[MODEL_VS] = params.friction_smoothing_rad_s
+    m[MODEL_GB:MODEL_GB + 3] = (gravity_in_base(params.gravity_m_s2) if gravity_base_m_s2 is None
+                                else np.asarray(gravity_base_m_s2, dtype=float))
+    m[MODEL_G] = params.gravity_m_s2
+    return m
+
+
+@jitable
+def mass_matrix_entries(m, q2: float) -> tuple:
+    """``(D11, D12, D22)`` of ``D(q)`` (kg m^2), section 4.3 (see the module docstring)."""
+    s, c = math.sin(q2), math.cos(q2)
+    j = MODEL_J2
+    d11 = m[MODEL_J1 + 4] + m[j] * s * s + m[j + 8] * c * c - 2.0 * m[j + 2] * s * c
+    return d11, -m[j + 1] * s + m[j + 5] * c, m[j + 4]
+
+
+@jitable
+def mass_matrix_derivatives(m, q2: float) -> tuple:
+    """``(dD11/dq2, dD12/dq2)``; ``D`` does not depend on ``q1``."""
+    s, c = math.sin(q2), math.cos(q2)
+    j = MODEL_J2
+    return (2.0 * (m[j] - m[j + 8]) * s * c - 2.0 * m[j + 2] * (c * c - s * s),
+            -m[j + 1] * c - m[j + 5] * s)
+
+
+@jitable
+def coriolis_product(m, q2: float, qd, v) -> np.ndarray:
+    """``C(q, q_dot) v`` (N m) with ``C`` from the Christoffel symbols (module docstring)."""
+    d11p, d12p = mass_matrix_derivatives(m, q2)
+    return np.array([0.5 * d11p * qd[1] * v[0] + (0.5 * d11p * qd[0] + d12p * qd[1]) * v[1],
+                     -0.5 * d11p * qd[0] * v[0]])
+
+
+@jitable
+def friction_kernel(m, qd, smoothing_rad_s: float) -> np.ndarray:
+    """``F = F_c tanh(q_dot / v_s) + b q_dot`` (N m) with smooth-sign scale ``v_s`` (rad/s)."""
+    return np.array([m[MODEL_FC] * math.tanh(qd[0] / smoothing_rad_s) + m[MODEL_B] * qd[0],
+                     m[MODEL_FC + 1] * math.tanh(qd[1] / smoothing_rad_s) + m[MODEL_B + 1] * qd[1]])
+
+
+@jitable
+def gravity_kernel(m, q, gb) -> np.ndarray:
+    """Gravity torque (N m) for gravity ``gb`` in the base frame, eq. (4):
+    ``g_1 = -g_B . (z0 x (R_01 h_1 + R_02 h_2))``, ``g_2 = -g_B . (z1 x R_02 h_2)``."""
+    r01, r02 = link_rotations(q)
+    p2 = mat3_vec(r02, m[MODEL_H2:MODEL_H2 + 3])
+    p = mat3_vec(r01, m[MODEL_H1:MODEL_H1 + 3]) + p2
+    z1 = r01[:, 2].copy()
+    return np.array([-(gb[0] * -p[1] + gb[1] * p[0]), -(gb[0] * (z1[1] * p2[2] - z1[2] * p2[1])
+                     + gb[1] * (z1[2] * p2[0] - z1[0] * p2[2])
+                     + gb[2] * (z1[0] * p2[1] - z1[1] * p2[0]))])
+
+
+@jitable
+def solve_mass_matrix(m, q2: float, rhs) -> np.ndarray:
+    """``D(q)^-1 rhs`` by the closed-form 2x2 inverse (``D`` is SPD)."""
+    d11, d12, d22 = mass_matrix_entries(m, q2)
+    det = d11 * d22 - d12 * d12
+    return np.array([(d22 * rhs[0] - d12 * rhs[1]) / det, (d11 * rhs[1] - d12 * rhs[0]) / det])
+
+
+@jitable
+def nonlinear_kernel(m, q, qd, smoothing_rad_s: float, gb) -> np.ndarray:
+    """``N(q, q_dot) = C(q, q_dot) q_dot + F(q_dot) + g(q)`` (N m) on a static base, eq. (10)."""
+    return coriolis_product(m, q[1], qd, qd) + friction_kernel(m, qd, smoothing_rad_s) + \
+        gravity_kernel(m, q, gb)
+
+
+@jitable
+def _rv(r, x, y, z) -> tuple:
+    """``r @ [x, y, z]`` as a tuple (no allocation in compiled code)."""
+    return (r[0, 0] * x + r[0, 1] * y + r[0, 2] * z, r[1, 0] * x + r[1, 1] * y + r[1, 2] * z,
+            r[2, 0] * x + r[2, 1] * y + r[2, 2] * z)
+
+
+@jitable
+def _rtv(r, x, y, z) -> tuple:
+    """``r.T @ [x, y, z]`` as a tuple."""
+    return (r[0, 0] * x + r[1, 0] * y + r[2, 0] * z, r[0, 1] * x + r[1, 1] * y + r[2, 1] * z,
+            r[0, 2] * x + r[1, 2] * y + r[2, 2] * z)
+
+
+@jitable
+def _cross(a0, a1, a2, b0, b1, b2) -> tuple:
+    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+
+
+@jitable
+def _link_torque(m, j_off: int, h_off: int, r, w, a, lin) -> tuple:
+    """Torque about the centre that link ``i`` needs, in its own frame ``i``:
+    ``n = J a + w x J w + h x lin`` with ``w``, ``a``, ``lin`` (tuples, base coordinates)
+    rotated into the link frame by ``r = R_0^i`` (``J``, ``h`` at offsets of the model array)."""
+    w0, w1, w2 = _rtv(r, w[0], w[1], w[2])
+    a0, a1, a2 = _rtv(r, a[0], a[1], a[2])
+    l0, l1, l2 = _rtv(r, lin[0], lin[1], lin[2])
+    j = j_off
+    jw0 = m[j] * w0 + m[j + 1] * w1 + m[j + 2] * w2
+    jw1 = m[j + 3] * w0 + m[j + 4] * w1 + m[j + 5] * w2
+    jw2 = m[j + 6] * w0 + m[j + 7] * w1 + m[j + 8] * w2
+    c0, c1, c2 = _cross(w0, w1, w2, jw0, jw1, jw2)
+    g0, g1, g2 = _cross(m[h_off], m[h_off + 1], m[h_off + 2], l0, l1, l2)
+    return (m[j] * a0 + m[j + 1] * a1 + m[j + 2] * a2 + c0 + g0,
+            m[j + 3] * a0 + m[j + 4] * a1 + m[j + 5] * a2 + c1 + g1,
+            m[j + 6] * a0 + m[j + 7] * a1 + m[j + 8] * a2 + c2 + g2)
+
+
+@jitable
+def moving_base_bias(m, q, qd, rotation_world_from_base, omega_b, alpha_b, accel_world) -> np.ndarray:
+    """Joint torques (N m) that hold ``q_ddot = 0`` on a moving base, friction excluded.
+
+    Newton-Euler about the gimbal centre ``O`` (fixed in the base), vectors in base coordinates:
+    ``w1 = w_B + q1_dot z0``, ``a1 = alpha_B + q1_dot (w_B x z0)``, ``w2 = w1 + q2_dot z1``,
+    ``a2 = a1 + q2_dot (w1 x z1)``; per link ``n_i = J_i a_i + w_i x J_i w_i + h_i x (a_O - g)``
+    (Euler's equation about an accelerating point), ``tau_2 = z1 . n_2``,
+    ``tau_1 = z0 . (n_1 + n_2)``. With ``w_B = alpha_B = 0`` this is ``C(q, q_dot) q_dot + g(q)``
+    of eq. (5). The truth model (:mod:`gimbal_model.truth`, Pinocchio) is the test oracle.
+
+    Parameters
+    ----------
+    m : ndarray
+        :func:`model_array`.
+    q, qd : array (2,)
+        Joint angles (rad) and relative rates (rad/s).
+    rotation_world_from_base : array (3, 3)
+        ``R_WB``.
+    omega_b, alpha_b : array (3,)
+        Base angular velocity (rad/s) and its derivative (rad/s^2), base frame.
+    accel_world : array (3,)
+        Acceleration of the gimbal centre (m/s^2), world frame, gravity excluded.
+    """
+    r01, r02 = link_rotations(q)
+    z1 = (r01[0, 2], r01[1, 2], r01[2, 2])
+    lin = _rtv(rotation_world_from_base, accel_world[0], accel_world[1],
+               accel_world[2] + m[MODEL_G])
+    q1d, q2d = qd[0], qd[1]
+    w1 = (omega_b[0], omega_b[1], omega_b[2] + q1d)
+    a1 = (alpha_b[0] + q1d * omega_b[1], alpha_b[1] - q1d * omega_b[0], alpha_b[2])  # w_B x z0
+    w2 = (w1[0] + q2d * z1[0], w1[1] + q2d * z1[1], w1[2] + q2d * z1[2])
+    c = _cross(w1[0], w1[1], w1[2], z1[0], z1[1], z1[2])
+    a2 = (a1[0] + q2d * c[0], a1[1] + q2d * c[1], a1[2] + q2d * c[2])
+    n2l = _link_torque(m, MODEL_J2, MODEL_H2, r02, w2, a2, lin)   # frame 2
+    n1l = _link_torque(m, MODEL_J1, MODEL_H1, r01, w1, a1, lin)   # frame 1
+    n2 = _rv(r02, n2l[0], n2l[1], n2l[2])
+    n1z = r01[2, 0] * n1l[0] + r01[2, 1] * n1l[1] + r01[2, 2] * n1l[2]
+    return np.array([n1z + n2[2], z1[0] * n2[0] + z1[1] * n2[1] + z1[2] * n2[2]])
+
+
+@jitable
+def moving_base_forward_dynamics(m, q, qd, tau, rotation_world_from_base, omega_b, alpha_b,
+                                 accel_world) -> np.ndarray:
+    """``q_ddot = D(q)^-1 (tau - F(q_dot) - bias)`` (rad/s^2) on a moving base, eq. (5).
+
+    ``bias`` is :func:`moving_base_bias`; ``D`` does not depend on the base motion (both axes
+    pass through the centre). Friction uses the model's own smooth-sign scale.
+    """
+    bias = moving_base_bias(m, q, qd, rotation_world_from_base, omega_b, alpha_b, accel_world)
+    fr = friction_kernel(m, qd, m[MODEL_VS])
+    return solve_mass_matrix(m, q[1], np.array([tau[0] - fr[0] - bias[0],
+                                                tau[1] - fr[1] - bias[1]]))
+
+
 class ClosedFormDynamics:
     """Closed-form ``D``, ``C``, ``F``, ``g`` of one parameter set (static base).
 
@@ -102,33 +285,22 @@ class ClosedFormDynamics:
 
     def __init__(self, params: GimbalParams, gravity_base_m_s2=None):
         self.params = params
-        j1 = params.links[0].inertia_origin_kgm2
-        j2 = params.links[1].inertia_origin_kgm2
-        self._j1yy = float(j1[1, 1])
-        self._j2 = j2.copy()
-        self._h1 = params.links[0].first_moment_kgm.copy()
-        self._h2 = params.links[1].first_moment_kgm.copy()
-        self._fc = params.coulomb_friction_nm
-        self._b = params.viscous_friction_nm_s_rad
-        self._vs = params.friction_smoothing_rad_s
         self.gravity_base = (gravity_in_base(params.gravity_m_s2) if gravity_base_m_s2 is None
                              else np.asarray(gravity_base_m_s2, dtype=float))
+        #: Packed parameters (:func:`model_array`) the kernels take.
+        self.packed = model_array(params, self.gravity_base)
+        self._h1 = params.links[0].first_moment_kgm.copy()
+        self._h2 = params.links[1].first_moment_kgm.copy()
+        self._vs = params.friction_smoothing_rad_s
 
     def mass_matrix(self, q) -> np.ndarray:
         """Inertia matrix ``D(q)`` (kg m^2), section 4.3; symmetric positive definite."""
-        s, c = math.sin(q[1]), math.cos(q[1])
-        j = self._j2
-        d11 = self._j1yy + j[0, 0] * s * s + j[2, 2] * c * c - 2.0 * j[0, 2] * s * c
-        d12 = -j[0, 1] * s + j[1, 2] * c
-        return np.array([[d11, d12], [d12, j[1, 1]]])
+        d11, d12, d22 = mass_matrix_entries(self.packed, float(q[1]))
+        return np.array([[d11, d12], [d12, d22]])
 
     def _mass_matrix_derivatives(self, q2: float) -> tuple[float, float]:
         """``(dD11/dq2, dD12/dq2)``; ``D`` does not depend on ``q1``."""
-        s, c = math.sin(q2), math.cos(q2)
-        j = self._j2
-        d11p = 2.0 * (j[0, 0] - j[2, 2]) * s * c - 2.0 * j[0, 2] * (c * c - s * s)
-        d12p = -j[0, 1] * c - j[1, 2] * s
-        return d11p, d12p
+        return mass_matrix_derivatives(self.packed, float(q2))
 
     def mass_matrix_dot(self, q, qd) -> np.ndarray:
         """``D_dot = dD/dq2 * q2_dot`` (kg m^2/s)."""
@@ -143,22 +315,16 @@ class ClosedFormDynamics:
 
     def friction_torque(self, qd) -> np.ndarray:
         """Friction ``F(q_dot) = F_c tanh(q_dot / v_s) + b q_dot`` (N m), on relative joint rates."""
-        qd = np.asarray(qd, dtype=float)
-        return self._fc * np.tanh(qd / self._vs) + self._b * qd
+        return friction_kernel(self.packed, np.asarray(qd, dtype=float), self._vs)
 
     def gravity_torque(self, q, gravity_base_m_s2=None) -> np.ndarray:
         """Gravity torque ``g(q) = dV/dq`` (N m) for gravity ``g_B`` in the base frame, eq. (4).
 
         ``g_1 = -g_B . (z0 x (R_01 h_1 + R_02 h_2))``, ``g_2 = -g_B . (z1 x R_02 h_2)``.
         """
-        gb = self.gravity_base if gravity_base_m_s2 is None else np.asarray(gravity_base_m_s2)
-        t01, t02 = link_transforms(q)
-        r01, r02 = t01[:3, :3], t02[:3, :3]
-        p2 = r02 @ self._h2
-        p = r01 @ self._h1 + p2
-        z0 = np.array([0.0, 0.0, 1.0])
-        z1 = r01[:, 2]
-        return np.array([-gb @ cross3(z0, p), -gb @ cross3(z1, p2)])
+        gb = self.gravity_base if gravity_base_m_s2 is None else np.asarray(
+            gravity_base_m_s2, dtype=float)
+        return gravity_kernel(self.packed, np.asarray(q, dtype=float), gb)
 
     def potential_energy(self, q, gravity_base_m_s2=None) -> float:
         """Gravitational potential ``V = -g_B . (R_01 h_1 + R_02 h_2)`` (J), eq. (4)."""
@@ -173,8 +339,8 @@ class ClosedFormDynamics:
 
     def nonlinear_torque(self, q, qd) -> np.ndarray:
         """``N(q, q_dot) = C(q, q_dot) q_dot + F(q_dot) + g(q)`` (N m), as in eq. (10)."""
-        return self.coriolis_matrix(q, qd) @ np.asarray(qd) + self.friction_torque(qd) \
-            + self.gravity_torque(q)
+        return nonlinear_kernel(self.packed, np.asarray(q, dtype=float),
+                                np.asarray(qd, dtype=float), self._vs, self.gravity_base)
 
     def inverse_dynamics(self, q, qd, qdd) -> np.ndarray:
         """``tau = D(q) q_ddot + N(q, q_dot)`` (N m), eq. (5)-(6)."""
@@ -182,7 +348,8 @@ class ClosedFormDynamics:
 
     def forward_dynamics(self, q, qd, tau) -> np.ndarray:
         """``q_ddot = D^-1 (tau - N)`` (rad/s^2) on a static base."""
-        return np.linalg.solve(self.mass_matrix(q), np.asarray(tau) - self.nonlinear_torque(q, qd))
+        return solve_mass_matrix(self.packed, float(q[1]),
+                                 np.asarray(tau, dtype=float) - self.nonlinear_torque(q, qd))
 
     def regressor_torque(self, q, qd, v, a) -> np.ndarray:
         """``D(q) a + C(q, q_dot) v + F(q_dot) + g(q)`` (N m): what :func:`regressor` factors."""
@@ -211,13 +378,21 @@ def regressor(q, qd, v, a, gravity_base_m_s2, friction_smoothing_rad_s: float,
         Pre-allocated output (avoids an allocation per call at 1 kHz).
     """
     y = np.zeros((2, N_PARAMETERS)) if out is None else out
-    if out is not None:
-        y.fill(0.0)
+    f = lambda x: np.asarray(x, dtype=float)  # noqa: E731
+    regressor_into(f(q), f(qd), f(v), f(a), f(gravity_base_m_s2), float(friction_smoothing_rad_s),
+                   y)
+    return y
+
+
+@jitable
+def regressor_into(q, qd, v, a, gb, friction_smoothing_rad_s: float, y) -> None:
+    """:func:`regressor` written into ``y`` (2, 16) (the kernel form)."""
+    y[:, :] = 0.0
     s, c = math.sin(q[1]), math.cos(q[1])
     s2, c2 = 2.0 * s * c, c * c - s * s
-    q1d, q2d = float(qd[0]), float(qd[1])
-    v1, v2 = float(v[0]), float(v[1])
-    a1, a2 = float(a[0]), float(a[1])
+    q1d, q2d = qd[0], qd[1]
+    v1, v2 = v[0], v[1]
+    a1, a2 = a[0], a[1]
     k1 = 0.5 * (q2d * v1 + q1d * v2)
     k2 = -0.5 * q1d * v1
     y[0, 0], y[1, 0] = c * c * a1 - s2 * k1, -s2 * k2
@@ -227,16 +402,13 @@ def regressor(q, qd, v, a, gravity_base_m_s2, friction_smoothing_rad_s: float,
     y[0, 4], y[1, 4] = c * a2 - s * q2d * v2, c * a1
     y[1, 5] = a2
     # Gravity: g_i = -(R^T (g_B x z)) . h for each first moment h (scalar triple product).
-    t01, t02 = link_transforms(q)
-    r01, r02 = t01[:3, :3], t02[:3, :3]
-    gb = np.asarray(gravity_base_m_s2, dtype=float)
+    r01, r02 = link_rotations(q)
     g_x_z0 = np.array([gb[1], -gb[0], 0.0])  # g_B x [0, 0, 1]
     g_x_z1 = cross3(gb, r01[:, 2])
-    y[0, 6:9] = -(r01.T @ g_x_z0)
-    y[0, 9:12] = -(r02.T @ g_x_z0)
-    y[1, 9:12] = -(r02.T @ g_x_z1)
+    y[0, 6:9] = -mat3t_vec(r01, g_x_z0)
+    y[0, 9:12] = -mat3t_vec(r02, g_x_z0)
+    y[1, 9:12] = -mat3t_vec(r02, g_x_z1)
     y[0, 12] = math.tanh(q1d / friction_smoothing_rad_s)
     y[1, 13] = math.tanh(q2d / friction_smoothing_rad_s)
     y[0, 14] = q1d
     y[1, 15] = q2d
-    return y

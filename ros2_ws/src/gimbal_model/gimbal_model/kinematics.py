@@ -13,6 +13,8 @@ import math
 import numpy as np
 
 from .errors import SingularityError
+from .jit import jitable
+from .vec3 import mat3_mat3
 
 TWO_PI = 2.0 * math.pi
 
@@ -58,6 +60,26 @@ def link_transforms(q_rad) -> tuple[np.ndarray, np.ndarray]:
     return t01, t01 @ dh_transform(q_rad[1], d2, a2, al2)
 
 
+@jitable
+def dh_rotation(theta_rad: float, alpha_rad: float) -> np.ndarray:
+    """Rotation part of :func:`dh_transform`, ``Rz(theta) Rx(alpha)`` (3x3)."""
+    ct, st = math.cos(theta_rad), math.sin(theta_rad)
+    ca, sa = math.cos(alpha_rad), math.sin(alpha_rad)
+    out = np.empty((3, 3))
+    out[0, 0], out[0, 1], out[0, 2] = ct, -st * ca, st * sa
+    out[1, 0], out[1, 1], out[1, 2] = st, ct * ca, -ct * sa
+    out[2, 0], out[2, 1], out[2, 2] = 0.0, sa, ca
+    return out
+
+
+@jitable
+def link_rotations(q_rad) -> tuple:
+    """Rotations ``(R_0^1, R_0^2)`` of the link frames in the base frame (rotation part of
+    :func:`link_transforms`; the D-H offsets are zero, so this is the whole pose)."""
+    r01 = dh_rotation(q_rad[0], DH_TABLE[0][1])
+    return r01, mat3_mat3(r01, dh_rotation(q_rad[1], DH_TABLE[1][1]))
+
+
 def forward_kinematics(q_rad) -> np.ndarray:
     """``T_0^2(theta1, theta2)``, paper eq. (1): pose of the camera (inner) frame in the base frame.
 
@@ -71,6 +93,7 @@ def forward_kinematics(q_rad) -> np.ndarray:
     return link_transforms(q_rad)[1]
 
 
+@jitable
 def los_vector(q_rad) -> np.ndarray:
     """LOS unit vector ``u = [c1 s2, s1 s2, c2]`` in the base frame (z axis of frame 2, eq. (1))."""
     c1, s1 = math.cos(q_rad[0]), math.sin(q_rad[0])
@@ -78,9 +101,10 @@ def los_vector(q_rad) -> np.ndarray:
     return np.array([c1 * s2, s1 * s2, c2])
 
 
+@jitable
 def wrap_to_nearest(angle_rad: float, reference_rad: float) -> float:
     """The representative ``angle + 2 pi k`` nearest to ``reference_rad`` (azimuth continuity)."""
-    return angle_rad + TWO_PI * round((reference_rad - angle_rad) / TWO_PI)
+    return angle_rad + TWO_PI * float(round((reference_rad - angle_rad) / TWO_PI))
 
 
 def inverse_kinematics(u, previous_azimuth_rad: float = 0.0,
@@ -101,17 +125,32 @@ def inverse_kinematics(u, previous_azimuth_rad: float = 0.0,
     singular_tol : float
         Relative horizontal-norm threshold of the singularity.
     """
+    x, y, z = require_los_vector(u)
+    return inverse_kinematics_unchecked(x, y, z, previous_azimuth_rad, singular_tol)
+
+
+def require_los_vector(u) -> tuple[float, float, float]:
+    """``(x, y, z)`` of ``u``; raises ``ValueError`` unless it is finite and non-zero."""
     x, y, z = float(u[0]), float(u[1]), float(u[2])
-    rho = math.hypot(x, y)
-    norm = math.sqrt(rho * rho + z * z)
+    norm = math.hypot(math.hypot(x, y), z)
     if not norm > 0.0 or not math.isfinite(norm):
         raise ValueError(f'LOS vector must be finite and non-zero, got {[x, y, z]}')
+    return x, y, z
+
+
+@jitable
+def inverse_kinematics_unchecked(x: float, y: float, z: float, previous_azimuth_rad: float,
+                                 singular_tol: float) -> np.ndarray:
+    """:func:`inverse_kinematics` of a LOS ``[x, y, z]`` known to be finite and non-zero."""
+    rho = math.hypot(x, y)
+    norm = math.sqrt(rho * rho + z * z)
     theta2 = math.atan2(rho, z)
     if rho <= singular_tol * norm:
         return np.array([previous_azimuth_rad, theta2])
     return np.array([wrap_to_nearest(math.atan2(y, x), previous_azimuth_rad), theta2])
 
 
+@jitable
 def los_jacobian(q_rad) -> np.ndarray:
     """LOS Jacobian ``J = du/dq`` (3x2) with ``u_dot = J q_dot`` (base frame, per rad).
 
@@ -133,6 +172,15 @@ def joint_rates_from_los_rate(q_rad, u_dot, damping: float = 0.0,
     (raises :class:`SingularityError` when ``|s2| <= singular_tol``); with ``damping > 0`` it is the
     damped least-squares inverse, bounded by ``|t1 . u_dot| / (2 damping)`` near the singularity.
     """
+    if not damping > 0.0 and abs(math.sin(q_rad[1])) <= singular_tol:
+        raise SingularityError(f'azimuth rate undefined at theta2 = {q_rad[1]} rad '
+                               '(LOS along the azimuth axis); use damping > 0')
+    return damped_joint_rates(q_rad, u_dot, damping)
+
+
+@jitable
+def damped_joint_rates(q_rad, u_dot, damping: float) -> np.ndarray:
+    """:func:`joint_rates_from_los_rate` without the singularity check (``damping >= 0``)."""
     c1, s1 = math.cos(q_rad[0]), math.sin(q_rad[0])
     c2, s2 = math.cos(q_rad[1]), math.sin(q_rad[1])
     t1_dot = -s1 * u_dot[0] + c1 * u_dot[1]
@@ -140,9 +188,6 @@ def joint_rates_from_los_rate(q_rad, u_dot, damping: float = 0.0,
     if damping > 0.0:
         az_rate = s2 * t1_dot / (s2 * s2 + damping * damping)
     else:
-        if abs(s2) <= singular_tol:
-            raise SingularityError(f'azimuth rate undefined at theta2 = {q_rad[1]} rad '
-                                   '(LOS along the azimuth axis); use damping > 0')
         az_rate = t1_dot / s2
     return np.array([az_rate, el_rate])
 
@@ -161,6 +206,7 @@ def geometric_jacobian(q_rad) -> np.ndarray:
     return jac
 
 
+@jitable
 def los_acceleration_bias(q_rad, qd_rad_s) -> np.ndarray:
     """``J_dot(q, q_dot) q_dot`` (1/s^2): the velocity-product part of ``u_ddot = J q_ddot + J_dot q_dot``.
 

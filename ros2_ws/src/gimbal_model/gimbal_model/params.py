@@ -265,7 +265,11 @@ class GimbalParams:
         """Read the parameters from a URDF file path or URDF XML text (default: shipped URDF)."""
         if source is None:
             source = default_urdf_path()
-        text = source if source.lstrip().startswith('<') else open(source, encoding='utf-8').read()
+        if source.lstrip().startswith('<'):
+            text = source
+        else:
+            with open(source, encoding='utf-8') as f:
+                text = f.read()
         try:
             root = ET.fromstring(text)
         except ET.ParseError as exc:

@@ -44,7 +44,8 @@ def plant_derivative(t: float, x: np.ndarray, u: np.ndarray, params: PlantParams
 
 
 class GimbalPlant:
-    """Callable form ``f(t, x, u)`` of :func:`plant_derivative` for the integrators.
+    """Callable form ``f(t, x, u, params=None)`` of :func:`plant_derivative` for the integrators
+    (its own :class:`PlantParams` are bound; ``params`` is ignored).
 
     The base motion callable is expected to memoize repeated instants (``BaseMotion`` does).
     """
@@ -59,7 +60,7 @@ class GimbalPlant:
             return self._static
         return self.params.base_motion(t)
 
-    def __call__(self, t: float, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+    def __call__(self, t: float, x: np.ndarray, u: np.ndarray, params=None) -> np.ndarray:
         p = self.params
         tau = np.clip(u, -p.torque_limit_nm, p.torque_limit_nm)
         qdd = p.truth.forward_dynamics(x[:2], x[2:], tau, self.base_state(t))

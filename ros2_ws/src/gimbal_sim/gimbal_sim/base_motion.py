@@ -13,14 +13,18 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gimbal_model.base_state import BaseState
+from gimbal_model.jit import jitable
 
 PROFILES = ('none', 'sinusoid', 'shake', 'random_swing', 'aircraft')
+#: Integer code of each profile in the kernels (index in :data:`PROFILES`).
+PROFILE_CODES = {name: i for i, name in enumerate(PROFILES)}
 
 
 class BaseMotionError(ValueError):
     """Invalid base-motion settings."""
 
 
+@jitable
 def euler_zyx_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
     """``R_WB = Rz(yaw) Ry(pitch) Rx(roll)``."""
     cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch),
@@ -30,6 +34,7 @@ def euler_zyx_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
                      [-sp, cp * sr, cp * cr]])
 
 
+@jitable
 def body_rate_and_acceleration(e, e_dot, e_ddot) -> tuple[np.ndarray, np.ndarray]:
     """``omega_B = E(e) e_dot`` and its exact time derivative ``E_dot e_dot + E e_ddot``.
 
@@ -65,36 +70,95 @@ class SumOfSines:
     def __post_init__(self):
         w = 2.0 * math.pi * np.asarray(self.frequency_hz, dtype=float)
         a = np.asarray(self.amplitude_rad, dtype=float)
+        object.__setattr__(self, 'amplitude_rad', a)
+        object.__setattr__(self, 'phase_rad', np.asarray(self.phase_rad, dtype=float))
         object.__setattr__(self, '_w', w)
         object.__setattr__(self, '_aw', a * w)
         object.__setattr__(self, '_aww', a * w * w)
 
     def evaluate(self, t: float):
         """``(e, e_dot, e_ddot)`` at ``t`` (s): each (3,) in rad, rad/s, rad/s^2."""
-        arg = self._w * t + self.phase_rad
-        s, c = np.sin(arg), np.cos(arg)
-        if s.shape[1] == 1:
-            s, c = s[:, 0], c[:, 0]
-            return self.amplitude_rad[:, 0] * s, self._aw[:, 0] * c, -self._aww[:, 0] * s
-        return (self.amplitude_rad * s).sum(1), (self._aw * c).sum(1), -(self._aww * s).sum(1)
+        return sum_of_sines(t, self.amplitude_rad, self._w, self._aw, self._aww, self.phase_rad)
 
 
+@jitable
+def smoothstep5(x: float) -> tuple:
+    """Quintic smoothstep ``10 x^3 - 15 x^4 + 6 x^5`` on [0, 1] (C2), with its two derivatives."""
+    if x <= 0.0:
+        return 0.0, 0.0, 0.0
+    if x >= 1.0:
+        return 1.0, 0.0, 0.0
+    return (10 * x ** 3 - 15 * x ** 4 + 6 * x ** 5, 30 * x ** 2 - 60 * x ** 3 + 30 * x ** 4,
+            60 * x - 180 * x ** 2 + 120 * x ** 3)
+
+
+@jitable
 def smooth_window(t: float, start: float, stop: float, ramp: float):
     """Quintic smoothstep window (1 between ramps), with first and second derivatives."""
-    def step(x):  # 0..1 over x in [0, 1], C2
-        if x <= 0.0:
-            return 0.0, 0.0, 0.0
-        if x >= 1.0:
-            return 1.0, 0.0, 0.0
-        return (10 * x ** 3 - 15 * x ** 4 + 6 * x ** 5, 30 * x ** 2 - 60 * x ** 3 + 30 * x ** 4,
-                60 * x - 180 * x ** 2 + 120 * x ** 3)
-    up, upd, updd = step((t - start) / ramp)
-    dn, dnd, dndd = step((stop - t) / ramp)
+    up, upd, updd = smoothstep5((t - start) / ramp)
+    dn, dnd, dndd = smoothstep5((stop - t) / ramp)
     # w = up * dn; d/dt of dn's argument is -1/ramp.
     w = up * dn
     wd = (upd * dn - up * dnd) / ramp
     wdd = (updd * dn - 2 * upd * dnd + up * dndd) / ramp ** 2
     return w, wd, wdd
+
+
+@jitable
+def sum_of_sines(t: float, amplitude, omega, amp_omega, amp_omega2, phase) -> tuple:
+    """``e_i = sum_k A_ik sin(w_ik t + phi_ik)`` and its two derivatives, each (3,).
+
+    All arguments (3, K): amplitude (rad), angular frequency (rad/s), ``A w``, ``A w^2``, phase.
+    """
+    arg = omega * t + phase
+    s, c = np.sin(arg), np.cos(arg)
+    if amplitude.shape[1] == 1:
+        return amplitude[:, 0] * s[:, 0], amp_omega[:, 0] * c[:, 0], -amp_omega2[:, 0] * s[:, 0]
+    return (np.sum(amplitude * s, axis=1), np.sum(amp_omega * c, axis=1),
+            -np.sum(amp_omega2 * s, axis=1))
+
+
+#: Offsets in the ``window`` array of :func:`euler_kernel`.
+_W_START, _W_STOP, _W_RAMP, _W_BANK, _W_HEADING, _W_M_START, _W_M_DURATION = range(7)
+
+
+@jitable
+def euler_kernel(t: float, profile_code: int, amplitude, omega, amp_omega, amp_omega2, phase,
+                 window) -> tuple:
+    """``(e, e_dot, e_ddot)`` of a profile (:data:`PROFILE_CODES`), ZYX Euler angles (rad).
+
+    ``shake``: the sines under a quintic window; ``aircraft``: the sines plus a bank pulse and a
+    heading change (smooth windows); ``window`` holds start, stop, ramp, bank, heading change,
+    manoeuvre start and duration (s, rad).
+    """
+    if profile_code == 0:
+        return np.zeros(3), np.zeros(3), np.zeros(3)
+    e, ed, edd = sum_of_sines(t, amplitude, omega, amp_omega, amp_omega2, phase)
+    if profile_code == 2:
+        w, wd, wdd = smooth_window(t, window[_W_START], window[_W_STOP], window[_W_RAMP])
+        return w * e, wd * e + w * ed, wdd * e + 2 * wd * ed + w * edd
+    if profile_code == 4:
+        m_start, m_dur = window[_W_M_START], window[_W_M_DURATION]
+        m, md, mdd = smooth_window(t, m_start, m_start + m_dur, 0.25 * m_dur)
+        h, hd, hdd = smooth_window(t, m_start, 1e12, m_dur)
+        bank, heading = window[_W_BANK], window[_W_HEADING]
+        e[0] += bank * m
+        ed[0] += bank * md
+        edd[0] += bank * mdd
+        e[2] += heading * h
+        ed[2] += heading * hd
+        edd[2] += heading * hdd
+    return e, ed, edd
+
+
+@jitable
+def base_state_kernel(t: float, profile_code: int, amplitude, omega, amp_omega, amp_omega2,
+                      phase, window) -> tuple:
+    """``(R_WB, omega_B, omega_dot_B)`` at ``t`` (s) for :func:`euler_kernel`'s profile."""
+    e, ed, edd = euler_kernel(t, profile_code, amplitude, omega, amp_omega, amp_omega2, phase,
+                              window)
+    w, wd = body_rate_and_acceleration(e, ed, edd)
+    return euler_zyx_matrix(e[0], e[1], e[2]), w, wd
 
 
 @dataclass(frozen=True)
@@ -151,6 +215,13 @@ class BaseMotion:
                                     np.array(cfg.phase_rad, dtype=float)[:, None])
         elif cfg.profile in ('random_swing', 'aircraft'):
             self.sines = self._random_sines(cfg)
+        sines = self.sines or SumOfSines(np.zeros((3, 1)), np.zeros((3, 1)), np.zeros((3, 1)))
+        window = np.array([cfg.start_s, cfg.stop_s, cfg.ramp_s, cfg.bank_rad,
+                           cfg.heading_change_rad, cfg.maneuver_start_s, cfg.maneuver_duration_s],
+                          dtype=float)
+        self._kernel_args = (PROFILE_CODES[cfg.profile], sines.amplitude_rad, sines._w,
+                             sines._aw, sines._aww, sines.phase_rad,
+                             window)
 
     @staticmethod
     def _random_sines(cfg) -> SumOfSines:
@@ -170,26 +241,14 @@ class BaseMotion:
         amp *= cfg.rms_rad / np.sqrt(0.5 * np.sum(amp ** 2, axis=1, keepdims=True))
         return SumOfSines(amp, freq, rng.uniform(0, 2 * math.pi, size=(3, k)))
 
+    @property
+    def kernel_args(self) -> tuple:
+        """Arguments after ``t`` of :func:`euler_kernel` / :func:`base_state_kernel`."""
+        return self._kernel_args
+
     def euler(self, t: float):
         """``(e, e_dot, e_ddot)`` (rad, rad/s, rad/s^2), each ``[roll, pitch, yaw]``."""
-        cfg = self.cfg
-        zero = np.zeros(3)
-        if cfg.profile == 'none':
-            return zero, zero.copy(), zero.copy()
-        e, ed, edd = self.sines.evaluate(t)
-        if cfg.profile == 'shake':
-            w, wd, wdd = smooth_window(t, cfg.start_s, cfg.stop_s, cfg.ramp_s)
-            e, ed, edd = w * e, wd * e + w * ed, wdd * e + 2 * wd * ed + w * edd
-        elif cfg.profile == 'aircraft':
-            m, md, mdd = smooth_window(t, cfg.maneuver_start_s,
-                                       cfg.maneuver_start_s + cfg.maneuver_duration_s,
-                                       0.25 * cfg.maneuver_duration_s)
-            h, hd, hdd = smooth_window(t, cfg.maneuver_start_s, 1e12,
-                                       cfg.maneuver_duration_s)
-            e = e + np.array([cfg.bank_rad * m, 0.0, cfg.heading_change_rad * h])
-            ed = ed + np.array([cfg.bank_rad * md, 0.0, cfg.heading_change_rad * hd])
-            edd = edd + np.array([cfg.bank_rad * mdd, 0.0, cfg.heading_change_rad * hdd])
-        return e, ed, edd
+        return euler_kernel(t, *self._kernel_args)
 
     def __call__(self, t: float) -> BaseState:
         """Base state at ``t`` (s): attitude, body rate and angular acceleration in base frame.
@@ -203,10 +262,8 @@ class BaseMotion:
         if base is None:
             if len(self._memo) >= 8:
                 del self._memo[next(iter(self._memo))]
-            e, ed, edd = self.euler(t)
-            omega, omega_dot = body_rate_and_acceleration(e, ed, edd)
-            base = self._memo[key] = BaseState(euler_zyx_matrix(*e), omega, omega_dot,
-                                               np.zeros(3))
+            rotation, omega, omega_dot = base_state_kernel(t, *self._kernel_args)
+            base = self._memo[key] = BaseState(rotation, omega, omega_dot, np.zeros(3))
         return base
 
 

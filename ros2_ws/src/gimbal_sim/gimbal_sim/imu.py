@@ -9,6 +9,8 @@ import numpy as np
 
 from gimbal_model.base_state import BaseState
 from gimbal_model.dynamics import gravity_in_base
+from gimbal_model.jit import jitable
+from gimbal_model.vec3 import mat3_mat3, mat3t_vec
 
 
 @dataclass(frozen=True)
@@ -75,14 +77,53 @@ class ImuSample:
     specific_force_m_s2: np.ndarray
 
 
+@jitable
 def small_rotation(v) -> np.ndarray:
-    """Rotation matrix of the rotation vector ``v`` (Rodrigues)."""
-    angle = float(np.linalg.norm(v))
+    """Rotation matrix of the rotation vector ``v`` (Rodrigues):
+    ``I + sin(a) K + (1 - cos(a)) K^2``, ``a = |v|``, ``K`` the cross matrix of ``v / a``."""
+    angle = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    out = np.eye(3)
     if angle < 1e-12:
-        return np.eye(3)
-    k = np.asarray(v) / angle
-    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + math.sin(angle) * kx + (1 - math.cos(angle)) * kx @ kx
+        return out
+    kx, ky, kz = v[0] / angle, v[1] / angle, v[2] / angle
+    k = np.array([[0.0, -kz, ky], [kz, 0.0, -kx], [-ky, kx, 0.0]])
+    sa, ca = math.sin(angle), 1.0 - math.cos(angle)
+    for i in range(3):
+        for j in range(3):
+            k2 = k[i, 0] * k[0, j] + k[i, 1] * k[1, j] + k[i, 2] * k[2, j]
+            out[i, j] += sa * k[i, j] + ca * k2
+    return out
+
+
+#: Order of the 12 standard-normal draws per sample in :func:`imu_measure_kernel`.
+DRAWS_PER_SAMPLE = 12
+
+
+@jitable
+def imu_measure_kernel(rotation_world_from_base, omega_b, accel_world, gyro_bias, bias_walk,
+                       z, walk_sigma, gyro_sigma, accel_sigma, orientation_sigma,
+                       gravity_m_s2) -> tuple:
+    """One noisy IMU sample from base truth and 12 standard-normal draws ``z``.
+
+    ``z[0:3]`` steps the bias random walk (``bias_walk += walk_sigma z``, in place), ``z[3:6]``
+    the gyro white noise, ``z[6:9]`` the accelerometer noise, ``z[9:12]`` the attitude error:
+
+        gyro  = omega_B + b + b_walk + sigma_g n,     accel = R^T (a_W - g_W) + sigma_a n,
+        R_hat = R_WB Exp(sigma_o n).
+
+    Returns ``(R_hat, gyro (rad/s), accel (m/s^2))``, base frame.
+    """
+    for i in range(3):
+        bias_walk[i] += walk_sigma * z[i]
+    gyro = np.empty(3)
+    for i in range(3):
+        gyro[i] = omega_b[i] + gyro_bias[i] + bias_walk[i] + gyro_sigma * z[3 + i]
+    accel = mat3t_vec(rotation_world_from_base,
+                      np.array([accel_world[0], accel_world[1], accel_world[2] + gravity_m_s2]))
+    for i in range(3):
+        accel[i] += accel_sigma * z[6 + i]
+    rot = mat3_mat3(rotation_world_from_base, small_rotation(orientation_sigma * z[9:12]))
+    return rot, gyro, accel
 
 
 def specific_force(base: BaseState, gravity_m_s2: float) -> np.ndarray:
@@ -100,6 +141,7 @@ class ImuModel:
         self.gravity = gravity_m_s2
         self.rng = np.random.default_rng(cfg.seed)
         self.bias_walk = np.zeros(3)
+        self._gyro_bias = np.asarray(cfg.gyro_bias_rad_s, dtype=float)
         self.queue: deque[ImuSample] = deque()
 
     def truth(self, t: float, base: BaseState) -> ImuSample:
@@ -109,19 +151,22 @@ class ImuModel:
 
     def measure(self, t: float, base: BaseState) -> ImuSample:
         """A noisy sample valid at ``t``, queued for output at ``t + latency_s``."""
-        cfg, rng = self.cfg, self.rng
-        dt = 1.0 / cfg.rate_hz
-        self.bias_walk += rng.normal(0.0, cfg.gyro_bias_random_walk_rad_s2_sqrt_hz *
-                                     math.sqrt(dt), 3)
-        true = self.truth(t, base)
-        gyro = true.angular_velocity_rad_s + np.asarray(cfg.gyro_bias_rad_s) + self.bias_walk + \
-            rng.normal(0.0, cfg.gyro_sigma_rad_s, 3)
-        accel = true.specific_force_m_s2 + rng.normal(0.0, cfg.accel_sigma_m_s2, 3)
-        rot = true.rotation_world_from_base @ small_rotation(
-            rng.normal(0.0, cfg.orientation_noise_rad, 3))
+        rot, gyro, accel = imu_measure_kernel(
+            np.asarray(base.rotation_world_from_base, dtype=float),
+            np.asarray(base.angular_velocity_base_rad_s, dtype=float),
+            np.asarray(base.linear_acceleration_world_m_s2, dtype=float), self._gyro_bias,
+            self.bias_walk, self.rng.standard_normal(DRAWS_PER_SAMPLE), *self.sigmas,
+            self.gravity)
         sample = ImuSample(t, rot, gyro, accel)
         self.queue.append(sample)
         return sample
+
+    @property
+    def sigmas(self) -> tuple:
+        """``(walk per sample, gyro, accel, attitude)`` standard deviations of the kernel."""
+        cfg = self.cfg
+        return (cfg.gyro_bias_random_walk_rad_s2_sqrt_hz * math.sqrt(1.0 / cfg.rate_hz),
+                cfg.gyro_sigma_rad_s, cfg.accel_sigma_m_s2, cfg.orientation_noise_rad)
 
     def pop_ready(self, t_now: float) -> list[ImuSample]:
         """Samples whose output time ``t_s + latency_s`` has come by ``t_now``."""

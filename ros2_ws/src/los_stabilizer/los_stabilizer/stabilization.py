@@ -19,9 +19,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gimbal_model.kinematics import (inverse_kinematics, joint_rates_from_los_rate,
-                                     los_acceleration_bias, los_jacobian, los_vector)
-from gimbal_model.vec3 import cross3
+from gimbal_model.jit import jitable
+from gimbal_model.kinematics import (damped_joint_rates, inverse_kinematics_unchecked,
+                                     los_acceleration_bias, los_jacobian, los_vector,
+                                     require_los_vector)
+from gimbal_model.vec3 import cross3, mat3t_vec
 
 
 @dataclass(frozen=True)
@@ -68,24 +70,91 @@ def spherical_to_los(az_rad: float, polar_rad: float) -> np.ndarray:
     return los_vector((az_rad, polar_rad))
 
 
+@jitable
+def dirty_derivative_kernel(omega, dt: float, tau_s: float, omega_f, state) -> np.ndarray:
+    """Gyro dirty derivative ``alpha = (omega - omega_f) / tau``, ``omega_f += alpha min(dt, tau)``.
+
+    ``omega_f`` (3,) and ``state`` (1,) (1 once initialised) are updated in place; the first call
+    (or ``dt <= 0``) initialises the filter and returns zero.
+    """
+    alpha = np.zeros(3)
+    if state[0] == 0.0 or dt <= 0.0:
+        omega_f[:] = omega
+        state[0] = 1.0
+        return alpha
+    h = min(dt, tau_s)
+    for i in range(3):
+        alpha[i] = (omega[i] - omega_f[i]) / tau_s
+        omega_f[i] += alpha[i] * h
+    return alpha
+
+
+@jitable
+def base_frame_los_kernel(u_w, u_w_dot, u_w_ddot, rotation_world_from_base, omega_b,
+                          alpha_b) -> tuple:
+    """``(u_B, u_B_dot, u_B_ddot)`` of a world-frame LOS target seen from the moving base::
+
+        u_B = R^T u_W,  u_B_dot = R^T u_W_dot - w x u_B,
+        u_B_ddot = R^T u_W_ddot - w x (R^T u_W_dot) - alpha x u_B - w x u_B_dot
+    """
+    u = mat3t_vec(rotation_world_from_base, u_w)
+    v_w = mat3t_vec(rotation_world_from_base, u_w_dot)
+    u_dot = v_w - cross3(omega_b, u)
+    u_ddot = mat3t_vec(rotation_world_from_base, u_w_ddot) - cross3(omega_b, v_w) - \
+        cross3(alpha_b, u) - cross3(omega_b, u_dot)
+    return u, u_dot, u_ddot
+
+
+@jitable
+def singularity_damping(elevation_rad: float, damping0: float, region: float) -> float:
+    """Variable damping ``lambda_0 sqrt(1 - (|sin el| / region)^2)`` inside the region, else 0."""
+    ratio = abs(math.sin(elevation_rad)) / region
+    return damping0 * math.sqrt(1.0 - ratio * ratio) if ratio < 1.0 else 0.0
+
+
+@jitable
+def joint_reference_kernel(u, u_dot, u_ddot, previous_azimuth: float, el_lo: float, el_hi: float,
+                           max_rate: float, max_acc: float, damping0: float,
+                           region: float) -> tuple:
+    """``(q_d, qd_d, qdd_d)`` from a base-frame LOS and its derivatives (``u`` finite, non-zero).
+
+    ``q_d = IK(u)`` continuous with ``previous_azimuth``, elevation clamped to ``[el_lo, el_hi]``;
+    ``qd_d = J^+ u_dot``, ``qdd_d = J^+ (u_ddot - J_dot qd_d)`` with the damped inverse; a clamped
+    elevation gets zero rate and acceleration; rates and accelerations clipped per axis.
+    """
+    q = inverse_kinematics_unchecked(u[0], u[1], u[2], previous_azimuth, 1e-9)
+    clamped = not el_lo <= q[1] <= el_hi
+    q[1] = min(max(q[1], el_lo), el_hi)
+    damping = singularity_damping(q[1], damping0, region)
+    qd = damped_joint_rates(q, u_dot, damping)
+    qdd = damped_joint_rates(q, u_ddot - los_acceleration_bias(q, qd), damping)
+    if clamped:
+        qd[1] = 0.0
+        qdd[1] = 0.0
+    for i in range(2):
+        qd[i] = min(max(qd[i], -max_rate), max_rate)
+        qdd[i] = min(max(qdd[i], -max_acc), max_acc)
+    return q, qd, qdd
+
+
 class AngularAccelerationEstimator:
-    """Dirty derivative of the gyro: ``omega_f' = (omega - omega_f) / tau``, ``alpha = omega_f'``."""
+    """Dirty derivative of the gyro: ``omega_f' = (omega - omega_f) / tau``, ``alpha = omega_f'``.
+
+    State in arrays for :func:`dirty_derivative_kernel`: ``omega_f`` (rad/s) and ``state``.
+    """
 
     def __init__(self, tau_s: float):
         self.tau = tau_s
-        self.omega_f = None
+        self.omega_f = np.zeros(3)
+        self.state = np.zeros(1)
 
     def reset(self) -> None:
-        self.omega_f = None
+        self.omega_f[:] = 0.0
+        self.state[0] = 0.0
 
     def update(self, omega, dt: float) -> np.ndarray:
-        omega = np.asarray(omega, dtype=float)
-        if self.omega_f is None or dt <= 0:
-            self.omega_f = omega.copy()
-            return np.zeros(3)
-        alpha = (omega - self.omega_f) / self.tau
-        self.omega_f = self.omega_f + alpha * min(dt, self.tau)
-        return alpha
+        return dirty_derivative_kernel(np.asarray(omega, dtype=float), float(dt), self.tau,
+                                       self.omega_f, self.state)
 
 
 class LosStabilizer:
@@ -108,34 +177,28 @@ class LosStabilizer:
         """
         alpha = self.accel.update(omega_b, dt)
         if stabilize:
-            rt = np.asarray(rotation_world_from_base).T
-            w = np.asarray(omega_b, dtype=float)
-            u = rt @ u_w
-            v_w = rt @ u_w_dot
-            u_dot = v_w - cross3(w, u)
-            u_ddot = rt @ u_w_ddot - cross3(w, v_w) - cross3(alpha, u) - cross3(w, u_dot)
+            u, u_dot, u_ddot = base_frame_los_kernel(
+                np.asarray(u_w, dtype=float), np.asarray(u_w_dot, dtype=float),
+                np.asarray(u_w_ddot, dtype=float),
+                np.asarray(rotation_world_from_base, dtype=float),
+                np.asarray(omega_b, dtype=float), alpha)
         else:
-            u, u_dot, u_ddot = np.asarray(u_w), np.asarray(u_w_dot), np.asarray(u_w_ddot)
+            u, u_dot, u_ddot = (np.asarray(v, dtype=float) for v in (u_w, u_w_dot, u_w_ddot))
         return self._joint_reference(u, u_dot, u_ddot)
 
     def damping(self, elevation_rad: float) -> float:
         """Variable damping: ``lambda_0 sqrt(1 - (s2 / region)^2)`` inside the region, else 0."""
-        ratio = abs(math.sin(elevation_rad)) / self.cfg.singularity_region
-        return self.cfg.singularity_damping * math.sqrt(1.0 - ratio * ratio) if ratio < 1 else 0.0
+        return singularity_damping(elevation_rad, self.cfg.singularity_damping,
+                                   self.cfg.singularity_region)
 
     def _joint_reference(self, u, u_dot, u_ddot):
         cfg = self.cfg
-        q = inverse_kinematics(u, self.previous_azimuth)
+        require_los_vector(u)
         lo, hi = cfg.elevation_limits_rad
-        clamped = not lo <= q[1] <= hi
-        q[1] = min(max(q[1], lo), hi)
-        damping = self.damping(q[1])
-        qd = joint_rates_from_los_rate(q, u_dot, damping=damping)
-        qdd = joint_rates_from_los_rate(q, u_ddot - los_acceleration_bias(q, qd), damping=damping)
-        if clamped:
-            qd[1] = qdd[1] = 0.0
-        qd = np.clip(qd, -cfg.max_rate_rad_s, cfg.max_rate_rad_s)
-        qdd = np.clip(qdd, -cfg.max_acceleration_rad_s2, cfg.max_acceleration_rad_s2)
+        q, qd, qdd = joint_reference_kernel(u, u_dot, u_ddot, float(self.previous_azimuth),
+                                            float(lo), float(hi), cfg.max_rate_rad_s,
+                                            cfg.max_acceleration_rad_s2, cfg.singularity_damping,
+                                            cfg.singularity_region)
         self.previous_azimuth = q[0]
         return q, qd, qdd
 

@@ -4,10 +4,11 @@ from __future__ import annotations
 import numpy as np
 
 from gimbal_model.dynamics import (NONNEGATIVE_PARAMETERS, PARAMETER_NAMES, POSITIVE_PARAMETERS,
-                                   parameter_vector, regressor)
+                                   parameter_vector)
 
 from .base import ControlLaw, ControlOutput
 from .config import AdaptiveConfig, CommonConfig
+from .kernels import OUT_E, OUT_EDOT, OUT_SAT, OUT_SIZE, OUT_TAU, adaptive_kernel
 
 #: Smallest value the inertia-like parameters may take under projection (kg m^2).
 MIN_INERTIA_KGM2 = 1e-4
@@ -49,11 +50,12 @@ class AdaptiveLaw(ControlLaw):
     def __init__(self, nominal, common: CommonConfig, adaptive: AdaptiveConfig):
         super().__init__(nominal, common)
         self.adaptive = adaptive
-        self.gamma = 1.0 / adaptive.km
+        self.gamma = np.asarray(1.0 / adaptive.km, dtype=float)
         self.pi_initial = parameter_vector(nominal)
         self.pi_hat = self.pi_initial.copy()
         self._gravity_base = self.model.gravity_base
         self._y = np.zeros((2, len(PARAMETER_NAMES)))
+        self._out = np.zeros(OUT_SIZE)
         self._lower, self._upper = parameter_box(self.pi_initial, adaptive.bound_ratio)
 
     def reset(self) -> None:
@@ -64,20 +66,19 @@ class AdaptiveLaw(ControlLaw):
         return (np.asarray(state[1]) - reference[1]) + self.adaptive.lambda_ * \
             (np.asarray(state[0]) - reference[0])
 
+    def kernel_args(self) -> tuple:
+        """Settings and state arrays in :func:`adaptive_kernel`'s order after ``dt``."""
+        a, c = self.adaptive, self.common
+        return (a.lambda_, a.kd, float(c.max_position_error_rad), c.torque_limit_nm,
+                float(c.friction_smoothing_rad_s), self._gravity_base, self.gamma, self.pi_hat,
+                self._lower, self._upper, self._y)
+
     def compute(self, state, reference, dt) -> ControlOutput:
-        q, qd = np.asarray(state[0], dtype=float), np.asarray(state[1], dtype=float)
-        q_d, qd_d, qdd_d = (np.asarray(r, dtype=float) for r in reference)
-        lam = self.adaptive.lambda_
-        e_max = self.common.max_position_error_rad
-        e, e_dot = np.clip(q - q_d, -e_max, e_max), qd - qd_d
-        qd_r = qd_d - lam * e
-        qdd_r = qdd_d - lam * e_dot
-        s = qd - qd_r
-        y = regressor(q, qd, qd_r, qdd_r, self._gravity_base,
-                      self.common.friction_smoothing_rad_s, out=self._y)
-        tau_raw = y @ self.pi_hat - self.adaptive.kd * s
-        tau, saturated = self._saturate(tau_raw)
-        if dt > 0.0:
-            self.pi_hat -= dt * self.gamma * (y.T @ s)
-            np.clip(self.pi_hat, self._lower, self._upper, out=self.pi_hat)
-        return ControlOutput(tau, saturated, -e, -e_dot, self.pi_hat.copy())
+        f = lambda v: np.asarray(v, dtype=float)  # noqa: E731
+        q_d, qd_d, qdd_d = reference
+        out = self._out
+        adaptive_kernel(f(state[0]), f(state[1]), f(q_d), f(qd_d), f(qdd_d), float(dt),
+                        *self.kernel_args(), out)
+        return ControlOutput(out[OUT_TAU:OUT_TAU + 2].copy(), out[OUT_SAT:OUT_SAT + 2] != 0.0,
+                             out[OUT_E:OUT_E + 2].copy(), out[OUT_EDOT:OUT_EDOT + 2].copy(),
+                             self.pi_hat.copy())

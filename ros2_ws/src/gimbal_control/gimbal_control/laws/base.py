@@ -6,10 +6,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gimbal_model.dynamics import ClosedFormDynamics
+from gimbal_model.dynamics import ClosedFormDynamics, nonlinear_kernel
 from gimbal_model.params import GimbalParams
 
 from .config import CommonConfig
+from .kernels import OUT_E, OUT_EDOT, OUT_SAT, OUT_SIZE, OUT_TAU, computed_torque_kernel
 
 
 @dataclass
@@ -63,21 +64,13 @@ class ControlLaw(abc.ABC):
     def compute(self, state, reference, dt: float) -> ControlOutput:
         """Torque for ``state`` tracking ``reference``; ``dt`` (s) >= 0 since the last call."""
 
-    def _saturate(self, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        limit = self.common.torque_limit_nm
-        saturated = np.abs(tau) >= limit
-        return np.clip(tau, -limit, limit), saturated
-
-    def _friction_compensation(self, qd) -> np.ndarray:
-        """Nominal friction with the law's own smooth sign (N m)."""
-        p = self.nominal
-        return p.coulomb_friction_nm * np.tanh(np.asarray(qd) / self.common.friction_smoothing_rad_s) \
-            + p.viscous_friction_nm_s_rad * np.asarray(qd)
-
     def nominal_bias(self, q, qd) -> np.ndarray:
-        """``N_hat(q, q_dot) = C_hat q_dot + F_hat + g_hat`` of the nominal model (eq. (10))."""
-        m = self.model
-        return m.coriolis_matrix(q, qd) @ qd + self._friction_compensation(qd) + m.gravity_torque(q)
+        """``N_hat(q, q_dot) = C_hat q_dot + F_hat + g_hat`` of the nominal model (eq. (10)),
+        friction with the law's own smooth sign."""
+        f = lambda v: np.asarray(v, dtype=float)  # noqa: E731
+        return nonlinear_kernel(self.model.packed, f(q), f(qd),
+                                float(self.common.friction_smoothing_rad_s),
+                                self.model.gravity_base)
 
 
 class ComputedTorqueLaw(ControlLaw):
@@ -85,45 +78,53 @@ class ComputedTorqueLaw(ControlLaw):
 
     The position error is clamped to ``max_position_error_rad``. The error integral uses
     conditional integration (anti-windup): an axis whose torque is saturated does not integrate
-    an error that would push it further into saturation, nor an error beyond the clamp.
+    an error that would push it further into saturation, nor an error beyond the clamp. The
+    step itself is :func:`gimbal_control.laws.kernels.computed_torque_kernel`.
     """
+
+    #: Whether the Lyapunov robustifying term ``w`` is added (the robust law).
+    robust_term_enabled = False
 
     def __init__(self, nominal, common, gains):
         super().__init__(nominal, common)
         self.gains = gains
         self.integral = np.zeros(2)
-        self._last_saturated = np.zeros(2, dtype=bool)
+        self._last_saturated = np.zeros(2)
         self._last_tau = np.zeros(2)
+        self._out = np.zeros(OUT_SIZE)
+        # Robust-term settings (G^T Q, rho, epsilon, constant D_hat); inert for plain PID.
+        self._gtq = np.zeros((2, 6))
+        self._rho = self._eps = 1.0
+        self._d_const = None
 
     def reset(self) -> None:
         self.integral[:] = 0.0
-        self._last_saturated[:] = False
+        self._last_saturated[:] = 0.0
         self._last_tau[:] = 0.0
 
-    def _errors(self, state, reference, dt):
-        q, qd = np.asarray(state[0], dtype=float), np.asarray(state[1], dtype=float)
-        q_d, qd_d, qdd_d = (np.asarray(r, dtype=float) for r in reference)
-        e_max = self.common.max_position_error_rad
-        raw = q_d - q
-        e = np.clip(raw, -e_max, e_max)
-        e_dot = qd_d - qd
-        # Conditional integration: freeze axes saturated in the direction the error pushes, and
-        # axes whose error is clamped (a large upset is not an offset to integrate away).
-        winding = (self._last_saturated & (np.sign(e) == np.sign(self._last_tau))) | \
-            (np.abs(raw) > e_max)
-        self.integral += np.where(winding, 0.0, e * dt)
-        return q, qd, qdd_d, e, e_dot
-
     def mass_matrix_estimate(self, q) -> np.ndarray:
-        return self.model.mass_matrix(q)
+        return self.model.mass_matrix(q) if self._d_const is None else self._d_const
 
-    def _finish(self, q, qd, y, e, e_dot, extra) -> ControlOutput:
-        tau_raw = self.mass_matrix_estimate(q) @ y + self.nominal_bias(q, qd)
-        tau, saturated = self._saturate(tau_raw)
-        self._last_saturated = saturated
-        self._last_tau = tau_raw
-        return ControlOutput(tau, saturated, e, e_dot, extra)
+    def kernel_args(self) -> tuple:
+        """Settings and state arrays in :func:`computed_torque_kernel`'s order after ``dt``."""
+        g, c = self.gains, self.common
+        const = self._d_const is not None
+        return (g.kp, g.kd, g.ki, float(c.max_position_error_rad), c.torque_limit_nm,
+                float(c.friction_smoothing_rad_s), self.model.gravity_base, self.integral,
+                self._last_saturated, self._last_tau, self.robust_term_enabled, self._gtq,
+                float(self._rho), float(self._eps), const,
+                self._d_const if const else np.eye(2))
 
-    def pid_acceleration(self, qdd_d, e, e_dot) -> np.ndarray:
-        g = self.gains
-        return qdd_d + g.kd * e_dot + g.kp * e + g.ki * self.integral
+    def _step(self, state, reference, dt) -> np.ndarray:
+        """Run the kernel; returns its ``out`` array (see :mod:`.kernels`)."""
+        f = lambda v: np.asarray(v, dtype=float)  # noqa: E731
+        q_d, qd_d, qdd_d = reference
+        computed_torque_kernel(self.model.packed, f(state[0]), f(state[1]), f(q_d), f(qd_d),
+                               f(qdd_d), float(dt), *self.kernel_args(), self._out)
+        return self._out
+
+    @staticmethod
+    def _output(out, extra) -> ControlOutput:
+        return ControlOutput(out[OUT_TAU:OUT_TAU + 2].copy(), out[OUT_SAT:OUT_SAT + 2] != 0.0,
+                             out[OUT_E:OUT_E + 2].copy(), out[OUT_EDOT:OUT_EDOT + 2].copy(),
+                             extra)

@@ -1,8 +1,6 @@
 """Computed-torque (inverse dynamics) PID baseline, paper eq. (6)-(9)."""
 from __future__ import annotations
 
-import numpy as np
-
 from .base import ComputedTorqueLaw, ControlOutput
 
 
@@ -17,6 +15,4 @@ class InverseDynamicsLaw(ComputedTorqueLaw):
     extra_names = ('int_e_az', 'int_e_el')
 
     def compute(self, state, reference, dt) -> ControlOutput:
-        q, qd, qdd_d, e, e_dot = self._errors(state, reference, dt)
-        y = self.pid_acceleration(qdd_d, e, e_dot)
-        return self._finish(q, qd, y, e, e_dot, self.integral.copy())
+        return self._output(self._step(state, reference, dt), self.integral.copy())

@@ -8,6 +8,7 @@ from scipy.linalg import solve_continuous_lyapunov
 
 from .base import ComputedTorqueLaw, ControlOutput
 from .config import CommonConfig, PidGains, RobustConfig
+from .kernels import OUT_NORM, OUT_W
 
 
 def lyapunov_q(gains: PidGains, p_scale: float) -> np.ndarray:
@@ -47,6 +48,7 @@ class RobustLaw(ComputedTorqueLaw):
 
     name = 'robust'
     extra_names = ('w_az', 'w_el', 'gtqz_norm', 'int_e_az', 'int_e_el')
+    robust_term_enabled = True
 
     def __init__(self, nominal, common: CommonConfig, gains: PidGains, robust: RobustConfig):
         super().__init__(nominal, common, gains)
@@ -54,28 +56,14 @@ class RobustLaw(ComputedTorqueLaw):
         self.q_matrix = lyapunov_q(gains, robust.p_scale)
         # G^T Q: the rows of Q that belong to e_dot (G = [0; I; 0]).
         self._gtq = self.q_matrix[2:4, :].copy()
-        self._zeta = np.zeros(6)
+        self._rho, self._eps = float(robust.rho), float(robust.epsilon)
         if robust.mass_matrix_estimate == 'constant':
             self._d_const, self.mass_bound_a = constant_mass_estimate(self.model)
         else:
             self._d_const, self.mass_bound_a = None, None
 
-    def mass_matrix_estimate(self, q) -> np.ndarray:
-        return self.model.mass_matrix(q) if self._d_const is None else self._d_const
-
-    def robust_term(self, e, e_dot) -> tuple[np.ndarray, float]:
-        """``w`` (rad/s^2) and ``|G^T Q zeta|`` for the current error state."""
-        z = self._zeta
-        z[0:2], z[2:4], z[4:6] = e, e_dot, self.integral
-        gtqz = self._gtq @ z
-        norm = math.hypot(gtqz[0], gtqz[1])
-        rho, eps = self.robust.rho, self.robust.epsilon
-        w = gtqz * (rho / norm) if norm >= eps else gtqz * (rho / eps)
-        return w, norm
-
     def compute(self, state, reference, dt) -> ControlOutput:
-        q, qd, qdd_d, e, e_dot = self._errors(state, reference, dt)
-        w, norm = self.robust_term(e, e_dot)
-        y = self.pid_acceleration(qdd_d, e, e_dot) + w
-        extra = np.array([w[0], w[1], norm, self.integral[0], self.integral[1]])
-        return self._finish(q, qd, y, e, e_dot, extra)
+        out = self._step(state, reference, dt)
+        extra = np.array([out[OUT_W], out[OUT_W + 1], out[OUT_NORM], self.integral[0],
+                          self.integral[1]])
+        return self._output(out, extra)

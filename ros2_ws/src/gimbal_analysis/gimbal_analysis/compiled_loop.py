@@ -1,0 +1,280 @@
+"""The offline closed loop of :mod:`.closed_loop`, compiled: plant + law + stabilizer + IMU in
+one numba function.
+
+It calls the very kernels the nodes and the Python loop run (:mod:`gimbal_model.jit`): the base
+motion (:func:`gimbal_sim.base_motion.base_state_kernel`), the IMU error model
+(:func:`gimbal_sim.imu.imu_measure_kernel`), the outer loop
+(:mod:`los_stabilizer.stabilization` kernels), the laws (:mod:`gimbal_control.laws.kernels`,
+state arrays shared with the law object) and the RK4 of :mod:`gimbal_model.integrators`. Only the
+plant differs in form: the closed-form moving-base Newton-Euler dynamics
+(:func:`gimbal_model.dynamics.moving_base_forward_dynamics`) instead of Pinocchio, which stays
+the oracle it is tested against (:mod:`tests.test_compiled_loop`: same trajectories to 1e-9).
+
+Scope: the LOS-hold scenario of :func:`gimbal_analysis.experiments.shake_scenario` (world LOS
+target fixed, IMU-driven outer loop with or without stabilization, ideal joint sensors, no IMU
+latency). The first call compiles (about 10-20 s, cached on disk by numba afterwards).
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import sys
+
+import numba
+import numpy as np
+from numba import njit
+
+from gimbal_control.laws import AdaptiveLaw, ControlLaw
+from gimbal_control.laws.base import ComputedTorqueLaw
+from gimbal_control.laws.kernels import (OUT_SAT, OUT_SIZE, OUT_TAU, adaptive_kernel,
+                                         computed_torque_kernel)
+from gimbal_model.dynamics import model_array, moving_base_forward_dynamics
+from gimbal_model.integrators import integrate_zoh_unchecked
+from gimbal_model.jit import jitable
+from gimbal_model.kinematics import los_vector
+from gimbal_model.params import GimbalParams
+from gimbal_model.vec3 import angle_between
+from gimbal_sim.base_motion import BaseMotion, base_state_kernel
+from gimbal_sim.imu import DRAWS_PER_SAMPLE, ImuModel, imu_measure_kernel
+from los_stabilizer.stabilization import (StabilizerConfig, base_frame_los_kernel,
+                                          dirty_derivative_kernel, joint_reference_kernel)
+
+from .closed_loop import ClosedLoopRun
+
+
+class CompiledLoopError(ValueError):
+    """A configuration the compiled loop does not cover (the message says which)."""
+
+
+#: Modules whose kernels the compiled loop inlines. numba's on-disk cache checks only the
+#: decorated function's own file, so the cache directory is keyed by a hash of all of them:
+#: an edited kernel can never be served stale from the cache.
+KERNEL_MODULES = ('gimbal_model.vec3', 'gimbal_model.kinematics', 'gimbal_model.dynamics',
+                  'gimbal_model.integrators', 'gimbal_sim.base_motion', 'gimbal_sim.imu',
+                  'los_stabilizer.stabilization', 'gimbal_control.laws.kernels', __name__)
+
+
+def kernel_cache_dir() -> str:
+    """``$GIMBAL_NUMBA_CACHE`` (default ``~/.cache/gimbal_servo/numba``) / hash of the kernels."""
+    digest = hashlib.sha256(numba.__version__.encode())
+    for name in KERNEL_MODULES:
+        with open(sys.modules[name].__file__, 'rb') as f:
+            digest.update(f.read())
+    base = os.environ.get('GIMBAL_NUMBA_CACHE') or os.path.join(
+        os.path.expanduser('~'), '.cache', 'gimbal_servo', 'numba')
+    return os.path.join(base, digest.hexdigest()[:16])
+
+
+def _cached_njit(fn):
+    """``njit(cache=True)`` with the cache in :func:`kernel_cache_dir` (this module only)."""
+    previous = numba.config.CACHE_DIR
+    numba.config.CACHE_DIR = kernel_cache_dir()
+    try:
+        return njit(cache=True)(fn)
+    finally:
+        numba.config.CACHE_DIR = previous
+
+
+@jitable
+def memoized_base_state(t, memo, code, amp, om, aw, aww, phase, window) -> tuple:
+    """:func:`base_state_kernel` with a one-instant memo ``(t (1,), R (3, 3), w (3,), a (3,))``.
+
+    RK4 asks for the same instant twice in a row (stages 2-3, and a substep's end and the
+    next one's start), and the IMU sample and the first stage share ``t_k``.
+    """
+    mt, mr, mw, ma = memo
+    if mt[0] != t:
+        rot, omega, alpha = base_state_kernel(t, code, amp, om, aw, aww, phase, window)
+        mt[0] = t
+        mr[:, :] = rot
+        mw[:] = omega
+        ma[:] = alpha
+    return mr, mw, ma
+
+
+@jitable
+def moving_base_plant(t, x, u, params):
+    """``x_dot = f(t, x, u, params)`` of the gimbal on the prescribed base (paper eq. (5)).
+
+    ``params = (model array, torque limit (2,), base memo, base-motion kernel arguments...)``;
+    ``u`` is saturated at the limit as in :func:`gimbal_model.plant.plant_derivative`.
+    """
+    m, limit, memo, code, amp, om, aw, aww, phase, window = params
+    rot, omega, alpha = memoized_base_state(t, memo, code, amp, om, aw, aww, phase, window)
+    tau = np.empty(2)
+    for i in range(2):
+        tau[i] = min(max(u[i], -limit[i]), limit[i])
+    qdd = moving_base_forward_dynamics(m, x[:2], x[2:], tau, rot, omega, alpha, np.zeros(3))
+    return np.array([x[2], x[3], qdd[0], qdd[1]])
+
+
+@_cached_njit
+def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, u_w, u_w_dot, u_w_ddot,
+                   stab_args, stabilize, law_code, law_model, ct_args, ad_args,
+                   rec_q, rec_qd, rec_qr, rec_qdr, rec_tau, rec_sat, rec_extra, rec_los):
+    memo, code, amp, om, aw, aww, phase, window = plant_params[2:]
+    (gyro_bias, bias_walk, walk_sigma, gyro_sigma, accel_sigma, orient_sigma,
+     gravity) = imu_args
+    (tau_filter, omega_f, filter_state, previous_azimuth, el_lo, el_hi, max_rate, max_acc,
+     damping0, region) = stab_args
+    (kp, kd, ki, e_max, ct_limit, ct_smoothing, ct_gravity, integral, last_sat, last_tau,
+     robust, gtq, rho, eps, use_const, d_const) = ct_args
+    (lam, ad_kd, ad_e_max, ad_limit, ad_smoothing, ad_gravity, gamma, pi_hat, lower, upper,
+     y_buf) = ad_args
+    out = np.zeros(OUT_SIZE)
+    zero3 = np.zeros(3)
+    x = x0.copy()
+    t_prev = -1.0
+    for k in range(n):
+        t = k * dt
+        # IMU sample of the base truth at t, then the outer loop.
+        rot, omega, _ = memoized_base_state(t, memo, code, amp, om, aw, aww, phase, window)
+        rot_hat, gyro, _ = imu_measure_kernel(rot, omega, zero3, gyro_bias, bias_walk, imu_z[k],
+                                              walk_sigma, gyro_sigma, accel_sigma, orient_sigma,
+                                              gravity)
+        h = 0.0 if t_prev < 0.0 else t - t_prev
+        t_prev = t
+        alpha_hat = dirty_derivative_kernel(gyro, h, tau_filter, omega_f, filter_state)
+        if stabilize:
+            u, ud, udd = base_frame_los_kernel(u_w, u_w_dot, u_w_ddot, rot_hat, gyro, alpha_hat)
+        else:
+            u, ud, udd = u_w, u_w_dot, u_w_ddot
+        q_d, qd_d, qdd_d = joint_reference_kernel(u, ud, udd, previous_azimuth, el_lo, el_hi,
+                                                  max_rate, max_acc, damping0, region)
+        previous_azimuth = q_d[0]
+        # Inner loop on the true state (ideal joint sensors).
+        law_dt = dt if k > 0 else 0.0
+        if law_code == 2:
+            adaptive_kernel(x[:2], x[2:], q_d, qd_d, qdd_d, law_dt, lam, ad_kd, ad_e_max,
+                            ad_limit, ad_smoothing, ad_gravity, gamma, pi_hat, lower, upper,
+                            y_buf, out)
+            rec_extra[k, :] = pi_hat
+        else:
+            computed_torque_kernel(law_model, x[:2], x[2:], q_d, qd_d, qdd_d,
+                                   law_dt, kp, kd, ki, e_max, ct_limit, ct_smoothing, ct_gravity,
+                                   integral, last_sat, last_tau, robust, gtq, rho, eps,
+                                   use_const, d_const, out)
+            if law_code == 1:
+                rec_extra[k, 0] = out[8]
+                rec_extra[k, 1] = out[9]
+                rec_extra[k, 2] = out[10]
+                rec_extra[k, 3] = integral[0]
+                rec_extra[k, 4] = integral[1]
+            else:
+                rec_extra[k, 0] = integral[0]
+                rec_extra[k, 1] = integral[1]
+        tau = out[OUT_TAU:OUT_TAU + 2].copy()
+        rec_q[k, :] = x[:2]
+        rec_qd[k, :] = x[2:]
+        rec_qr[k, :] = q_d
+        rec_qdr[k, :] = qd_d
+        rec_tau[k, :] = tau
+        rec_sat[k, 0] = out[OUT_SAT] != 0.0
+        rec_sat[k, 1] = out[OUT_SAT + 1] != 0.0
+        u_true = np.empty(3)
+        lv = los_vector(x[:2])
+        for i in range(3):
+            u_true[i] = rot[i, 0] * lv[0] + rot[i, 1] * lv[1] + rot[i, 2] * lv[2]
+        rec_los[k] = angle_between(u_true, u_w)
+        x = integrate_zoh_unchecked(moving_base_plant, t, x, tau, dt, substeps, plant_params)
+        if not np.all(np.isfinite(x)):
+            return k
+    return n
+
+
+LAW_CODES = {'inverse_dynamics': 0, 'robust': 1, 'adaptive': 2}
+
+
+def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseMotion,
+                      imu: ImuModel, stabilizer_cfg: StabilizerConfig, u_w, u_w_dot, u_w_ddot,
+                      duration_s: float, *, stabilize: bool = True, x0=None, dt_s: float = 1e-3,
+                      substeps: int = 2, initial_azimuth_rad: float = 0.0) -> ClosedLoopRun:
+    """Compiled LOS-hold run: the law holds the world LOS ``u_w`` from IMU samples.
+
+    Same timing and semantics as :func:`gimbal_analysis.closed_loop.simulate` driven by
+    :func:`gimbal_analysis.experiments.shake_scenario`: at step ``k`` the IMU samples the base at
+    ``t_k``, the stabilizer turns it into ``(q_d, qd_d, qdd_d)``, the law sees the true state,
+    and its torque is held over the step (``substeps`` RK4 steps). ``law`` and ``imu`` are
+    advanced in place (integrals, ``pi_hat``, the IMU bias walk and random stream).
+
+    Parameters
+    ----------
+    truth_params : GimbalParams
+        The plant.
+    law : ControlLaw
+        A law of :mod:`gimbal_control.laws` (its own nominal model); reset first.
+    motion : BaseMotion
+        Prescribed base motion.
+    imu : ImuModel
+        IMU error model (``latency_s`` must be 0).
+    stabilizer_cfg : StabilizerConfig
+        Outer-loop settings.
+    u_w, u_w_dot, u_w_ddot : array (3,)
+        World LOS target and its derivatives (1, 1/s, 1/s^2).
+    duration_s, dt_s, substeps
+        Run length, control period (s) and RK4 substeps.
+    stabilize : bool
+        Compensate the base motion (else the target is taken as base-frame).
+    x0 : array (4,), optional
+        Initial ``[q, q_dot]``; default the reference at ``t = 0`` at rest.
+    initial_azimuth_rad : float
+        Azimuth the IK starts continuous with.
+
+    Raises
+    ------
+    CompiledLoopError
+        For an IMU with latency or a law this loop does not know.
+    FloatingPointError
+        If the plant state becomes non-finite.
+    """
+    if imu.cfg.latency_s != 0.0:
+        raise CompiledLoopError('the compiled loop has no IMU latency queue; use latency_s = 0')
+    if law.name not in LAW_CODES:
+        raise CompiledLoopError(f'unknown law {law.name!r}')
+    n = int(round(duration_s / dt_s))
+    law.reset()
+    memo = (np.full(1, np.nan), np.zeros((3, 3)), np.zeros(3), np.zeros(3))
+    plant_params = (model_array(truth_params), np.array(truth_params.effort_limit_nm, float),
+                    memo, *motion.kernel_args)
+    imu_z = imu.rng.standard_normal((n, DRAWS_PER_SAMPLE))
+    imu_args = (imu._gyro_bias, imu.bias_walk, *imu.sigmas, float(imu.gravity))
+    lo, hi = stabilizer_cfg.elevation_limits_rad
+    stab_args = (float(stabilizer_cfg.accel_filter_time_constant_s), np.zeros(3), np.zeros(1),
+                 float(initial_azimuth_rad), float(lo), float(hi),
+                 float(stabilizer_cfg.max_rate_rad_s), float(stabilizer_cfg.max_acceleration_rad_s2),
+                 float(stabilizer_cfg.singularity_damping), float(stabilizer_cfg.singularity_region))
+    f = lambda v: np.ascontiguousarray(v, dtype=float)  # noqa: E731
+    dummy_ct, dummy_ad = _dummy_args()
+    ct_args = _writable(law.kernel_args()) if isinstance(law, ComputedTorqueLaw) else dummy_ct
+    ad_args = _writable(law.kernel_args()) if isinstance(law, AdaptiveLaw) else dummy_ad
+    if x0 is None:
+        raise CompiledLoopError('x0 is required (the reference at t = 0)')
+    rec = {k: np.zeros((n, 2)) for k in ('q', 'qd', 'qr', 'qdr', 'tau')}
+    sat = np.zeros((n, 2), dtype=np.bool_)
+    extra = np.zeros((n, len(law.extra_names)))
+    los = np.zeros(n)
+    done = _los_hold_loop(n, float(dt_s), int(substeps), f(x0), plant_params, imu_z, imu_args,
+                          f(u_w), f(u_w_dot), f(u_w_ddot), stab_args, bool(stabilize),
+                          LAW_CODES[law.name], law.model.packed, ct_args, ad_args, rec['q'],
+                          rec['qd'], rec['qr'], rec['qdr'], rec['tau'], sat, extra, los)
+    if done < n:
+        raise FloatingPointError(f'plant state became non-finite at t = {done * dt_s:.4f} s')
+    return ClosedLoopRun(np.arange(n) * dt_s, rec['q'], rec['qd'], rec['qr'], rec['qdr'],
+                         rec['tau'], sat, extra, los)
+
+
+def _writable(args: tuple) -> tuple:
+    """Read-only settings arrays (frozen configs) copied, so that every law compiles to one
+    signature; the writable state arrays are passed as they are (updated in place)."""
+    return tuple(np.array(a, dtype=float) if isinstance(a, np.ndarray) and not a.flags.writeable
+                 else a for a in args)
+
+
+def _dummy_args():
+    """Typed placeholders for the law kernel not in use (numba needs both argument tuples)."""
+    z2, z16 = np.zeros(2), np.zeros(16)
+    ct = (z2, z2, z2, 1.0, np.ones(2), 1.0, np.zeros(3), z2.copy(), z2.copy(), z2.copy(), False,
+          np.zeros((2, 6)), 1.0, 1.0, False, np.eye(2))
+    ad = (z2, z2, 1.0, np.ones(2), 1.0, np.zeros(3), z16, z16.copy(), z16.copy(), z16.copy(),
+          np.zeros((2, 16)))
+    return ct, ad
