@@ -25,7 +25,7 @@ import numba
 import numpy as np
 
 from gimbal_analysis.closed_loop import rms
-from gimbal_analysis.compiled_loop import kernel_cache_dir
+from gimbal_model.jit import kernel_cache_dir
 from gimbal_analysis.experiments import shake_scenario
 from gimbal_control.laws import LAW_NAMES
 from gimbal_model.params import GimbalParams

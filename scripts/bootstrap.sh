@@ -34,4 +34,8 @@ if [ "$build_hash" != "$(cat ros2_ws/.bootstrap-stamp-build 2>/dev/null || true)
     || { cat /tmp/gimbal-colcon-$$.log; exit 1; }
   echo "$build_hash" > ros2_ws/.bootstrap-stamp-build
 fi
+# Compile (or, when the numba cache is current, just load) the kernels the nodes run, so that no
+# node stalls on a compile at its first step.
+gimbal_activate
+python -m gimbal_analysis.warm_kernels | sed 's/^/[bootstrap] /'
 echo "[bootstrap] ready: $(cd ros2_ws && colcon list 2>/dev/null | wc -l) packages"

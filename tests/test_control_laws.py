@@ -282,3 +282,29 @@ def test_encoder_in_the_loop_the_law_reads_counts_not_the_truth(law):
     coded = trapezoid_scenario(law, 'paper', encoder=EncoderConfig(16, 0.002))
     assert np.all(rms(coded.error_rad) < 0.02)
     assert np.all(high_frequency_rms(coded.torque_nm) > high_frequency_rms(ideal.torque_nm))
+
+
+@pytest.mark.parametrize('law', LAW_NAMES + ('robust_constant_mass',))
+def test_compiled_and_interpreted_kernels_agree(truth, nominal, law, monkeypatch, rng):
+    """The one source of each law runs interpreted or compiled (GIMBAL_KERNELS): same torques,
+    errors, extras and internal state over 500 random steps (saturation included)."""
+    name = 'robust' if law == 'robust_constant_mass' else law
+    settings = load_gain_set('tuned')
+    if law == 'robust_constant_mass':
+        settings = LawSettings(settings.common, settings.inverse_dynamics, settings.robust_pid,
+                               RobustConfig(mass_matrix_estimate='constant'), settings.adaptive)
+    laws = {}
+    for mode in ('interpreted', 'compiled'):
+        monkeypatch.setenv('GIMBAL_KERNELS', mode)
+        laws[mode] = make_law(name, nominal, settings)
+    assert laws['compiled']._kernel is not laws['interpreted']._kernel
+    for k in range(500):
+        state = (rng.uniform(-1, 1, 2) + [0.0, 1.2], rng.uniform(-2, 2, 2))
+        ref = (state[0] + rng.normal(0, 0.02 if k % 50 else 0.5, 2), rng.normal(0, 1, 2),
+               rng.normal(0, 5, 2))
+        a, b = (laws[m].compute(state, ref, 1e-3 if k else 0.0) for m in ('interpreted',
+                                                                         'compiled'))
+        for field in ('torque_nm', 'error_rad', 'error_rate_rad_s', 'extra'):
+            np.testing.assert_allclose(getattr(a, field), getattr(b, field), rtol=1e-12,
+                                       atol=1e-14, err_msg=field)
+        np.testing.assert_array_equal(a.saturated, b.saturated)

@@ -71,14 +71,17 @@ def offline(params, n_steps, x0, base_motion=None, torque=torque_sequence):
     return np.array(out)
 
 
-def test_lockstep_matches_offline_truth_and_repeats(tmp_path):
-    a, _ = run_sim({}, 1000)
+@pytest.mark.parametrize('backend', ['closed_form', 'pinocchio'])
+def test_lockstep_matches_offline_truth_and_repeats(tmp_path, backend):
+    """Either plant backend reproduces the offline Pinocchio integration, and repeats exactly."""
+    a, log = run_sim({'plant_backend': backend}, 1000)
+    assert f'plant={backend}' in log
     q_node = np.array([s[1] for s in a.states[:1001]])
     q_off = offline(GimbalParams.from_urdf(), 1000, [0.0, 1.2, 0.0, 0.0])[:, :2]
-    assert np.max(np.abs(q_node - q_off)) < 1e-6
+    assert np.max(np.abs(q_node - q_off)) < 1e-9
     stamps = np.array([s[0] for s in a.states[:1001]])
     np.testing.assert_allclose(np.diff(stamps), 1e-3, atol=1e-9)
-    b, _ = run_sim({}, 1000)
+    b, _ = run_sim({'plant_backend': backend}, 1000)
     q_b = np.array([s[1] for s in b.states[:1001]])
     assert np.max(np.abs(q_node - q_b)) <= 1e-9
 

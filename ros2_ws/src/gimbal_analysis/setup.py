@@ -27,5 +27,6 @@ setup(
         'analyze_bag = gimbal_analysis.analyze:main',
         'reindex_bag = gimbal_analysis.bag_recovery:main',
         'paper_experiments_offline = gimbal_analysis.experiments:main',
+        'warm_kernels = gimbal_analysis.warm_kernels:main',
     ]},
 )

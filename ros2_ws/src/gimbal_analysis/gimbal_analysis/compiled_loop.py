@@ -5,39 +5,33 @@ It calls the very kernels the nodes and the Python loop run (:mod:`gimbal_model.
 motion (:func:`gimbal_sim.base_motion.base_state_kernel`), the IMU error model
 (:func:`gimbal_sim.imu.imu_measure_kernel`), the outer loop
 (:mod:`los_stabilizer.stabilization` kernels), the laws (:mod:`gimbal_control.laws.kernels`,
-state arrays shared with the law object) and the RK4 of :mod:`gimbal_model.integrators`. Only the
-plant differs in form: the closed-form moving-base Newton-Euler dynamics
-(:func:`gimbal_model.dynamics.moving_base_forward_dynamics`) instead of Pinocchio, which stays
-the oracle it is tested against (:mod:`tests.test_compiled_loop`: same trajectories to 1e-9).
+state arrays shared with the law object) and the plant step of :mod:`gimbal_sim.compiled_plant`
+(the simulator's ``plant_backend: closed_form``). The plant is the closed-form moving-base
+Newton-Euler dynamics (:func:`gimbal_model.dynamics.moving_base_forward_dynamics`); Pinocchio
+stays the oracle it is tested against (``tests/test_compiled_loop.py``: the same trajectories
+as the Python loop on Pinocchio to 1e-9).
 
 Scope: the LOS-hold scenario of :func:`gimbal_analysis.experiments.shake_scenario` (world LOS
 target fixed, IMU-driven outer loop with or without stabilization, ideal joint sensors, no IMU
-latency). The first call compiles (about 10-20 s, cached on disk by numba afterwards).
+latency). The first call in a fresh cache compiles (about 20 s); later processes load it from
+:func:`gimbal_model.jit.kernel_cache_dir`.
 """
 from __future__ import annotations
 
-import hashlib
-import os
-import sys
-
-import numba
 import numpy as np
-from numba import njit
 
 from gimbal_control.laws import AdaptiveLaw, ControlLaw
 from gimbal_control.laws.base import ComputedTorqueLaw
 from gimbal_control.laws.kernels import (OUT_SAT, OUT_SIZE, OUT_TAU, adaptive_kernel,
                                          computed_torque_kernel)
-from gimbal_model.dynamics import model_array, moving_base_forward_dynamics
-from gimbal_model.integrators import integrate_zoh_unchecked
-from gimbal_model.jit import jitable
+from gimbal_model.jit import compiled
 from gimbal_model.kinematics import los_vector
 from gimbal_model.params import GimbalParams
 from gimbal_model.vec3 import angle_between
-from gimbal_sim.base_motion import BaseMotion, base_state_kernel
+from gimbal_sim.base_motion import BaseMotion
+from gimbal_sim.compiled_plant import CompiledPlant, memoized_base_state, plant_step_kernel
 from gimbal_sim.imu import DRAWS_PER_SAMPLE, ImuModel, imu_measure_kernel
-from los_stabilizer.stabilization import (StabilizerConfig, base_frame_los_kernel,
-                                          dirty_derivative_kernel, joint_reference_kernel)
+from los_stabilizer.stabilization import StabilizerConfig, los_reference_kernel
 
 from .closed_loop import ClosedLoopRun
 
@@ -46,69 +40,6 @@ class CompiledLoopError(ValueError):
     """A configuration the compiled loop does not cover (the message says which)."""
 
 
-#: Modules whose kernels the compiled loop inlines. numba's on-disk cache checks only the
-#: decorated function's own file, so the cache directory is keyed by a hash of all of them:
-#: an edited kernel can never be served stale from the cache.
-KERNEL_MODULES = ('gimbal_model.vec3', 'gimbal_model.kinematics', 'gimbal_model.dynamics',
-                  'gimbal_model.integrators', 'gimbal_sim.base_motion', 'gimbal_sim.imu',
-                  'los_stabilizer.stabilization', 'gimbal_control.laws.kernels', __name__)
-
-
-def kernel_cache_dir() -> str:
-    """``$GIMBAL_NUMBA_CACHE`` (default ``~/.cache/gimbal_servo/numba``) / hash of the kernels."""
-    digest = hashlib.sha256(numba.__version__.encode())
-    for name in KERNEL_MODULES:
-        with open(sys.modules[name].__file__, 'rb') as f:
-            digest.update(f.read())
-    base = os.environ.get('GIMBAL_NUMBA_CACHE') or os.path.join(
-        os.path.expanduser('~'), '.cache', 'gimbal_servo', 'numba')
-    return os.path.join(base, digest.hexdigest()[:16])
-
-
-def _cached_njit(fn):
-    """``njit(cache=True)`` with the cache in :func:`kernel_cache_dir` (this module only)."""
-    previous = numba.config.CACHE_DIR
-    numba.config.CACHE_DIR = kernel_cache_dir()
-    try:
-        return njit(cache=True)(fn)
-    finally:
-        numba.config.CACHE_DIR = previous
-
-
-@jitable
-def memoized_base_state(t, memo, code, amp, om, aw, aww, phase, window) -> tuple:
-    """:func:`base_state_kernel` with a one-instant memo ``(t (1,), R (3, 3), w (3,), a (3,))``.
-
-    RK4 asks for the same instant twice in a row (stages 2-3, and a substep's end and the
-    next one's start), and the IMU sample and the first stage share ``t_k``.
-    """
-    mt, mr, mw, ma = memo
-    if mt[0] != t:
-        rot, omega, alpha = base_state_kernel(t, code, amp, om, aw, aww, phase, window)
-        mt[0] = t
-        mr[:, :] = rot
-        mw[:] = omega
-        ma[:] = alpha
-    return mr, mw, ma
-
-
-@jitable
-def moving_base_plant(t, x, u, params):
-    """``x_dot = f(t, x, u, params)`` of the gimbal on the prescribed base (paper eq. (5)).
-
-    ``params = (model array, torque limit (2,), base memo, base-motion kernel arguments...)``;
-    ``u`` is saturated at the limit as in :func:`gimbal_model.plant.plant_derivative`.
-    """
-    m, limit, memo, code, amp, om, aw, aww, phase, window = params
-    rot, omega, alpha = memoized_base_state(t, memo, code, amp, om, aw, aww, phase, window)
-    tau = np.empty(2)
-    for i in range(2):
-        tau[i] = min(max(u[i], -limit[i]), limit[i])
-    qdd = moving_base_forward_dynamics(m, x[:2], x[2:], tau, rot, omega, alpha, np.zeros(3))
-    return np.array([x[2], x[3], qdd[0], qdd[1]])
-
-
-@_cached_njit
 def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, u_w, u_w_dot, u_w_ddot,
                    stab_args, stabilize, law_code, law_model, ct_args, ad_args,
                    rec_q, rec_qd, rec_qr, rec_qdr, rec_tau, rec_sat, rec_extra, rec_los):
@@ -134,13 +65,10 @@ def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, u_w, u_w_
                                               gravity)
         h = 0.0 if t_prev < 0.0 else t - t_prev
         t_prev = t
-        alpha_hat = dirty_derivative_kernel(gyro, h, tau_filter, omega_f, filter_state)
-        if stabilize:
-            u, ud, udd = base_frame_los_kernel(u_w, u_w_dot, u_w_ddot, rot_hat, gyro, alpha_hat)
-        else:
-            u, ud, udd = u_w, u_w_dot, u_w_ddot
-        q_d, qd_d, qdd_d = joint_reference_kernel(u, ud, udd, previous_azimuth, el_lo, el_hi,
-                                                  max_rate, max_acc, damping0, region)
+        q_d, qd_d, qdd_d = los_reference_kernel(u_w, u_w_dot, u_w_ddot, rot_hat, gyro, h,
+                                                stabilize, tau_filter, omega_f, filter_state,
+                                                previous_azimuth, el_lo, el_hi, max_rate,
+                                                max_acc, damping0, region)
         previous_azimuth = q_d[0]
         # Inner loop on the true state (ideal joint sensors).
         law_dt = dt if k > 0 else 0.0
@@ -176,7 +104,7 @@ def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, u_w, u_w_
         for i in range(3):
             u_true[i] = rot[i, 0] * lv[0] + rot[i, 1] * lv[1] + rot[i, 2] * lv[2]
         rec_los[k] = angle_between(u_true, u_w)
-        x = integrate_zoh_unchecked(moving_base_plant, t, x, tau, dt, substeps, plant_params)
+        x = plant_step_kernel(t, x, tau, dt, substeps, plant_params)
         if not np.all(np.isfinite(x)):
             return k
     return n
@@ -233,9 +161,7 @@ def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseM
         raise CompiledLoopError(f'unknown law {law.name!r}')
     n = int(round(duration_s / dt_s))
     law.reset()
-    memo = (np.full(1, np.nan), np.zeros((3, 3)), np.zeros(3), np.zeros(3))
-    plant_params = (model_array(truth_params), np.array(truth_params.effort_limit_nm, float),
-                    memo, *motion.kernel_args)
+    plant_params = CompiledPlant(truth_params, motion).params
     imu_z = imu.rng.standard_normal((n, DRAWS_PER_SAMPLE))
     imu_args = (imu._gyro_bias, imu.bias_walk, *imu.sigmas, float(imu.gravity))
     lo, hi = stabilizer_cfg.elevation_limits_rad
@@ -253,7 +179,7 @@ def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseM
     sat = np.zeros((n, 2), dtype=np.bool_)
     extra = np.zeros((n, len(law.extra_names)))
     los = np.zeros(n)
-    done = _los_hold_loop(n, float(dt_s), int(substeps), f(x0), plant_params, imu_z, imu_args,
+    done = compiled(_los_hold_loop)(n, float(dt_s), int(substeps), f(x0), plant_params, imu_z, imu_args,
                           f(u_w), f(u_w_dot), f(u_w_ddot), stab_args, bool(stabilize),
                           LAW_CODES[law.name], law.model.packed, ct_args, ad_args, rec['q'],
                           rec['qd'], rec['qr'], rec['qdr'], rec['tau'], sat, extra, los)

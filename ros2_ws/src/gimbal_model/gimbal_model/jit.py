@@ -1,16 +1,89 @@
-"""One decorator for the per-step kernels: plain Python when called from Python, compiled inline
-when called from a numba-compiled loop.
+"""The per-step kernels: one source, run interpreted or compiled with numba.
 
-``numba.extending.register_jitable`` leaves the function a normal Python function (the nodes
-call it interpreted and compile nothing at start-up) and lets ``numba.njit`` code call it, so the
-offline compiled closed loop (:mod:`gimbal_analysis.compiled_loop`) runs exactly these functions.
-A kernel therefore sticks to what both run: scalars, ``math``, float64 arrays, no formatted
-exceptions (validation with messages stays in the Python wrappers).
+``jitable`` (``numba.extending.register_jitable``) leaves a function a normal Python function and
+lets ``numba.njit`` code call it, so the offline compiled closed loop
+(:mod:`gimbal_analysis.compiled_loop`) and the nodes run exactly the same functions. A kernel
+therefore sticks to what both run: scalars, ``math``, float64 arrays, no formatted exceptions
+(validation with messages stays in the Python wrappers).
+
+:func:`kernel` gives the form the callers use: the compiled dispatcher (default) or the plain
+function (``GIMBAL_KERNELS=interpreted``). Compiled code is cached on disk in
+:func:`kernel_cache_dir`, keyed by a hash of every source file of the workspace packages:
+numba's own cache check looks only at the decorated function's file, so an edited kernel in
+another module would otherwise be served stale. The first call of a kernel in a fresh cache
+compiles it (seconds); ``python -m gimbal_analysis.warm_kernels`` (run by the bootstrap) fills
+the cache.
 """
 from __future__ import annotations
 
+import hashlib
+import importlib.util
+import os
+
+import numba
+from numba import njit
 from numba.extending import register_jitable
 
 jitable = register_jitable
 
-__all__ = ['jitable']
+#: Packages whose sources may hold kernels that compiled code inlines.
+KERNEL_PACKAGES = ('gimbal_model', 'gimbal_sim', 'gimbal_control', 'los_stabilizer',
+                   'gimbal_analysis')
+KERNEL_MODES = ('compiled', 'interpreted')
+
+_cache_dir = None
+_compiled = {}
+
+
+def kernel_mode() -> str:
+    """``GIMBAL_KERNELS``: ``compiled`` (default) or ``interpreted``."""
+    mode = os.environ.get('GIMBAL_KERNELS', 'compiled')
+    if mode not in KERNEL_MODES:
+        raise ValueError(f'GIMBAL_KERNELS must be one of {KERNEL_MODES}, got {mode!r}')
+    return mode
+
+
+def kernel_cache_dir() -> str:
+    """``$GIMBAL_NUMBA_CACHE`` (default ``~/.cache/gimbal_servo/numba``) / hash of the sources."""
+    global _cache_dir
+    if _cache_dir is None:
+        digest = hashlib.sha256(numba.__version__.encode())
+        for pkg in KERNEL_PACKAGES:
+            spec = importlib.util.find_spec(pkg)
+            if spec is None or not spec.submodule_search_locations:
+                continue
+            for root in spec.submodule_search_locations:
+                for dirpath, dirnames, filenames in sorted(os.walk(root)):
+                    dirnames.sort()
+                    for name in sorted(filenames):
+                        if name.endswith('.py'):
+                            with open(os.path.join(dirpath, name), 'rb') as f:
+                                digest.update(name.encode() + f.read())
+        base = os.environ.get('GIMBAL_NUMBA_CACHE') or os.path.join(
+            os.path.expanduser('~'), '.cache', 'gimbal_servo', 'numba')
+        _cache_dir = os.path.join(base, digest.hexdigest()[:16])
+    return _cache_dir
+
+
+def compiled(fn):
+    """``numba.njit(cache=True)`` of ``fn`` with the cache in :func:`kernel_cache_dir`.
+
+    One dispatcher per function (compiles lazily, per argument-type signature).
+    """
+    dispatcher = _compiled.get(fn)
+    if dispatcher is None:
+        previous = numba.config.CACHE_DIR
+        numba.config.CACHE_DIR = kernel_cache_dir()
+        try:
+            dispatcher = _compiled[fn] = njit(cache=True)(fn)
+        finally:
+            numba.config.CACHE_DIR = previous
+    return dispatcher
+
+
+def kernel(fn):
+    """The form of kernel ``fn`` to call: :func:`compiled` or ``fn`` itself (:func:`kernel_mode`)."""
+    return compiled(fn) if kernel_mode() == 'compiled' else fn
+
+
+__all__ = ['jitable', 'compiled', 'kernel', 'kernel_mode', 'kernel_cache_dir']

@@ -39,16 +39,22 @@ from gimbal_ros.parameters import declare_all, guarded
 from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
 
 from .base_motion import PROFILES, BaseMotionConfig, make_base_motion
+from .compiled_plant import CompiledPlant
 from .encoder import Encoder, EncoderConfig
 from .imu import ImuConfig, ImuModel
 
 READ_ONLY = {'read_only': True}
+PLANT_BACKENDS = ('closed_form', 'pinocchio')
 SIM_PARAMETERS = {
     'mode': ('Timing: realtime (wall-clock steps) or lockstep (/clock, waits for each torque)',
              'realtime', {'read_only': True, 'choices': ('realtime', 'lockstep')}),
     'rate_hz': ('Integration and joint-state rate (Hz)', 1000.0,
                 {'read_only': True, 'minimum': 10.0, 'maximum': 10000.0}),
     'substeps': ('RK4 substeps per step', 2, {'read_only': True, 'minimum': 1, 'maximum': 100}),
+    'plant_backend': ('Truth dynamics: closed_form (Newton-Euler kernels, numba-compiled; equal '
+                      'to Pinocchio to 1e-10) or pinocchio (rigid-body library, about 10x the '
+                      'CPU per step)', 'closed_form',
+                      {'read_only': True, 'choices': PLANT_BACKENDS}),
     'command_timeout_s': ('No torque command for this long (s, sim time) -> zero torque', 0.1,
                           {'minimum': 1e-3, 'maximum': 10.0}),
     'lockstep_timeout_s': ('Lockstep: step anyway if no torque answers within this (s, wall)',
@@ -135,6 +141,10 @@ class GimbalSimNode(Node):
         v = declare_all(self, SIM_PARAMETERS)
         self.values = v
         try:
+            for name, entry in SIM_PARAMETERS.items():
+                choices = entry[2].get('choices') if len(entry) > 2 else None
+                if choices and v[name] not in choices:
+                    raise ValueError(f'{name} must be one of {choices}, got {v[name]!r}')
             self.params = load_params(v['model.params_file'] or None)
             self.base_cfg = _base_motion_config(v)
             self.imu_cfg = _imu_config(v)
@@ -151,9 +161,13 @@ class GimbalSimNode(Node):
         self.imu_decimation = int(round(ratio))
         self.add_on_set_parameters_callback(guarded(self._validate))
         self.dt = 1.0 / v['rate_hz']
-        self.plant = GimbalPlant(PlantParams(TruthModel(self.params),
-                                             make_base_motion(self.base_cfg),
+        motion = make_base_motion(self.base_cfg)
+        self.plant = GimbalPlant(PlantParams(TruthModel(self.params), motion,
                                              self.params.effort_limit_nm))
+        # The step: closed-form kernels (default) or Pinocchio via self.plant; outputs (the base
+        # state for the IMU and the truth) always come from self.plant's base motion.
+        self.compiled_plant = (CompiledPlant(self.params, motion)
+                               if v['plant_backend'] == 'closed_form' else None)
         self.imu = ImuModel(self.imu_cfg, self.params.gravity_m_s2)
         self.x = np.array([*v['initial_position_rad'], *v['initial_velocity_rad_s']], float)
         self.k = 0
@@ -197,7 +211,7 @@ class GimbalSimNode(Node):
             self.thread = threading.Thread(target=self._realtime_loop, daemon=True)
             self.thread.start()
         self.get_logger().info(f"gimbal_sim ready: mode={v['mode']}, rate={v['rate_hz']} Hz, "
-                               f"base_motion={self.base_cfg.profile}")
+                               f"base_motion={self.base_cfg.profile}, plant={v['plant_backend']}")
 
     @staticmethod
     def _wall_clock():
@@ -260,7 +274,10 @@ class GimbalSimNode(Node):
                 self.stale_steps += 1
         if self.lockstep:  # exogenous outputs of k + 1 first: see the module docstring
             self._publish_exogenous(self.k + 1)
-        x_new = integrate_zoh(self.plant, t, self.x, tau, self.dt, self.values['substeps'])
+        if self.compiled_plant is not None:
+            x_new = self.compiled_plant.step(t, self.x, tau, self.dt, self.values['substeps'])
+        else:
+            x_new = integrate_zoh(self.plant, t, self.x, tau, self.dt, self.values['substeps'])
         if not np.all(np.isfinite(x_new)):
             self.throttle.warn('nan', f'integration diverged at t={t:.4f} s; holding the state')
             x_new = np.concatenate((self.x[:2], np.zeros(2)))

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gimbal_model.jit import jitable
+from gimbal_model.jit import jitable, kernel
 from gimbal_model.kinematics import (damped_joint_rates, inverse_kinematics_unchecked,
                                      los_acceleration_bias, los_jacobian, los_vector,
                                      require_los_vector)
@@ -137,6 +137,23 @@ def joint_reference_kernel(u, u_dot, u_ddot, previous_azimuth: float, el_lo: flo
     return q, qd, qdd
 
 
+@jitable
+def los_reference_kernel(u_w, u_w_dot, u_w_ddot, rotation_world_from_base, omega_b, dt: float,
+                         stabilize: bool, tau_s: float, omega_f, filter_state,
+                         previous_azimuth: float, el_lo: float, el_hi: float, max_rate: float,
+                         max_acc: float, damping0: float, region: float) -> tuple:
+    """One outer-loop sample: gyro dirty derivative, the target seen from the base (if
+    ``stabilize``), then :func:`joint_reference_kernel`. Returns ``(q_d, qd_d, qdd_d)``."""
+    alpha = dirty_derivative_kernel(omega_b, dt, tau_s, omega_f, filter_state)
+    if stabilize:
+        u, u_dot, u_ddot = base_frame_los_kernel(u_w, u_w_dot, u_w_ddot,
+                                                 rotation_world_from_base, omega_b, alpha)
+    else:
+        u, u_dot, u_ddot = u_w.copy(), u_w_dot.copy(), u_w_ddot.copy()
+    return joint_reference_kernel(u, u_dot, u_ddot, previous_azimuth, el_lo, el_hi, max_rate,
+                                  max_acc, damping0, region)
+
+
 class AngularAccelerationEstimator:
     """Dirty derivative of the gyro: ``omega_f' = (omega - omega_f) / tau``, ``alpha = omega_f'``.
 
@@ -147,14 +164,15 @@ class AngularAccelerationEstimator:
         self.tau = tau_s
         self.omega_f = np.zeros(3)
         self.state = np.zeros(1)
+        self._kernel = kernel(dirty_derivative_kernel)
 
     def reset(self) -> None:
         self.omega_f[:] = 0.0
         self.state[0] = 0.0
 
     def update(self, omega, dt: float) -> np.ndarray:
-        return dirty_derivative_kernel(np.asarray(omega, dtype=float), float(dt), self.tau,
-                                       self.omega_f, self.state)
+        return self._kernel(np.array(omega, dtype=float), float(dt), float(self.tau),
+                            self.omega_f, self.state)
 
 
 class LosStabilizer:
@@ -164,6 +182,7 @@ class LosStabilizer:
         self.cfg = cfg
         self.accel = AngularAccelerationEstimator(cfg.accel_filter_time_constant_s)
         self.previous_azimuth = initial_azimuth_rad
+        self._kernel = kernel(los_reference_kernel)
 
     def reset(self, azimuth_rad: float = 0.0) -> None:
         self.accel.reset()
@@ -174,33 +193,28 @@ class LosStabilizer:
         """``(q_d, qd_d, qdd_d)`` for the world LOS target and its derivatives.
 
         With ``stabilize=False`` the base motion is ignored (the target is taken as base-frame).
+        Raises ``ValueError`` for a zero or non-finite target or non-finite IMU values.
         """
-        alpha = self.accel.update(omega_b, dt)
-        if stabilize:
-            u, u_dot, u_ddot = base_frame_los_kernel(
-                np.asarray(u_w, dtype=float), np.asarray(u_w_dot, dtype=float),
-                np.asarray(u_w_ddot, dtype=float),
-                np.asarray(rotation_world_from_base, dtype=float),
-                np.asarray(omega_b, dtype=float), alpha)
-        else:
-            u, u_dot, u_ddot = (np.asarray(v, dtype=float) for v in (u_w, u_w_dot, u_w_ddot))
-        return self._joint_reference(u, u_dot, u_ddot)
+        f = lambda v: np.array(v, dtype=float)  # noqa: E731  (one argument type per kernel)
+        u_w, u_w_dot, u_w_ddot = f(u_w), f(u_w_dot), f(u_w_ddot)
+        rotation, omega = f(rotation_world_from_base), f(omega_b)
+        require_los_vector(u_w)
+        if not all(np.all(np.isfinite(v)) for v in (u_w_dot, u_w_ddot, rotation, omega)):
+            raise ValueError('LOS target derivatives, attitude and body rate must be finite')
+        cfg, est = self.cfg, self.accel
+        lo, hi = cfg.elevation_limits_rad
+        q, qd, qdd = self._kernel(u_w, u_w_dot, u_w_ddot, rotation, omega, float(dt),
+                                  bool(stabilize), float(est.tau), est.omega_f, est.state,
+                                  float(self.previous_azimuth), float(lo), float(hi),
+                                  float(cfg.max_rate_rad_s), float(cfg.max_acceleration_rad_s2),
+                                  float(cfg.singularity_damping), float(cfg.singularity_region))
+        self.previous_azimuth = float(q[0])
+        return q, qd, qdd
 
     def damping(self, elevation_rad: float) -> float:
         """Variable damping: ``lambda_0 sqrt(1 - (s2 / region)^2)`` inside the region, else 0."""
         return singularity_damping(elevation_rad, self.cfg.singularity_damping,
                                    self.cfg.singularity_region)
-
-    def _joint_reference(self, u, u_dot, u_ddot):
-        cfg = self.cfg
-        require_los_vector(u)
-        lo, hi = cfg.elevation_limits_rad
-        q, qd, qdd = joint_reference_kernel(u, u_dot, u_ddot, float(self.previous_azimuth),
-                                            float(lo), float(hi), cfg.max_rate_rad_s,
-                                            cfg.max_acceleration_rad_s2, cfg.singularity_damping,
-                                            cfg.singularity_region)
-        self.previous_azimuth = q[0]
-        return q, qd, qdd
 
 
 def world_target_derivatives(angles, rates, accels):

@@ -5,8 +5,9 @@ import numpy as np
 
 from gimbal_model.dynamics import (NONNEGATIVE_PARAMETERS, PARAMETER_NAMES, POSITIVE_PARAMETERS,
                                    parameter_vector)
+from gimbal_model.jit import kernel
 
-from .base import ControlLaw, ControlOutput
+from .base import ControlLaw, ControlOutput, as_vector
 from .config import AdaptiveConfig, CommonConfig
 from .kernels import OUT_E, OUT_EDOT, OUT_SAT, OUT_SIZE, OUT_TAU, adaptive_kernel
 
@@ -56,6 +57,7 @@ class AdaptiveLaw(ControlLaw):
         self._gravity_base = self.model.gravity_base
         self._y = np.zeros((2, len(PARAMETER_NAMES)))
         self._out = np.zeros(OUT_SIZE)
+        self._kernel = kernel(adaptive_kernel)
         self._lower, self._upper = parameter_box(self.pi_initial, adaptive.bound_ratio)
 
     def reset(self) -> None:
@@ -74,11 +76,10 @@ class AdaptiveLaw(ControlLaw):
                 self._lower, self._upper, self._y)
 
     def compute(self, state, reference, dt) -> ControlOutput:
-        f = lambda v: np.asarray(v, dtype=float)  # noqa: E731
         q_d, qd_d, qdd_d = reference
         out = self._out
-        adaptive_kernel(f(state[0]), f(state[1]), f(q_d), f(qd_d), f(qdd_d), float(dt),
-                        *self.kernel_args(), out)
+        self._kernel(as_vector(state[0]), as_vector(state[1]), as_vector(q_d), as_vector(qd_d),
+                     as_vector(qdd_d), float(dt), *self.kernel_args(), out)
         return ControlOutput(out[OUT_TAU:OUT_TAU + 2].copy(), out[OUT_SAT:OUT_SAT + 2] != 0.0,
                              out[OUT_E:OUT_E + 2].copy(), out[OUT_EDOT:OUT_EDOT + 2].copy(),
                              self.pi_hat.copy())

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gimbal_model.dynamics import ClosedFormDynamics, nonlinear_kernel
+from gimbal_model.jit import kernel
 from gimbal_model.params import GimbalParams
 
 from .config import CommonConfig
@@ -73,6 +74,12 @@ class ControlLaw(abc.ABC):
                                 self.model.gravity_base)
 
 
+def as_vector(v) -> np.ndarray:
+    """A fresh writable float64 copy: every kernel call sees one argument type (so the compiled
+    kernel is compiled once), and no caller's array is aliased."""
+    return np.array(v, dtype=float)
+
+
 class ComputedTorqueLaw(ControlLaw):
     """Shared part of eq. (6)-(10)/(25): ``tau = D_hat(q) y + N_hat``, ``y`` a PID on ``e = q_d - q``.
 
@@ -92,6 +99,7 @@ class ComputedTorqueLaw(ControlLaw):
         self._last_saturated = np.zeros(2)
         self._last_tau = np.zeros(2)
         self._out = np.zeros(OUT_SIZE)
+        self._kernel = kernel(computed_torque_kernel)
         # Robust-term settings (G^T Q, rho, epsilon, constant D_hat); inert for plain PID.
         self._gtq = np.zeros((2, 6))
         self._rho = self._eps = 1.0
@@ -117,10 +125,10 @@ class ComputedTorqueLaw(ControlLaw):
 
     def _step(self, state, reference, dt) -> np.ndarray:
         """Run the kernel; returns its ``out`` array (see :mod:`.kernels`)."""
-        f = lambda v: np.asarray(v, dtype=float)  # noqa: E731
         q_d, qd_d, qdd_d = reference
-        computed_torque_kernel(self.model.packed, f(state[0]), f(state[1]), f(q_d), f(qd_d),
-                               f(qdd_d), float(dt), *self.kernel_args(), self._out)
+        self._kernel(self.model.packed, as_vector(state[0]), as_vector(state[1]),
+                     as_vector(q_d), as_vector(qd_d), as_vector(qdd_d), float(dt),
+                     *self.kernel_args(), self._out)
         return self._out
 
     @staticmethod

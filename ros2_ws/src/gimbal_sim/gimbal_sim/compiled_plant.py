@@ -1,0 +1,84 @@
+"""The gimbal on its prescribed moving base as kernels: ``f(t, x, u, params)`` and one step.
+
+The truth dynamics in closed form (:func:`gimbal_model.dynamics.moving_base_forward_dynamics`,
+Newton-Euler about the gimbal centre, tested against Pinocchio to 1e-10) on the base motion of
+:func:`gimbal_sim.base_motion.base_state_kernel`, integrated by :mod:`gimbal_model.integrators`.
+The simulator node steps with :class:`CompiledPlant` (``plant_backend: closed_form``) and the
+offline compiled loop inlines the same functions. ``plant_backend: pinocchio`` keeps
+:class:`gimbal_model.plant.GimbalPlant`.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from gimbal_model.dynamics import model_array, moving_base_forward_dynamics
+from gimbal_model.integrators import integrate_zoh_unchecked
+from gimbal_model.jit import jitable, kernel
+from gimbal_model.params import GimbalParams
+
+from .base_motion import BaseMotion, BaseMotionConfig, base_state_kernel
+
+
+@jitable
+def memoized_base_state(t, memo, code, amp, om, aw, aww, phase, window) -> tuple:
+    """:func:`base_state_kernel` with a one-instant memo ``(t (1,), R (3, 3), w (3,), a (3,))``.
+
+    RK4 asks for the same instant twice in a row (stages 2-3, and a substep's end and the
+    next one's start), and an IMU sample and the first stage share ``t_k``. The returned arrays
+    are the memo's own: copy them to keep them past the next call.
+    """
+    mt, mr, mw, ma = memo
+    if mt[0] != t:
+        rot, omega, alpha = base_state_kernel(t, code, amp, om, aw, aww, phase, window)
+        mt[0] = t
+        mr[:, :] = rot
+        mw[:] = omega
+        ma[:] = alpha
+    return mr, mw, ma
+
+
+@jitable
+def moving_base_plant(t, x, u, params):
+    """``x_dot = f(t, x, u, params)`` of the gimbal on the prescribed base (paper eq. (5)).
+
+    ``x = [q, q_dot]`` (rad, rad/s), ``u`` torque (N m) saturated at the limit as in
+    :func:`gimbal_model.plant.plant_derivative`; ``params = (model array, torque limit (2,),
+    base memo, base-motion kernel arguments...)`` (:meth:`CompiledPlant.params`).
+    """
+    m, limit, memo, code, amp, om, aw, aww, phase, window = params
+    rot, omega, alpha = memoized_base_state(t, memo, code, amp, om, aw, aww, phase, window)
+    tau = np.empty(2)
+    for i in range(2):
+        tau[i] = min(max(u[i], -limit[i]), limit[i])
+    qdd = moving_base_forward_dynamics(m, x[:2], x[2:], tau, rot, omega, alpha, np.zeros(3))
+    return np.array([x[2], x[3], qdd[0], qdd[1]])
+
+
+@jitable
+def plant_step_kernel(t, x, u, dt, substeps, params):
+    """``x(t + dt)`` with ``u`` held, ``substeps`` RK4 steps of :func:`moving_base_plant`."""
+    return integrate_zoh_unchecked(moving_base_plant, t, x, u, dt, substeps, params)
+
+
+class CompiledPlant:
+    """The simulator's plant step on the closed-form dynamics (compiled with numba by default).
+
+    Parameters
+    ----------
+    params : GimbalParams
+        The truth model.
+    motion : BaseMotion or None
+        Prescribed base motion (``None``: static, upright).
+    """
+
+    def __init__(self, params: GimbalParams, motion: BaseMotion | None):
+        motion = motion or BaseMotion(BaseMotionConfig())
+        memo = (np.full(1, np.nan), np.zeros((3, 3)), np.zeros(3), np.zeros(3))
+        self.params = (model_array(params), np.array(params.effort_limit_nm, dtype=float),
+                       memo, *motion.kernel_args)
+        self._step = kernel(plant_step_kernel)
+
+    def step(self, t: float, x, u, dt: float, substeps: int) -> np.ndarray:
+        """State after one control period ``dt`` (s) from ``x`` at ``t`` with torque ``u``."""
+        return self._step(float(t), np.array(x, dtype=float), np.array(u, dtype=float),
+                          float(dt), int(substeps), self.params)
