@@ -16,10 +16,12 @@ import numpy as np
 
 from gimbal_control.laws import LAW_NAMES, make_law
 from gimbal_control.laws.settings import load_gain_set
+from gimbal_model.base_state import BaseState
 from gimbal_model.jit import kernel_cache_dir, kernel_mode
 from gimbal_model.params import GimbalParams
 from gimbal_sim.base_motion import BaseMotion, BaseMotionConfig
 from gimbal_sim.compiled_plant import CompiledPlant
+from gimbal_sim.imu import ImuConfig, ImuModel
 from los_stabilizer.stabilization import LosStabilizer, StabilizerConfig
 
 from .experiments import shake_scenario
@@ -45,7 +47,12 @@ def warm() -> list[tuple[str, float]]:
     timed('stabilizer', lambda: stabilizer.reference(u, np.zeros(3), np.zeros(3), np.eye(3),
                                                      np.zeros(3), 1e-3))
     timed('acceleration estimator', lambda: stabilizer.accel.update(np.zeros(3), 1e-3))
-    plant = CompiledPlant(params, BaseMotion(BaseMotionConfig(profile='sinusoid')))
+    motion = BaseMotion(BaseMotionConfig(profile='sinusoid'))
+    timed('base motion', lambda: motion(0.001))
+    imu = ImuModel(ImuConfig(), params.gravity_m_s2)
+    timed('IMU', lambda: imu.measure(0.0, motion(0.0)))
+    timed('IMU, static base', lambda: imu.measure(0.001, BaseState.static()))
+    plant = CompiledPlant(params, motion)
     timed('plant step', lambda: plant.step(0.0, np.array([0.0, 1.0, 0.0, 0.0]), np.zeros(2),
                                            1e-3, 2))
     timed('offline compiled loop', lambda: shake_scenario('robust', 'tuned', True, 0.002,

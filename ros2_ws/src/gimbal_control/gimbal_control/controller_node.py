@@ -189,6 +189,8 @@ class GimbalControllerNode(Node):
         self.compute_stats.add(t1 - t0)
         self.latency_stats.add(t1 - t_rx)
         self.n_states += 1
+        if self.pub_state.get_subscription_count() == 0:
+            return  # controller_state is for monitoring: not built while nobody subscribes
         values = [float(LAW_NAMES.index(self.selector.active_name)), *out.error_rad,
                   *out.error_rate_rad_s, *tau, *out.saturated.astype(float), t1 - t0]
         msg = Float64MultiArray()

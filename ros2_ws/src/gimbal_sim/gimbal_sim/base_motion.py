@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gimbal_model.base_state import BaseState
-from gimbal_model.jit import jitable
+from gimbal_model.jit import jitable, kernel
 
 PROFILES = ('none', 'sinusoid', 'shake', 'random_swing', 'aircraft')
 #: Integer code of each profile in the kernels (index in :data:`PROFILES`).
@@ -222,6 +222,7 @@ class BaseMotion:
         self._kernel_args = (PROFILE_CODES[cfg.profile], sines.amplitude_rad, sines._w,
                              sines._aw, sines._aww, sines.phase_rad,
                              window)
+        self._state_kernel = kernel(base_state_kernel)
 
     @staticmethod
     def _random_sines(cfg) -> SumOfSines:
@@ -262,7 +263,7 @@ class BaseMotion:
         if base is None:
             if len(self._memo) >= 8:
                 del self._memo[next(iter(self._memo))]
-            rotation, omega, omega_dot = base_state_kernel(t, *self._kernel_args)
+            rotation, omega, omega_dot = self._state_kernel(float(t), *self._kernel_args)
             base = self._memo[key] = BaseState(rotation, omega, omega_dot, np.zeros(3))
         return base
 

@@ -9,7 +9,7 @@ import numpy as np
 
 from gimbal_model.base_state import BaseState
 from gimbal_model.dynamics import gravity_in_base
-from gimbal_model.jit import jitable
+from gimbal_model.jit import jitable, kernel
 from gimbal_model.vec3 import mat3_mat3, mat3t_vec
 
 
@@ -142,6 +142,7 @@ class ImuModel:
         self.rng = np.random.default_rng(cfg.seed)
         self.bias_walk = np.zeros(3)
         self._gyro_bias = np.asarray(cfg.gyro_bias_rad_s, dtype=float)
+        self._kernel = kernel(imu_measure_kernel)
         self.queue: deque[ImuSample] = deque()
 
     def truth(self, t: float, base: BaseState) -> ImuSample:
@@ -151,10 +152,10 @@ class ImuModel:
 
     def measure(self, t: float, base: BaseState) -> ImuSample:
         """A noisy sample valid at ``t``, queued for output at ``t + latency_s``."""
-        rot, gyro, accel = imu_measure_kernel(
-            np.asarray(base.rotation_world_from_base, dtype=float),
-            np.asarray(base.angular_velocity_base_rad_s, dtype=float),
-            np.asarray(base.linear_acceleration_world_m_s2, dtype=float), self._gyro_bias,
+        rot, gyro, accel = self._kernel(
+            np.array(base.rotation_world_from_base, dtype=float),  # copies: one signature
+            np.array(base.angular_velocity_base_rad_s, dtype=float),
+            np.array(base.linear_acceleration_world_m_s2, dtype=float), self._gyro_bias,
             self.bias_walk, self.rng.standard_normal(DRAWS_PER_SAMPLE), *self.sigmas,
             self.gravity)
         sample = ImuSample(t, rot, gyro, accel)

@@ -315,7 +315,8 @@ class GimbalSimNode(Node):
         for sample in self.imu.pop_ready(t):
             self._fill_imu(self.imu_msg, sample)
             self.pub_imu.publish(self.imu_msg)
-        if base is not None:
+        # The truth is for analysis: not built (about 30 us a step) while nobody subscribes.
+        if base is not None and self.pub_truth.get_subscription_count() > 0:
             self._fill_imu(self.truth_msg, self.imu.truth(t, base))
             self.pub_truth.publish(self.truth_msg)
 

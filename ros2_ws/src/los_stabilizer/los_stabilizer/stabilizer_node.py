@@ -148,6 +148,8 @@ class LosStabilizerNode(Node):
         if self.pending_imu is not None:  # the first IMU sample came before the first state
             pending, self.pending_imu = self.pending_imu, None
             self._process(*pending)
+        if self.pub_err.get_subscription_count() == 0:
+            return  # /los/error is for monitoring: not paired or computed while unsubscribed
         key = stamp_to_ns(msg.header.stamp)
         imu = self.recent_imu.pop(key, None)
         if imu is not None:
@@ -211,6 +213,8 @@ class LosStabilizerNode(Node):
             self.throttle.warn('nan', 'non-finite reference suppressed')
             return
         self.pub_ref.publish(float_array(np.concatenate((q_d, qd_d, qdd_d)), REFERENCE_LAYOUT))
+        if self.pub_err.get_subscription_count() == 0:
+            return
         target = self.loop.los_target_world(t)
         t_az, t_polar = inverse_kinematics(target, float(q_d[0]))
         q = self.recent_states.pop(key, None)
