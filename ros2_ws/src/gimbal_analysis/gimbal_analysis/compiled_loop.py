@@ -22,8 +22,8 @@ import numpy as np
 
 from gimbal_control.laws import AdaptiveLaw, ControlLaw
 from gimbal_control.laws.base import ComputedTorqueLaw
-from gimbal_control.laws.kernels import (OUT_SAT, OUT_SIZE, OUT_TAU, adaptive_kernel,
-                                         computed_torque_kernel)
+from gimbal_control.laws.kernels import (OUT_NORM, OUT_SAT, OUT_SIZE, OUT_TAU, OUT_W,
+                                         adaptive_kernel, computed_torque_kernel)
 from gimbal_model.jit import compiled
 from gimbal_model.kinematics import los_vector
 from gimbal_model.params import GimbalParams
@@ -43,6 +43,8 @@ class CompiledLoopError(ValueError):
 def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, u_w, u_w_dot, u_w_ddot,
                    stab_args, stabilize, law_code, law_model, ct_args, ad_args,
                    rec_q, rec_qd, rec_qr, rec_qdr, rec_tau, rec_sat, rec_extra, rec_los):
+    """The loop of :func:`simulate_los_hold` (compiled by it); fills the ``rec_*`` arrays and
+    returns the number of steps done (``< n`` if the state became non-finite)."""
     memo, code, amp, om, aw, aww, phase, window = plant_params[2:]
     (gyro_bias, bias_walk, walk_sigma, gyro_sigma, accel_sigma, orient_sigma,
      gravity) = imu_args
@@ -82,10 +84,10 @@ def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, u_w, u_w_
                                    law_dt, kp, kd, ki, e_max, ct_limit, ct_smoothing, ct_gravity,
                                    integral, last_sat, last_tau, robust, gtq, rho, eps,
                                    use_const, d_const, out)
-            if law_code == 1:
-                rec_extra[k, 0] = out[8]
-                rec_extra[k, 1] = out[9]
-                rec_extra[k, 2] = out[10]
+            if law_code == 1:  # RobustLaw.extra_names: w, |G^T Q zeta|, integral
+                rec_extra[k, 0] = out[OUT_W]
+                rec_extra[k, 1] = out[OUT_W + 1]
+                rec_extra[k, 2] = out[OUT_NORM]
                 rec_extra[k, 3] = integral[0]
                 rec_extra[k, 4] = integral[1]
             else:
@@ -99,6 +101,7 @@ def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, u_w, u_w_
         rec_tau[k, :] = tau
         rec_sat[k, 0] = out[OUT_SAT] != 0.0
         rec_sat[k, 1] = out[OUT_SAT + 1] != 0.0
+        # True LOS error (rot is the base memo's array: used before the plant step reuses it).
         u_true = np.empty(3)
         lv = los_vector(x[:2])
         for i in range(3):
