@@ -16,6 +16,7 @@ import threading
 import time
 from collections import deque
 
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
@@ -46,7 +47,18 @@ PARAMETERS = {
     'flush_period_s': ('Close the MCAP chunk and flush the file at this period (s, wall): the '
                        'most a killed recorder loses', 0.5,
                        {'read_only': True, 'minimum': 0.05, 'maximum': 60.0}),
+    'wait_for_publishers': ('Topics whose publishers must be discovered before the recorder '
+                            'subscribes to /gimbal/joint_states (the simulator starts once its '
+                            'min_subscribers are in: so the bag has every stream from state 0)',
+                            ['/gimbal/torque_command', '/gimbal/controller_state',
+                             '/gimbal/joint_reference', '/los/error'], {'read_only': True}),
+    'wait_for_publishers_timeout_s': ('Subscribe to /gimbal/joint_states anyway after this long '
+                                      '(s, wall), naming the topics still without a publisher',
+                                      10.0, {'read_only': True, 'minimum': 0.0,
+                                             'maximum': 600.0}),
 }
+#: The topic whose subscription the recorder creates last (the simulator's start gate).
+GATE_TOPIC = '/gimbal/joint_states'
 
 
 def _msg_class(ros_type: str):
@@ -61,7 +73,7 @@ class BagRecorder(Node):
     def __init__(self, **kwargs):
         super().__init__('bag_recorder', **kwargs)
         v = declare_all(self, PARAMETERS)
-        unknown = [t for t in v['topics'] if t not in STACK_TOPICS]
+        unknown = [t for t in (*v['topics'], *v['wait_for_publishers']) if t not in STACK_TOPICS]
         if unknown:
             raise SystemExit(f'bag_recorder: unknown topics {unknown}; known: {list(STACK_TOPICS)}')
         self.path = v['output_dir']
@@ -74,15 +86,46 @@ class BagRecorder(Node):
         self.queue: deque = deque()
         self.counts = {}
         self.running = True
+        self.connections = {}
         for topic in v['topics']:
             ros_type = STACK_TOPICS[topic]
-            conn = self.writer.add_connection(topic, ros_type, typestore=typestore)
+            self.connections[topic] = self.writer.add_connection(topic, ros_type,
+                                                                 typestore=typestore)
             self.counts[topic] = 0
-            self.create_subscription(_msg_class(ros_type), topic,
-                                     self._callback(conn, topic), RECORDER_QOS, raw=True)
+            if topic != GATE_TOPIC:
+                self._subscribe(topic)
         self.thread = threading.Thread(target=self._write_loop, daemon=True)
         self.thread.start()
         self.get_logger().info(f'recording {len(v["topics"])} topics to {self.path}')
+        # DDS discovery between two peers can lag by seconds: the gate topic is subscribed last,
+        # once the other streams' publishers are known, and the simulator waits for it.
+        self.waiting = [t for t in v['wait_for_publishers'] if t in self.connections]
+        self.wait_deadline = time.monotonic() + v['wait_for_publishers_timeout_s']
+        self.gate_timer = None
+        if GATE_TOPIC in self.connections:
+            self.gate_timer = self.create_timer(0.05, self._open_gate,
+                                                clock=Clock(clock_type=ClockType.STEADY_TIME))
+            self._open_gate()
+
+    def _subscribe(self, topic: str) -> None:
+        ros_type = STACK_TOPICS[topic]
+        self.create_subscription(_msg_class(ros_type), topic,
+                                 self._callback(self.connections[topic], topic), RECORDER_QOS,
+                                 raw=True)
+
+    def _open_gate(self) -> None:
+        """Subscribe to the gate topic once every ``wait_for_publishers`` topic has one."""
+        if self.gate_timer is None:
+            return
+        self.waiting = [t for t in self.waiting if self.count_publishers(t) == 0]
+        if self.waiting and time.monotonic() < self.wait_deadline:
+            return
+        if self.waiting:
+            self.get_logger().warning(f'no publisher discovered on {self.waiting}; recording '
+                                      f'{GATE_TOPIC} anyway')
+        self.destroy_timer(self.gate_timer)
+        self.gate_timer = None
+        self._subscribe(GATE_TOPIC)
 
     def _callback(self, conn, topic):
         clock = self.get_clock()

@@ -13,6 +13,8 @@ from rclpy.signals import SignalHandlerOptions
 
 
 EXECUTORS = ('events', 'single_threaded')
+#: Seconds of a stuck ``destroy_node()`` after which every thread's stack goes to stderr.
+DESTROY_DIAGNOSE_AFTER_S = 5.0
 
 
 def executor_from_env():
@@ -69,8 +71,20 @@ def spin_node(node_cls, args=None, executor_cls=None) -> None:
         # holds the node's handle (seen hanging there in rclpy's destroy_when_not_in_use()).
         if executor is not None:
             executor.shutdown(timeout_sec=1.0)
+            if node is not None:
+                try:
+                    executor.remove_node(node)  # what rclpy.spin() does: drop every reference
+                except Exception:  # noqa: BLE001  (already gone with the shutdown)
+                    pass
         if node is not None:
             if hasattr(node, 'close'):
                 node.close()
-            node.destroy_node()
+            # A rare hang inside rcl/DDS participant teardown (destroy_when_not_in_use) blocks
+            # with the GIL held; the C-level watchdog dumps every stack to the log for diagnosis
+            # if it lasts DESTROY_DIAGNOSE_AFTER_S (run_stack.sh then kills the node).
+            faulthandler.dump_traceback_later(DESTROY_DIAGNOSE_AFTER_S, exit=False)
+            try:
+                node.destroy_node()
+            finally:
+                faulthandler.cancel_dump_traceback_later()
         rclpy.try_shutdown()
