@@ -263,3 +263,36 @@ def test_fuzz_left_no_trace(fuzz_rig):
     sim_states = [(p, e) for _, p, e in watch.states if len(e) == 2]
     assert len(sim_states) > 1000
     assert all(np.all(np.isfinite(p)) and np.all(np.isfinite(e)) for p, e in sim_states)
+
+
+def _fifo_permitted() -> bool:
+    return subprocess.run(['chrt', '-f', '1', 'true'], capture_output=True).returncode == 0
+
+
+def _policies(pid: int) -> set:
+    return {os.sched_getscheduler(int(tid)) for tid in os.listdir(f'/proc/{pid}/task')}
+
+
+def test_realtime_priority_parameter_puts_every_thread_under_fifo():
+    """``realtime_priority`` (as ros2_control's thread_priority): every thread of a real-time
+    node runs SCHED_FIFO, or the node says why not; on sim time it is ignored."""
+    rt = NodeProcess('gimbal_control', 'gimbal_controller_node', {'realtime_priority': 20})
+    sim_time = NodeProcess('los_stabilizer', 'los_stabilizer_node',
+                           {'realtime_priority': 20, 'use_sim_time': True})
+    try:
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and not (
+                ('SCHED_FIFO' in rt.output() or 'not permitted' in rt.output())
+                and 'ignored' in sim_time.output()):
+            time.sleep(0.1)
+        if _fifo_permitted():
+            assert 'SCHED_FIFO priority 20 on all' in rt.output(), rt.output()
+            assert _policies(rt.proc.pid) == {os.SCHED_FIFO}
+            assert os.sched_getparam(rt.proc.pid).sched_priority == 20
+        else:
+            assert 'not permitted' in rt.output(), rt.output()
+        assert 'realtime_priority 20 ignored: the node runs on sim time' in sim_time.output()
+        assert os.SCHED_FIFO not in _policies(sim_time.proc.pid)
+    finally:
+        assert rt.stop() == 0
+        assert sim_time.stop() == 0

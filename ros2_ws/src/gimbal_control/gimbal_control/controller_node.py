@@ -21,6 +21,7 @@ from gimbal_ros.messages import (MAX_ACCELERATION_RAD_S2, MAX_ANGLE_RAD, MAX_RAT
                                  TORQUE_LAYOUT, MessageError, Throttle, bounded, finite_array,
                                  float_array, labelled_array, parse_joint_state, stamp_to_s)
 from gimbal_ros.parameters import declare_all, guarded
+from gimbal_ros.runtime import REALTIME_PRIORITY_PARAMETER, apply_realtime_priority
 from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
 
 from .laws import LAW_NAMES, ControllerConfigError
@@ -44,6 +45,7 @@ NODE_PARAMETERS = {
                           {'read_only': True}),
     'model.inertia_scale': ('Scale of the nominal model inertias vs the URDF (1.3 = 30 % off)',
                             1.0, {'read_only': True, 'minimum': 0.1, 'maximum': 10.0}),
+    **REALTIME_PRIORITY_PARAMETER,
 }
 
 STATE_FIELDS = ('law_index', 'e_az_rad', 'e_el_rad', 'e_dot_az_rad_s', 'e_dot_el_rad_s',
@@ -57,6 +59,8 @@ class GimbalControllerNode(Node):
         super().__init__('gimbal_controller', **kwargs)
         self.throttle = Throttle(self.get_logger())
         node_values = declare_all(self, NODE_PARAMETERS)
+        apply_realtime_priority(self, node_values['realtime_priority'],
+                                realtime=not self.get_parameter('use_sim_time').value)
         model_path = node_values['model.params_file'] or None
         nominal = load_params(model_path)
         if node_values['model.urdf_path']:

@@ -16,6 +16,37 @@ EXECUTORS = ('events', 'single_threaded')
 #: Seconds of a stuck ``destroy_node()`` after which every thread's stack goes to stderr.
 DESTROY_DIAGNOSE_AFTER_S = 5.0
 
+#: The ``realtime_priority`` parameter every node of the loop declares.
+REALTIME_PRIORITY_PARAMETER = {
+    'realtime_priority': ('SCHED_FIFO priority (1-98) of every thread of this node in real-time '
+                          'operation; 0: the default scheduler. Like ros2_control\'s '
+                          'thread_priority: needs CAP_SYS_NICE or an rtprio limit, else a '
+                          'warning. Ignored with sim time (a lockstep run is CPU-bound and '
+                          'would starve the machine)', 0,
+                          {'read_only': True, 'minimum': 0, 'maximum': 98}),
+}
+
+
+def apply_realtime_priority(node, priority: int, realtime: bool) -> bool:
+    """Put every thread of this process under SCHED_FIFO ``priority`` (threads started later
+    inherit it), as ``chrt -f`` would at start. Returns whether it did; logs why not."""
+    if priority <= 0:
+        return False
+    log = node.get_logger()
+    if not realtime:
+        log.info(f'realtime_priority {priority} ignored: the node runs on sim time')
+        return False
+    tids = [int(t) for t in os.listdir('/proc/self/task')]
+    try:
+        for tid in tids:
+            os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
+    except (PermissionError, ProcessLookupError) as exc:
+        log.warning(f'realtime_priority {priority}: SCHED_FIFO not permitted ({exc}); running '
+                    'at the default scheduler (needs CAP_SYS_NICE or an rtprio limit)')
+        return False
+    log.info(f'SCHED_FIFO priority {priority} on all {len(tids)} threads')
+    return True
+
 
 def executor_from_env():
     """The executor class named by ``GIMBAL_EXECUTOR``: ``events`` (default) or ``single_threaded``.

@@ -37,6 +37,7 @@ from gimbal_ros.diagnostics import OK, WARN, RollingStats, diagnostic_array
 from gimbal_ros.messages import JOINT_NAMES, MessageError, Throttle, finite_array, s_to_stamp
 from gimbal_ros.parameters import declare_all, guarded
 from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
+from gimbal_ros.runtime import REALTIME_PRIORITY_PARAMETER, apply_realtime_priority
 
 from .base_motion import PROFILES, BaseMotionConfig, make_base_motion
 from .compiled_plant import CompiledPlant
@@ -62,6 +63,7 @@ SIM_PARAMETERS = {
     'start_delay_s': ('Wall time to wait, once /gimbal/joint_states has min_subscribers, before '
                       'the first step (s): lets every peer (recorder, stabilizer) be discovered',
                       0.5, {'minimum': 0.0, 'maximum': 60.0}),
+    **REALTIME_PRIORITY_PARAMETER,
     'min_subscribers': ('Subscribers /gimbal/joint_states must have before the first step (the '
                         'controller, plus e.g. a recorder or a test probe that needs state 0)',
                         1, {'read_only': True, 'minimum': 1, 'maximum': 64}),
@@ -159,6 +161,8 @@ class GimbalSimNode(Node):
         except ValueError as exc:
             raise SystemExit(f'gimbal_sim: invalid parameters: {exc}') from exc
         self.imu_decimation = int(round(ratio))
+        # Before the stepping thread starts, so that it inherits the policy.
+        apply_realtime_priority(self, v['realtime_priority'], realtime=v['mode'] == 'realtime')
         self.add_on_set_parameters_callback(guarded(self._validate))
         self.dt = 1.0 / v['rate_hz']
         motion = make_base_motion(self.base_cfg)

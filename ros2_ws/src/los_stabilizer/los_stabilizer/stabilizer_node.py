@@ -20,6 +20,7 @@ from gimbal_ros.messages import (MAX_RATE_RAD_S, REFERENCE_LAYOUT, MessageError,
                                  bounded, finite_array, float_array, labelled_array,
                                  parse_joint_state, stamp_to_ns, stamp_to_s)
 from gimbal_ros.parameters import declare_all, guarded
+from gimbal_ros.runtime import REALTIME_PRIORITY_PARAMETER, apply_realtime_priority
 from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
 
 from .outer_loop import OuterLoop, ScanConfig, TargetError, los_error
@@ -51,6 +52,7 @@ PARAMETERS = {
                                      'acceleration feedforward (s); delay about this', 0.01,
                                      {'minimum': 1e-4, 'maximum': 1.0}),
     'model.params_file': ('YAML overrides of the URDF (joint limits)', '', {'read_only': True}),
+    **REALTIME_PRIORITY_PARAMETER,
 }
 
 
@@ -87,6 +89,8 @@ class LosStabilizerNode(Node):
         super().__init__('los_stabilizer', **kwargs)
         self.throttle = Throttle(self.get_logger())
         self.values = declare_all(self, PARAMETERS)
+        apply_realtime_priority(self, self.values['realtime_priority'],
+                                realtime=not self.get_parameter('use_sim_time').value)
         params = load_params(self.values['model.params_file'] or None)
         self.joint_limits = tuple(zip(params.lower_limit_rad, params.upper_limit_rad))
         try:
