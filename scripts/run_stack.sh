@@ -88,9 +88,13 @@ start() {  # start NAME PRIORITY_OFFSET|- PKG EXE ARGS...
 stop_all() {
   # SIGTERM, not SIGINT: bash starts background jobs with SIGINT ignored (see ros2/rclpy#527);
   # rclpy handles SIGTERM the same way (clean shutdown, the bag is finalized).
-  for name in "${!pids[@]}"; do kill -TERM "${pids[$name]}" 2>/dev/null || true; done
-  for name in "${!pids[@]}"; do
-    for _ in $(seq 100); do kill -0 "${pids[$name]}" 2>/dev/null || break; sleep 0.1; done
+  # One node at a time, the recorder last: DDS participant teardown in several processes at
+  # once occasionally blocked one of them inside destroy_node() (rcl) until it was killed.
+  local name
+  for name in sim commander controller stabilizer recorder; do
+    [ -n "${pids[$name]:-}" ] || continue
+    kill -TERM "${pids[$name]}" 2>/dev/null || true
+    for _ in $(seq 200); do kill -0 "${pids[$name]}" 2>/dev/null || break; sleep 0.05; done
     if kill -0 "${pids[$name]}" 2>/dev/null; then
       echo "run_stack.sh: $name did not stop within 10 s of SIGTERM: killing it" >&2
       kill -USR1 "${pids[$name]}" 2>/dev/null || true  # stack dump into its log
