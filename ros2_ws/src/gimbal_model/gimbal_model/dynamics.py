@@ -36,7 +36,8 @@ import numpy as np
 from .jit import jitable
 from .kinematics import link_rotations, link_transforms
 from .params import GimbalParams
-from .vec3 import cross3, mat3_vec, mat3t_vec
+from .vec3 import (cross3, cross_tuple, mat3_vec, mat3_vec_tuple, mat3t_vec,
+                   mat3t_vec_tuple)
 
 #: Names of the entries of the base-parameter vector ``pi`` (eq. (34)); see :func:`parameter_vector`.
 PARAMETER_NAMES = (
@@ -180,38 +181,19 @@ def nonlinear_kernel(m, q, qd, smoothing_rad_s: float, gb) -> np.ndarray:
 
 
 @jitable
-def _rv(r, x, y, z) -> tuple:
-    """``r @ [x, y, z]`` as a tuple (no allocation in compiled code)."""
-    return (r[0, 0] * x + r[0, 1] * y + r[0, 2] * z, r[1, 0] * x + r[1, 1] * y + r[1, 2] * z,
-            r[2, 0] * x + r[2, 1] * y + r[2, 2] * z)
-
-
-@jitable
-def _rtv(r, x, y, z) -> tuple:
-    """``r.T @ [x, y, z]`` as a tuple."""
-    return (r[0, 0] * x + r[1, 0] * y + r[2, 0] * z, r[0, 1] * x + r[1, 1] * y + r[2, 1] * z,
-            r[0, 2] * x + r[1, 2] * y + r[2, 2] * z)
-
-
-@jitable
-def _cross(a0, a1, a2, b0, b1, b2) -> tuple:
-    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
-
-
-@jitable
 def _link_torque(m, j_off: int, h_off: int, r, w, a, lin) -> tuple:
     """Torque about the centre that link ``i`` needs, in its own frame ``i``:
     ``n = J a + w x J w + h x lin`` with ``w``, ``a``, ``lin`` (tuples, base coordinates)
     rotated into the link frame by ``r = R_0^i`` (``J``, ``h`` at offsets of the model array)."""
-    w0, w1, w2 = _rtv(r, w[0], w[1], w[2])
-    a0, a1, a2 = _rtv(r, a[0], a[1], a[2])
-    l0, l1, l2 = _rtv(r, lin[0], lin[1], lin[2])
+    w0, w1, w2 = mat3t_vec_tuple(r, w[0], w[1], w[2])
+    a0, a1, a2 = mat3t_vec_tuple(r, a[0], a[1], a[2])
+    l0, l1, l2 = mat3t_vec_tuple(r, lin[0], lin[1], lin[2])
     j = j_off
     jw0 = m[j] * w0 + m[j + 1] * w1 + m[j + 2] * w2
     jw1 = m[j + 3] * w0 + m[j + 4] * w1 + m[j + 5] * w2
     jw2 = m[j + 6] * w0 + m[j + 7] * w1 + m[j + 8] * w2
-    c0, c1, c2 = _cross(w0, w1, w2, jw0, jw1, jw2)
-    g0, g1, g2 = _cross(m[h_off], m[h_off + 1], m[h_off + 2], l0, l1, l2)
+    c0, c1, c2 = cross_tuple(w0, w1, w2, jw0, jw1, jw2)
+    g0, g1, g2 = cross_tuple(m[h_off], m[h_off + 1], m[h_off + 2], l0, l1, l2)
     return (m[j] * a0 + m[j + 1] * a1 + m[j + 2] * a2 + c0 + g0,
             m[j + 3] * a0 + m[j + 4] * a1 + m[j + 5] * a2 + c1 + g1,
             m[j + 6] * a0 + m[j + 7] * a1 + m[j + 8] * a2 + c2 + g2)
@@ -243,17 +225,17 @@ def moving_base_bias(m, q, qd, rotation_world_from_base, omega_b, alpha_b, accel
     """
     r01, r02 = link_rotations(q)
     z1 = (r01[0, 2], r01[1, 2], r01[2, 2])
-    lin = _rtv(rotation_world_from_base, accel_world[0], accel_world[1],
+    lin = mat3t_vec_tuple(rotation_world_from_base, accel_world[0], accel_world[1],
                accel_world[2] + m[MODEL_G])
     q1d, q2d = qd[0], qd[1]
     w1 = (omega_b[0], omega_b[1], omega_b[2] + q1d)
     a1 = (alpha_b[0] + q1d * omega_b[1], alpha_b[1] - q1d * omega_b[0], alpha_b[2])  # w_B x z0
     w2 = (w1[0] + q2d * z1[0], w1[1] + q2d * z1[1], w1[2] + q2d * z1[2])
-    c = _cross(w1[0], w1[1], w1[2], z1[0], z1[1], z1[2])
+    c = cross_tuple(w1[0], w1[1], w1[2], z1[0], z1[1], z1[2])
     a2 = (a1[0] + q2d * c[0], a1[1] + q2d * c[1], a1[2] + q2d * c[2])
     n2l = _link_torque(m, MODEL_J2, MODEL_H2, r02, w2, a2, lin)   # frame 2
     n1l = _link_torque(m, MODEL_J1, MODEL_H1, r01, w1, a1, lin)   # frame 1
-    n2 = _rv(r02, n2l[0], n2l[1], n2l[2])
+    n2 = mat3_vec_tuple(r02, n2l[0], n2l[1], n2l[2])
     n1z = r01[2, 0] * n1l[0] + r01[2, 1] * n1l[1] + r01[2, 2] * n1l[2]
     return np.array([n1z + n2[2], z1[0] * n2[0] + z1[1] * n2[1] + z1[2] * n2[2]])
 

@@ -14,11 +14,30 @@ from .jit import jitable
 
 
 @jitable
+def cross_tuple(a0, a1, a2, b0, b1, b2) -> tuple:
+    """``a x b`` on scalars, as a tuple (no allocation in compiled code)."""
+    return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+
+
+@jitable
+def mat3_vec_tuple(r, x, y, z) -> tuple:
+    """``r @ [x, y, z]`` for a 3x3 matrix, as a tuple."""
+    return (r[0, 0] * x + r[0, 1] * y + r[0, 2] * z, r[1, 0] * x + r[1, 1] * y + r[1, 2] * z,
+            r[2, 0] * x + r[2, 1] * y + r[2, 2] * z)
+
+
+@jitable
+def mat3t_vec_tuple(r, x, y, z) -> tuple:
+    """``r.T @ [x, y, z]`` for a 3x3 matrix, as a tuple."""
+    return (r[0, 0] * x + r[1, 0] * y + r[2, 0] * z, r[0, 1] * x + r[1, 1] * y + r[2, 1] * z,
+            r[0, 2] * x + r[1, 2] * y + r[2, 2] * z)
+
+
+@jitable
 def cross3(a, b) -> np.ndarray:
     """Cross product ``a x b`` of two length-3 vectors (same frame for both)."""
-    a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
-    b0, b1, b2 = float(b[0]), float(b[1]), float(b[2])
-    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+    return np.array(cross_tuple(float(a[0]), float(a[1]), float(a[2]),
+                                float(b[0]), float(b[1]), float(b[2])))
 
 
 @jitable
@@ -32,19 +51,13 @@ def angle_between(u, v) -> float:
 @jitable
 def mat3_vec(r, v) -> np.ndarray:
     """``r @ v`` for a 3x3 matrix and a 3-vector (scalar form for the kernels)."""
-    out = np.empty(3)
-    for i in range(3):
-        out[i] = r[i, 0] * v[0] + r[i, 1] * v[1] + r[i, 2] * v[2]
-    return out
+    return np.array(mat3_vec_tuple(r, v[0], v[1], v[2]))
 
 
 @jitable
 def mat3t_vec(r, v) -> np.ndarray:
     """``r.T @ v`` for a 3x3 matrix and a 3-vector."""
-    out = np.empty(3)
-    for i in range(3):
-        out[i] = r[0, i] * v[0] + r[1, i] * v[1] + r[2, i] * v[2]
-    return out
+    return np.array(mat3t_vec_tuple(r, v[0], v[1], v[2]))
 
 
 @jitable

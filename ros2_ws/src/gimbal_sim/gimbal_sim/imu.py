@@ -8,7 +8,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from gimbal_model.base_state import BaseState
-from gimbal_model.dynamics import gravity_in_base
 from gimbal_model.jit import jitable, kernel
 from gimbal_model.vec3 import mat3_mat3, mat3t_vec
 
@@ -95,6 +94,13 @@ def small_rotation(v) -> np.ndarray:
     return out
 
 
+@jitable
+def specific_force_kernel(rotation_world_from_base, accel_world, gravity_m_s2: float):
+    """``R_WB^T (a_W - g_W)`` with ``g_W = [0, 0, -g]`` (m/s^2, base frame)."""
+    return mat3t_vec(rotation_world_from_base,
+                     np.array([accel_world[0], accel_world[1], accel_world[2] + gravity_m_s2]))
+
+
 #: Order of the 12 standard-normal draws per sample in :func:`imu_measure_kernel`.
 DRAWS_PER_SAMPLE = 12
 
@@ -118,8 +124,7 @@ def imu_measure_kernel(rotation_world_from_base, omega_b, accel_world, gyro_bias
     gyro = np.empty(3)
     for i in range(3):
         gyro[i] = omega_b[i] + gyro_bias[i] + bias_walk[i] + gyro_sigma * z[3 + i]
-    accel = mat3t_vec(rotation_world_from_base,
-                      np.array([accel_world[0], accel_world[1], accel_world[2] + gravity_m_s2]))
+    accel = specific_force_kernel(rotation_world_from_base, accel_world, gravity_m_s2)
     for i in range(3):
         accel[i] += accel_sigma * z[6 + i]
     rot = mat3_mat3(rotation_world_from_base, small_rotation(orientation_sigma * z[9:12]))
@@ -128,9 +133,9 @@ def imu_measure_kernel(rotation_world_from_base, omega_b, accel_world, gyro_bias
 
 def specific_force(base: BaseState, gravity_m_s2: float) -> np.ndarray:
     """Accelerometer truth ``R_WB^T (a_W - g_W)`` in the base frame (m/s^2)."""
-    r = base.rotation_world_from_base
-    return r.T @ np.asarray(base.linear_acceleration_world_m_s2) - \
-        gravity_in_base(gravity_m_s2, r)
+    return specific_force_kernel(np.asarray(base.rotation_world_from_base, dtype=float),
+                                 np.asarray(base.linear_acceleration_world_m_s2, dtype=float),
+                                 gravity_m_s2)
 
 
 class ImuModel:

@@ -65,6 +65,7 @@ RESYNC_AFTER = 50
 #: and that stamp (s; Float64MultiArray has no header), so a bag pairs it exactly.
 LOS_ERROR_FIELDS = ('total_rad', 'azimuth_rad', 'elevation_rad', 'target_azimuth_rad',
                     'target_polar_rad', 'stamp_s')
+LOS_ERROR_LAYOUT = labelled_array(LOS_ERROR_FIELDS, []).layout
 
 
 def quaternion_matrix(o) -> np.ndarray:
@@ -230,8 +231,8 @@ class LosStabilizerNode(Node):
     def _publish_error(self, q, rot, target, t_az: float, t_polar: float, key: int) -> None:
         """``/los/error`` from the IMU attitude and the joint angles of the stamp ``key`` (ns)."""
         total, e_az, e_el = los_error(rot @ los_vector(q), target)
-        self.pub_err.publish(labelled_array(LOS_ERROR_FIELDS,
-                                            (total, e_az, e_el, t_az, t_polar, key * 1e-9)))
+        self.pub_err.publish(float_array((total, e_az, e_el, t_az, t_polar, key * 1e-9),
+                                         LOS_ERROR_LAYOUT))
 
 
 def main(args=None) -> None:

@@ -9,7 +9,7 @@ from gimbal_model.jit import kernel
 
 from .base import ControlLaw, ControlOutput, as_vector
 from .config import AdaptiveConfig, CommonConfig
-from .kernels import OUT_E, OUT_EDOT, OUT_SAT, OUT_SIZE, OUT_TAU, adaptive_kernel
+from .kernels import OUT_SIZE, adaptive_kernel
 
 #: Smallest value the inertia-like parameters may take under projection (kg m^2).
 MIN_INERTIA_KGM2 = 1e-4
@@ -80,6 +80,4 @@ class AdaptiveLaw(ControlLaw):
         out = self._out
         self._kernel(as_vector(state[0]), as_vector(state[1]), as_vector(q_d), as_vector(qd_d),
                      as_vector(qdd_d), float(dt), *self.kernel_args(), out)
-        return ControlOutput(out[OUT_TAU:OUT_TAU + 2].copy(), out[OUT_SAT:OUT_SAT + 2] != 0.0,
-                             out[OUT_E:OUT_E + 2].copy(), out[OUT_EDOT:OUT_EDOT + 2].copy(),
-                             self.pi_hat.copy())
+        return self._output(out, self.pi_hat.copy())

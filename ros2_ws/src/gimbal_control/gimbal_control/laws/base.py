@@ -65,6 +65,13 @@ class ControlLaw(abc.ABC):
     def compute(self, state, reference, dt: float) -> ControlOutput:
         """Torque for ``state`` tracking ``reference``; ``dt`` (s) >= 0 since the last call."""
 
+    @staticmethod
+    def _output(out, extra) -> ControlOutput:
+        """:class:`ControlOutput` from a kernel's ``out`` array (:mod:`.kernels` offsets)."""
+        return ControlOutput(out[OUT_TAU:OUT_TAU + 2].copy(), out[OUT_SAT:OUT_SAT + 2] != 0.0,
+                             out[OUT_E:OUT_E + 2].copy(), out[OUT_EDOT:OUT_EDOT + 2].copy(),
+                             extra)
+
     def nominal_bias(self, q, qd) -> np.ndarray:
         """``N_hat(q, q_dot) = C_hat q_dot + F_hat + g_hat`` of the nominal model (eq. (10)),
         friction with the law's own smooth sign."""
@@ -131,8 +138,3 @@ class ComputedTorqueLaw(ControlLaw):
                      *self.kernel_args(), self._out)
         return self._out
 
-    @staticmethod
-    def _output(out, extra) -> ControlOutput:
-        return ControlOutput(out[OUT_TAU:OUT_TAU + 2].copy(), out[OUT_SAT:OUT_SAT + 2] != 0.0,
-                             out[OUT_E:OUT_E + 2].copy(), out[OUT_EDOT:OUT_EDOT + 2].copy(),
-                             extra)
