@@ -1,0 +1,288 @@
+"""Serialized (CDR) forms of the loop's messages, for the 1 kHz paths.
+
+rclpy converts every message between Python objects and C structs on publish and take; for the
+loop's small fixed-shape messages that conversion costs more than the work (measured with
+``benchmarks/pingpong.py --raw``: the echo process 0.24-0.28 -> 0.18-0.19 cores, round trip
+p50 -20 %). The nodes therefore publish bytes built from a template made once (only the stamp
+and the numbers change per message) and take raw bytes, read here into light views with the
+attribute names of the message types, so the validation code reads them as it reads messages.
+
+The bytes are standard XCDR1 little-endian, what rmw_fastrtps writes: ``ros2 topic echo``,
+rosbags and every other subscriber see ordinary ``sensor_msgs/JointState``, ``sensor_msgs/Imu``,
+``std_msgs/Float64MultiArray`` and ``rosgraph_msgs/Clock``. ``tests/test_cdr.py`` checks every
+form against ``rclpy.serialization`` both ways.
+
+Alignment in CDR is relative to the end of the 4-byte encapsulation header.
+"""
+from __future__ import annotations
+
+import struct
+
+from .messages import MessageError
+
+_U32 = struct.Struct('<I')
+_STAMP = struct.Struct('<iI')
+_ENCAPSULATION = b'\x00\x01\x00\x00'  # CDR, little-endian
+
+
+class CdrError(MessageError):
+    """The bytes are not a message of the expected type (truncated or inconsistent)."""
+
+
+def _split_ns(stamp_ns: int) -> tuple[int, int]:
+    return divmod(int(stamp_ns), 1_000_000_000)
+
+
+class _Builder:
+    """Appends CDR fields to a template and remembers where the variable ones are."""
+
+    def __init__(self) -> None:
+        self.buf = bytearray(_ENCAPSULATION)
+
+    def align(self, n: int) -> None:
+        self.buf += b'\x00' * ((-(len(self.buf) - 4)) % n)
+
+    def u32(self, value: int) -> int:
+        self.align(4)
+        at = len(self.buf)
+        self.buf += _U32.pack(value)
+        return at
+
+    def stamp(self) -> int:
+        at = self.u32(0)
+        self.buf += _U32.pack(0)
+        return at
+
+    def string(self, text: str) -> None:
+        data = text.encode() + b'\x00'
+        self.u32(len(data))
+        self.buf += data
+
+    def f64s(self, n: int, sequence: bool) -> int:
+        """``n`` doubles (a sequence has its length first); returns the first one's offset."""
+        if sequence:
+            self.u32(n)
+        self.align(8)
+        at = len(self.buf)
+        self.buf += b'\x00' * (8 * n)
+        return at
+
+
+class JointStateCodec:
+    """``sensor_msgs/JointState`` with fixed joint names and ``n`` values per field."""
+
+    def __init__(self, names, frame_id: str = '') -> None:
+        b = _Builder()
+        self.stamp_at = b.stamp()
+        b.string(frame_id)
+        b.u32(len(names))
+        for name in names:
+            b.string(name)
+        n = len(names)
+        self.position_at, self.velocity_at, self.effort_at = (b.f64s(n, True) for _ in range(3))
+        self.buf = b.buf
+        self.values = struct.Struct(f'<{n}d')
+
+    def encode(self, stamp_ns: int, position, velocity, effort) -> bytes:
+        buf, pack = self.buf, self.values.pack_into
+        _STAMP.pack_into(buf, self.stamp_at, *_split_ns(stamp_ns))
+        pack(buf, self.position_at, *position)
+        pack(buf, self.velocity_at, *velocity)
+        pack(buf, self.effort_at, *effort)
+        return bytes(buf)
+
+
+class Float64ArrayCodec:
+    """``std_msgs/Float64MultiArray`` with a fixed layout and ``n`` values."""
+
+    def __init__(self, layout, n: int) -> None:
+        b = _Builder()
+        b.u32(len(layout.dim))
+        for dim in layout.dim:
+            b.string(dim.label)
+            b.u32(dim.size)
+            b.u32(dim.stride)
+        b.u32(layout.data_offset)
+        self.data_at = b.f64s(n, True)
+        self.buf = b.buf
+        self.values = struct.Struct(f'<{n}d')
+
+    def encode(self, values) -> bytes:
+        self.values.pack_into(self.buf, self.data_at, *values)
+        return bytes(self.buf)
+
+
+class ImuCodec:
+    """``sensor_msgs/Imu`` with a fixed frame and fixed covariances."""
+
+    def __init__(self, frame_id: str, orientation_cov, angular_velocity_cov,
+                 linear_acceleration_cov) -> None:
+        b = _Builder()
+        self.stamp_at = b.stamp()
+        b.string(frame_id)
+        self.orientation_at = b.f64s(4, False)
+        cov = [b.f64s(9, False)]
+        self.angular_velocity_at = b.f64s(3, False)
+        cov.append(b.f64s(9, False))
+        self.linear_acceleration_at = b.f64s(3, False)
+        cov.append(b.f64s(9, False))
+        self.buf = b.buf
+        for at, values in zip(cov, (orientation_cov, angular_velocity_cov,
+                                    linear_acceleration_cov)):
+            struct.pack_into('<9d', self.buf, at, *values)
+
+    def encode(self, stamp_ns: int, quaternion_xyzw, angular_velocity,
+               linear_acceleration) -> bytes:
+        buf = self.buf
+        _STAMP.pack_into(buf, self.stamp_at, *_split_ns(stamp_ns))
+        struct.pack_into('<4d', buf, self.orientation_at, *quaternion_xyzw)
+        struct.pack_into('<3d', buf, self.angular_velocity_at, *angular_velocity)
+        struct.pack_into('<3d', buf, self.linear_acceleration_at, *linear_acceleration)
+        return bytes(buf)
+
+
+class ClockCodec:
+    """``rosgraph_msgs/Clock``."""
+
+    def __init__(self) -> None:
+        b = _Builder()
+        self.stamp_at = b.stamp()
+        self.buf = b.buf
+
+    def encode(self, stamp_ns: int) -> bytes:
+        _STAMP.pack_into(self.buf, self.stamp_at, *_split_ns(stamp_ns))
+        return bytes(self.buf)
+
+
+# ---------------------------------------------------------------------------------- reading
+class Stamp:
+    __slots__ = ('sec', 'nanosec')
+
+    def __init__(self, sec: int, nanosec: int) -> None:
+        self.sec, self.nanosec = sec, nanosec
+
+
+class Header:
+    __slots__ = ('stamp', 'frame_id')
+
+    def __init__(self, stamp: Stamp, frame_id: str) -> None:
+        self.stamp, self.frame_id = stamp, frame_id
+
+
+class Vec:
+    """x, y, z (and w): a Vector3 or a Quaternion."""
+    __slots__ = ('x', 'y', 'z', 'w')
+
+    def __init__(self, x: float, y: float, z: float, w: float = 0.0) -> None:
+        self.x, self.y, self.z, self.w = x, y, z, w
+
+
+class JointStateView:
+    __slots__ = ('header', 'name', 'position', 'velocity', 'effort')
+
+
+class ImuView:
+    __slots__ = ('header', 'orientation', 'angular_velocity', 'linear_acceleration')
+
+
+class ArrayView:
+    __slots__ = ('data',)
+
+    def __init__(self, data: tuple) -> None:
+        self.data = data
+
+
+class _Reader:
+    __slots__ = ('raw', 'at')
+
+    def __init__(self, raw: bytes) -> None:
+        if len(raw) < 4 or raw[1] != 1:
+            raise CdrError('not little-endian CDR')
+        self.raw, self.at = raw, 4
+
+    def align(self, n: int) -> None:
+        self.at += (-(self.at - 4)) % n
+
+    def u32(self) -> int:
+        self.align(4)
+        value = _U32.unpack_from(self.raw, self.at)[0]
+        self.at += 4
+        return value
+
+    def stamp(self) -> Stamp:
+        self.align(4)
+        sec, nanosec = _STAMP.unpack_from(self.raw, self.at)
+        self.at += 8
+        return Stamp(sec, nanosec)
+
+    def string(self) -> str:
+        n = self.u32()
+        if n == 0 or self.at + n > len(self.raw):
+            raise CdrError('string runs past the message')
+        text = self.raw[self.at:self.at + n - 1].decode()
+        self.at += n
+        return text
+
+    def f64s(self, n: int | None = None) -> tuple:
+        """A double sequence (``n`` None: its length comes first) or ``n`` fixed doubles."""
+        if n is None:
+            n = self.u32()
+        if n == 0:
+            return ()  # no alignment without an element (as Fast CDR writes it)
+        self.align(8)
+        if self.at + 8 * n > len(self.raw):
+            raise CdrError(f'{n} doubles run past the message')
+        values = struct.unpack_from(f'<{n}d', self.raw, self.at)
+        self.at += 8 * n
+        return values
+
+
+def _guard(decode):
+    def wrapped(raw: bytes):
+        try:
+            return decode(_Reader(raw))
+        except (struct.error, UnicodeDecodeError, CdrError, IndexError, TypeError) as exc:
+            raise CdrError(f'malformed serialized message ({len(raw)} bytes): {exc}') from None
+    wrapped.__doc__ = decode.__doc__
+    return wrapped
+
+
+@_guard
+def decode_joint_state(r: _Reader) -> JointStateView:
+    """A serialized ``sensor_msgs/JointState`` as a view (names, positions... as tuples)."""
+    msg = JointStateView()
+    msg.header = Header(r.stamp(), r.string())
+    count = r.u32()
+    if count > 64:
+        raise CdrError(f'{count} joint names')
+    msg.name = tuple(r.string() for _ in range(count))
+    msg.position, msg.velocity, msg.effort = r.f64s(), r.f64s(), r.f64s()
+    return msg
+
+
+@_guard
+def decode_imu(r: _Reader) -> ImuView:
+    """A serialized ``sensor_msgs/Imu`` as a view (covariances are skipped)."""
+    msg = ImuView()
+    msg.header = Header(r.stamp(), r.string())
+    x, y, z, w = r.f64s(4)
+    msg.orientation = Vec(x, y, z, w)
+    r.f64s(9)
+    msg.angular_velocity = Vec(*r.f64s(3))
+    r.f64s(9)
+    msg.linear_acceleration = Vec(*r.f64s(3))
+    return msg
+
+
+@_guard
+def decode_float64_array(r: _Reader) -> ArrayView:
+    """A serialized ``std_msgs/Float64MultiArray`` as a view of its data (layout skipped)."""
+    dims = r.u32()
+    if dims > 32:
+        raise CdrError(f'{dims} layout dimensions')
+    for _ in range(dims):
+        r.string()
+        r.u32()
+        r.u32()
+    r.u32()  # data_offset
+    return ArrayView(r.f64s())

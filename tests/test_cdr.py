@@ -1,0 +1,86 @@
+"""The serialized forms of gimbal_ros.cdr against rclpy's own serialization, both ways."""
+import math
+
+import pytest
+from rclpy.serialization import deserialize_message, serialize_message
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu, JointState
+from std_msgs.msg import Float64MultiArray
+
+from gimbal_ros.cdr import (CdrError, ClockCodec, Float64ArrayCodec, ImuCodec, JointStateCodec,
+                            decode_float64_array, decode_imu, decode_joint_state)
+from gimbal_ros.messages import (JOINT_NAMES, REFERENCE_LAYOUT, TORQUE_LAYOUT, MessageError,
+                                 labelled_array, s_to_ns)
+
+STAMP_NS = 1_234_567_890_123
+
+
+def test_joint_state_encodes_what_rclpy_reads_and_decodes_what_rclpy_writes():
+    raw = JointStateCodec(JOINT_NAMES).encode(STAMP_NS, (0.1, -0.2), (0.3, 0.4), (1.5, -1.5))
+    msg = deserialize_message(raw, JointState)
+    assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (1234, 567_890_123)
+    assert msg.header.frame_id == ''
+    assert list(msg.name) == list(JOINT_NAMES)
+    assert list(msg.position) == [0.1, -0.2] and list(msg.velocity) == [0.3, 0.4]
+    assert list(msg.effort) == [1.5, -1.5]
+    other = JointState(name=['elevation', 'azimuth', 'roll'], position=[1.0, 2.0, 3.0],
+                       velocity=[], effort=[4.0])
+    other.header.frame_id = 'base_link'
+    other.header.stamp.sec = 7
+    view = decode_joint_state(serialize_message(other))
+    assert view.name == ('elevation', 'azimuth', 'roll') and view.header.frame_id == 'base_link'
+    assert view.position == (1.0, 2.0, 3.0) and view.velocity == () and view.effort == (4.0,)
+    assert view.header.stamp.sec == 7
+
+
+@pytest.mark.parametrize('layout, n', [(TORQUE_LAYOUT, 2), (REFERENCE_LAYOUT, 6),
+                                       (labelled_array(('a', 'bb', 'ccc'), []).layout, 3)])
+def test_float64_array_both_ways(layout, n):
+    values = [math.pi * (i + 1) * (-1) ** i for i in range(n)]
+    msg = deserialize_message(Float64ArrayCodec(layout, n).encode(values), Float64MultiArray)
+    assert list(msg.data) == values
+    assert [(d.label, d.size, d.stride) for d in msg.layout.dim] == \
+        [(d.label, d.size, d.stride) for d in layout.dim]
+    ref = Float64MultiArray(layout=layout, data=values)
+    assert decode_float64_array(serialize_message(ref)).data == tuple(values)
+
+
+def test_imu_both_ways():
+    codec = ImuCodec('base_link', [1e-10] * 9, [2e-8, 0, 0, 0, 2e-8, 0, 0, 0, 2e-8], [3e-6] * 9)
+    raw = codec.encode(5_000_000_007, (0.1, 0.2, 0.3, 0.927), (1.0, -2.0, 3.0), (0.0, 0.5, 9.8))
+    msg = deserialize_message(raw, Imu)
+    assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (5, 7)
+    assert msg.header.frame_id == 'base_link'
+    o = msg.orientation
+    assert (o.x, o.y, o.z, o.w) == (0.1, 0.2, 0.3, 0.927)
+    assert list(msg.orientation_covariance) == [1e-10] * 9
+    assert msg.angular_velocity_covariance[4] == 2e-8
+    assert list(msg.linear_acceleration_covariance) == [3e-6] * 9
+    assert (msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z) == \
+        (1.0, -2.0, 3.0)
+    assert msg.linear_acceleration.z == 9.8
+    view = decode_imu(serialize_message(msg))
+    assert (view.orientation.x, view.orientation.w) == (0.1, 0.927)
+    assert (view.angular_velocity.y, view.linear_acceleration.z) == (-2.0, 9.8)
+    assert view.header.stamp.nanosec == 7
+
+
+def test_clock():
+    msg = deserialize_message(ClockCodec().encode(s_to_ns(12.000_5)), Clock)
+    assert (msg.clock.sec, msg.clock.nanosec) == (12, 500_000)
+
+
+@pytest.mark.parametrize('decode, msg', [(decode_joint_state, JointState(name=['azimuth'])),
+                                         (decode_imu, Imu()),
+                                         (decode_float64_array, Float64MultiArray(data=[1.0]))])
+def test_truncated_or_garbage_bytes_are_rejected_with_a_reason(decode, msg):
+    raw = serialize_message(msg)
+    for bad in (raw[:len(raw) // 2], raw[:3], b'\x00\x00\x00\x00' + raw[4:], b''):
+        with pytest.raises(CdrError, match='malformed serialized message'):
+            decode(bad)
+    assert issubclass(CdrError, MessageError)  # the nodes' message validation catches it
+
+
+def test_s_to_ns_never_rounds_the_seconds_up():
+    assert s_to_ns(0.999_999_999_9) == 999_999_999
+    assert s_to_ns(3.25) == 3_250_000_000
