@@ -32,10 +32,17 @@ def main():
     ap.add_argument('--duration', type=float, default=30.0)
     ap.add_argument('--rt-priority', type=int, default=0,
                     help='SCHED_FIFO via chrt: sim N+1, controller N, stabilizer N-1 (0: off)')
+    ap.add_argument('--composed', action='store_true',
+                    help='the three nodes in one process (ros2 run gimbal_bringup gimbal_stack)')
+    ap.add_argument('--floor', action='store_true',
+                    help='measure the machine floor (benchmarks/pingpong.py, 5 s) first')
     ap.add_argument('--no-probe', action='store_true',
                     help='no 1 kHz subscriptions here: figures from the nodes\' diagnostics only '
                          '(the probe itself costs the stack cycles)')
     args = ap.parse_args()
+    if args.floor:
+        import pingpong
+        pingpong.measure(5.0)
     probe = Probe('bench')
     arrivals, diags, torque_arrivals = [], {}, []
     # The 1 kHz subscriptions take the serialized bytes and note the arrival time only: a
@@ -57,11 +64,16 @@ def main():
                          'config', 'gains_tuned.yaml')
     def rt(offset):  # the plant's stepping above the inner loop above the outer loop
         return ('chrt', '-f', str(args.rt_priority + offset)) if args.rt_priority else ()
-    ctl = NodeProcess('gimbal_control', 'gimbal_controller_node', params_file=gains,
-                      prefix=rt(0))
-    stab = NodeProcess('los_stabilizer', 'los_stabilizer_node', prefix=rt(-1))
-    sim = NodeProcess('gimbal_sim', 'gimbal_sim_node', {'mode': 'realtime'}, prefix=rt(1))
-    nodes = {'gimbal_sim': sim, 'gimbal_controller': ctl, 'los_stabilizer': stab}
+    if args.composed:
+        stack = NodeProcess('gimbal_bringup', 'gimbal_stack', {'mode': 'realtime'},
+                            params_file=gains, prefix=rt(0))
+        nodes = {'gimbal_stack (sim + controller + stabilizer)': stack}
+    else:
+        ctl = NodeProcess('gimbal_control', 'gimbal_controller_node', params_file=gains,
+                          prefix=rt(0))
+        stab = NodeProcess('los_stabilizer', 'los_stabilizer_node', prefix=rt(-1))
+        sim = NodeProcess('gimbal_sim', 'gimbal_sim_node', {'mode': 'realtime'}, prefix=rt(1))
+        nodes = {'gimbal_sim': sim, 'gimbal_controller': ctl, 'los_stabilizer': stab}
     try:
         if args.no_probe:
             probe.wait_for(lambda: int(diags.get('gimbal_sim: plant', {}).get('steps', 0))
@@ -80,9 +92,8 @@ def main():
                for n, p in nodes.items()}
         sim1 = dict(diags.get('gimbal_sim: plant', {}))
     finally:
-        sim.stop()
-        stab.stop()
-        ctl.stop()
+        for node in nodes.values():
+            node.stop()
         probe.close()
     if not args.no_probe:
         subscriber_figures(a, tq)

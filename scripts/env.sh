@@ -21,9 +21,15 @@ gimbal_activate() {
   return 0
 }
 
-gimbal_benchmark() {  # gimbal_benchmark SCRIPT.py ARGS... : bootstrap, activate, own domain, run
+gimbal_benchmark() {  # gimbal_benchmark SCRIPT.py ARGS... [--under-load N]: bootstrap, activate,
+  # own domain, N bounded CPU hogs beside it (scripts/load.sh), run
   bash "$GIMBAL_ROOT/scripts/bootstrap.sh" >/dev/null
   gimbal_activate
   export ROS_DOMAIN_ID=${ROS_DOMAIN_ID:-$(( ( $$ % 90 ) + 10 ))}
-  python "$GIMBAL_ROOT/benchmarks/$1" "${@:2}"
+  . "$GIMBAL_ROOT/scripts/load.sh"
+  local script=$1; shift
+  load_parse_args "$@"
+  trap load_stop EXIT
+  load_start "$GIMBAL_UNDER_LOAD"
+  python "$GIMBAL_ROOT/benchmarks/$script" ${GIMBAL_ARGS[@]+"${GIMBAL_ARGS[@]}"}
 }

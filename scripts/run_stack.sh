@@ -4,20 +4,31 @@
 #   scripts/run_stack.sh --scenario shake_hold [--law robust] [--gains tuned]
 #                        [--mode lockstep|realtime] [--duration S] [--stabilization true|false]
 #                        [--out DIR] [--rt-priority N] [--overlay NAME]
+#                        [--recorder-param NAME:=VALUE ...] [--composed]
 #
 # Starts gimbal_controller, los_stabilizer, bag_recorder, scenario_commander and gimbal_sim
 # (with `ros2 run` where ros2cli exists, else from ros2_ws/install/<pkg>/lib/<pkg>/<exe>),
-# waits until the simulator has run the scenario, then stops every node with SIGTERM (the bag is
-# finalized). Ctrl-C stops everything cleanly. Exits non-zero if a node died. The bag is
-# DIR/bag (default runs/<timestamp>/<scenario>__<law>), node logs DIR/*.log.
+# waits until the simulator has run the scenario, then stops every node (the bag is finalized)
+# and prints, per stream, what the bag stored against what the nodes published (in lockstep the
+# two must be equal: the run fails otherwise). Ctrl-C stops everything cleanly. Exits non-zero
+# if a node died. The bag is DIR/bag (default runs/<timestamp>/<scenario>__<law>), node logs
+# DIR/*.log.
+# Every node runs in a process group of its own and is stopped through it (SIGINT to the group,
+# as Ctrl-C in a terminal would): Jazzy's `ros2 run` does not forward SIGTERM to its child
+# (ros2/ros2cli#895), so stopping only the wrapper would leave the node running.
 # --overlay NAME adds gimbal_analysis/config/overlays/NAME.yaml after the scenario file (its
 # values win), e.g. encoder_16bit.
 # --rt-priority N (realtime mode; N in 2..98) runs gimbal_sim at SCHED_FIFO N+1, the controller
 # at N and the stabilizer at N-1 (`chrt -f`; needs CAP_SYS_NICE or an rtprio limit).
+# --composed runs simulator, controller and stabilizer as one process and one executor
+# (gimbal_bringup gimbal_stack; the same three nodes, names, parameters and topics; at N).
 set -euo pipefail
+# Job control: every background job (a node, or `ros2 run` and its node) gets a process group
+# of its own, pgid = its PID, with SIGINT at its default (not ignored, as without job control).
+set -m
 . "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 scenario=""; law=robust; gains=tuned; mode=lockstep; duration=""; stabilization=""; out=""
-rt_priority=0; overlay=""
+rt_priority=0; overlay=""; rec_args=(); composed=false
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario=$2; shift 2;;
@@ -29,7 +40,9 @@ while [ $# -gt 0 ]; do
     --out) out=$2; shift 2;;
     --rt-priority) rt_priority=$2; shift 2;;
     --overlay) overlay=$2; shift 2;;
-    -h|--help) sed -n '2,17p' "$0"; exit 0;;
+    --recorder-param) rec_args+=(-p "$2"); shift 2;;
+    --composed) composed=true; shift;;
+    -h|--help) sed -n '2,24p' "$0"; exit 0;;
     *) echo "run_stack.sh: unknown option $1" >&2; exit 2;;
   esac
 done
@@ -85,22 +98,32 @@ start() {  # start NAME PRIORITY_OFFSET|- PKG EXE ARGS...
   $(rt "$offset") $(run "$@") >"$out/$name.log" 2>&1 &
   pids[$name]=$!
 }
+group_alive() { kill -0 -- "-$1" 2>/dev/null; }  # any process left in group $1
+wait_group() {  # wait_group PGID TENTHS : until the group is empty, at most TENTHS/10 s
+  local i
+  for ((i = 0; i < $2 * 2; i++)); do group_alive "$1" || return 0; sleep 0.05; done
+  ! group_alive "$1"
+}
 stop_all() {
-  # SIGTERM, not SIGINT: bash starts background jobs with SIGINT ignored (see ros2/rclpy#527);
-  # rclpy handles SIGTERM the same way (clean shutdown, the bag is finalized).
+  # Each node through its process group: SIGINT, as Ctrl-C in a terminal (rclpy shuts down
+  # cleanly, the recorder drains and finalizes the bag; `ros2 run` waits for its child and
+  # returns the child's exit code). SIGTERM after 10 s, then a stack dump and SIGKILL.
   # One node at a time, the recorder last: DDS participant teardown in several processes at
   # once occasionally blocked one of them inside destroy_node() (rcl) until it was killed.
-  local name
+  local name pg
   for name in sim commander controller stabilizer recorder; do
-    [ -n "${pids[$name]:-}" ] || continue
-    kill -TERM "${pids[$name]}" 2>/dev/null || true
-    for _ in $(seq 200); do kill -0 "${pids[$name]}" 2>/dev/null || break; sleep 0.05; done
-    if kill -0 "${pids[$name]}" 2>/dev/null; then
-      echo "run_stack.sh: $name did not stop within 10 s of SIGTERM: killing it" >&2
-      kill -USR1 "${pids[$name]}" 2>/dev/null || true  # stack dump into its log
-      sleep 0.5
-      kill -KILL "${pids[$name]}" 2>/dev/null || true
-    fi
+    pg=${pids[$name]:-}
+    [ -n "$pg" ] || continue
+    group_alive "$pg" || continue
+    kill -INT -- "-$pg" 2>/dev/null || true
+    wait_group "$pg" 100 && continue
+    echo "run_stack.sh: $name did not stop within 10 s of SIGINT: SIGTERM" >&2
+    kill -TERM -- "-$pg" 2>/dev/null || true
+    wait_group "$pg" 50 && continue
+    echo "run_stack.sh: $name did not stop: killing it" >&2
+    kill -USR1 -- "-$pg" 2>/dev/null || true  # stack dump into its log
+    sleep 0.5
+    kill -KILL -- "-$pg" 2>/dev/null || true
   done
 }
 trap 'echo "run_stack.sh: interrupted, stopping"; stop_all; exit 130' INT TERM
@@ -108,19 +131,30 @@ trap 'echo "run_stack.sh: interrupted, stopping"; stop_all; exit 130' INT TERM
 # Every --params-file goes before every -p: rcl drops a later -p override of a file's value
 # when another -p precedes that file.
 common=(--ros-args "${scen_files[@]}" -p "use_sim_time:=$sim_time")
-start controller 0 gimbal_control gimbal_controller_node --ros-args --params-file "$gain_file" \
-  "${scen_files[@]}" -p "use_sim_time:=$sim_time" -p "controller:=$law" \
-  -p "reference_sync:=$sync"
-start stabilizer -1 los_stabilizer los_stabilizer_node "${common[@]}" "${stab_args[@]}"
-start recorder - gimbal_analysis bag_recorder "${common[@]}" -p "output_dir:=$out/bag"
+start recorder - gimbal_analysis bag_recorder "${common[@]}" -p "output_dir:=$out/bag" \
+  ${rec_args[@]+"${rec_args[@]}"}
 start commander - gimbal_analysis scenario_commander "${common[@]}"
-start sim 1 gimbal_sim gimbal_sim_node --ros-args "${scen_files[@]}" "${sim_args[@]}"
-echo "[run_stack] $scenario${overlay:++$overlay} law=$law gains=$gains mode=$mode" \
+if [ "$composed" = true ]; then
+  # One process: a -p applies to every node that declares the name (each name here is declared
+  # by one node only, use_sim_time by all).
+  start sim 0 gimbal_bringup gimbal_stack --ros-args --params-file "$gain_file" \
+    "${scen_files[@]}" -p "use_sim_time:=$sim_time" -p "controller:=$law" \
+    -p "reference_sync:=$sync" ${stab_args[@]+"${stab_args[@]}"} "${sim_args[@]}"
+else
+  start controller 0 gimbal_control gimbal_controller_node --ros-args --params-file "$gain_file" \
+    "${scen_files[@]}" -p "use_sim_time:=$sim_time" -p "controller:=$law" \
+    -p "reference_sync:=$sync"
+  start stabilizer -1 los_stabilizer los_stabilizer_node "${common[@]}" \
+    ${stab_args[@]+"${stab_args[@]}"}
+  start sim 1 gimbal_sim gimbal_sim_node --ros-args "${scen_files[@]}" "${sim_args[@]}"
+fi
+echo "[run_stack] $scenario${overlay:++$overlay} law=$law gains=$gains mode=$mode composed=$composed" \
   "rt_priority=$rt_priority domain=$ROS_DOMAIN_ID -> $out"
 
 status=0
 while kill -0 "${pids[sim]}" 2>/dev/null; do
   for name in controller stabilizer recorder commander; do
+    [ -n "${pids[$name]:-}" ] || continue
     if ! kill -0 "${pids[$name]}" 2>/dev/null; then
       echo "run_stack.sh: node $name died (see $out/$name.log)" >&2; status=1
     fi
@@ -134,9 +168,17 @@ if [ $status = 0 ]; then
 fi
 stop_all
 for name in controller stabilizer recorder commander; do
+  [ -n "${pids[$name]:-}" ] || continue
   rc=0; wait "${pids[$name]}" 2>/dev/null || rc=$?
   if [ $rc != 0 ]; then echo "run_stack.sh: $name exited with $rc (see $out/$name.log)" >&2; status=1; fi
 done
 grep -h "done:" "$out/sim.log" | sed 's/^/[run_stack] /' || true
-[ -f "$out/bag/metadata.yaml" ] || { echo "run_stack.sh: no bag written" >&2; status=1; }
+if [ -f "$out/bag/metadata.yaml" ]; then
+  # Stored against published, per stream; in lockstep any difference fails the run.
+  strict=(); [ "$mode" = lockstep ] && strict=(--exact)
+  python -m gimbal_analysis.stream_counts "$out" "${strict[@]}" | sed 's/^/[run_stack] /'
+  [ "${PIPESTATUS[0]}" = 0 ] || { echo "run_stack.sh: the bag is not complete" >&2; status=1; }
+else
+  echo "run_stack.sh: no bag written" >&2; status=1
+fi
 exit $status

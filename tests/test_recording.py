@@ -9,6 +9,7 @@ from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
 from gimbal_analysis.analyze import analyze
+from gimbal_analysis.stream_counts import compare
 
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -25,6 +26,19 @@ def published_states(out) -> int:
     log = open(os.path.join(out, 'sim.log')).read()
     steps = int(re.search(r'done: (\d+) steps', log).group(1))
     return steps + 1  # state 0 plus one per step
+
+
+def assert_lossless(out) -> dict:
+    """Every stream a node counted is in the bag exactly as often as it was published."""
+    rows = {r['topic']: r for r in compare(str(out))}
+    assert rows['/gimbal/joint_states']['published'] == published_states(out)
+    for topic in ('/gimbal/joint_states', '/gimbal/torque_command', '/gimbal/controller_state',
+                  '/gimbal/joint_reference', '/gimbal/base_imu', '/sim/base_truth',
+                  '/los/error', '/clock'):
+        assert rows[topic]['published'] > 0, topic
+    assert all(r['stored'] == r['published'] for r in rows.values()), rows
+    assert all(not r['missing'] for r in rows.values()), rows
+    return rows
 
 
 @pytest.fixture(scope='module')
@@ -59,6 +73,19 @@ def test_bag_opens_with_rosbags_and_mcap_and_counts_match(lockstep_bag):
                        for cid, n in summary.statistics.channel_message_counts.items()}
     assert {k: v for k, v in mcap_counts.items() if v} == {k: v for k, v in expected.items() if v}
     assert counts['/gimbal/joint_states'] == published_states(lockstep_bag)
+    assert_lossless(lockstep_bag)
+
+
+def test_lockstep_loses_nothing_with_a_slow_recorder(tmp_path):
+    """The recorder takes 0.5 ms per message (about 4 ms per step against the loop's fraction
+    of that): the simulator waits for it (lockstep_window_steps) and the bag is complete."""
+    out = run_stack(tmp_path, '--scenario', 'shake_hold', '--duration', '1.0',
+                    '--recorder-param', 'write_delay_s:=0.0005')
+    assert 'incomplete' not in out
+    assert_lossless(tmp_path)
+    waits = int(re.search(r'(\d+) waits for the recorder',
+                          open(tmp_path / 'sim.log').read()).group(1))
+    assert waits > 0  # the window was exercised
 
 
 def test_law_gain_set_and_overlay_reach_the_nodes(tmp_path):
@@ -72,16 +99,33 @@ def test_law_gain_set_and_overlay_reach_the_nodes(tmp_path):
     with AnyReader([tmp_path / 'bag']) as reader:
         q = [list(reader.deserialize(raw, c.msgtype).position)
              for c, _, raw in reader.messages() if c.topic == '/gimbal/joint_states']
-    assert len(q) > 400
+    assert len(q) == published_states(tmp_path)
     assert all(abs(v / lsb - round(v / lsb)) < 1e-6 for row in q for v in row)
 
 
-def test_recorder_keeps_up_at_1khz_realtime(tmp_path):
-    run_stack(tmp_path, '--scenario', 'shake_hold', '--mode', 'realtime', '--duration', '4.0')
-    with AnyReader([tmp_path / 'bag']) as reader:
-        n = sum(1 for c, _, _ in reader.messages() if c.topic == '/gimbal/joint_states')
-    published = published_states(tmp_path)
-    assert n >= 0.999 * published, (n, published)
+def test_realtime_run_reports_what_it_lost(tmp_path):
+    """Real time on a machine of any speed: the run completes, and what it reports is true.
+    Every stamped stream's stored count plus the gaps the recorder counted in its stamps is
+    what was published; the simulator's verdict (valid_realtime) is in the bag and agrees with
+    its own late/stale counts; analyze_bag --strict fails exactly when the run is not valid."""
+    from gimbal_analysis.analyze import main as analyze_main
+    run_stack(tmp_path, '--scenario', 'shake_hold', '--mode', 'realtime', '--duration', '3.0')
+    rows = {r['topic']: r for r in compare(str(tmp_path))}
+    for topic in ('/gimbal/joint_states', '/gimbal/base_imu', '/sim/base_truth'):
+        r = rows[topic]
+        assert r['stored'] + (r['missing'] or 0) == r['published'], r
+    rows_a = analyze([str(tmp_path / 'bag')], str(tmp_path / 'a'), plots=False, progress=False)
+    v = rows_a[0]['validity']
+    assert v['mode'] == 'realtime' and v['recorder_accounting']
+    log = open(tmp_path / 'sim.log').read()
+    bad = int(re.search(r'(\d+) late or stale', log).group(1))
+    invalid = bad / (published_states(tmp_path) - 1) > 0.001
+    assert v['valid_realtime'] == ('false' if invalid else 'true'), (v, bad)
+    if invalid:
+        assert 'real time not held' in log
+    rc = analyze_main([str(tmp_path / 'bag'), '--no-plots', '--quiet', '--strict', '--out',
+                       str(tmp_path / 'b')])
+    assert rc == (0 if v['valid'] else 4)
 
 
 def test_analysis_writes_metrics_plots_report(lockstep_bag, tmp_path):

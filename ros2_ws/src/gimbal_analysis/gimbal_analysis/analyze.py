@@ -92,7 +92,33 @@ def bag_metrics(d: BagData) -> dict:
     m['metadata_counts_match'] = all(d.counts.get(k, 0) == v for k, v in
                                      d.metadata_counts.items())
     m['duration_s'] = float(st[-1] - st[0]) if len(st) > 1 else 0.0
+    m['run_validity'] = run_validity(d)
     return m
+
+
+def run_validity(d: BagData) -> dict:
+    """What the run says of itself: the simulator's last diagnostics (mode, late and stale
+    steps, ``valid_realtime``) and the recorder's gaps; ``valid`` is False when real time was
+    not held or the recorder saw samples missing."""
+    st = d.sim_status
+    missing = {t: a['missing'] for t, a in d.recording.items() if a.get('missing')}
+    valid_rt = st.get('valid_realtime', 'unknown')
+    return {'mode': st.get('mode', 'unknown'), 'valid_realtime': valid_rt,
+            'late_steps': int(st['overruns']) if 'overruns' in st else None,
+            'stale_steps': int(st['stale_steps']) if 'stale_steps' in st else None,
+            'invalid_fraction': float(st['invalid_fraction']) if 'invalid_fraction' in st
+            else None,
+            'recorder_accounting': bool(d.recording), 'missing': missing,
+            'valid': valid_rt in ('true', 'n/a') and not missing}
+
+
+def validity_line(name: str, v: dict) -> str:
+    missing = ', '.join(f'{t} {n}' for t, n in v['missing'].items()) or 'none'
+    late = '?' if v['late_steps'] is None else v['late_steps']
+    stale = '?' if v['stale_steps'] is None else v['stale_steps']
+    return (f"{name}: mode {v['mode']}, valid_realtime {v['valid_realtime']} (late {late}, "
+            f"stale {stale}), missing in the recording: {missing}"
+            + ('' if v['valid'] else '  <-- NOT VALID'))
 
 
 def plot_bag(d: BagData, out_dir: str, title: str) -> list[str]:
@@ -172,7 +198,8 @@ def summary_row(name: str, m: dict) -> dict:
             'settling_s': m['settling_time_s'], 'torque_rms_nm': m['torque']['rms_nm'],
             'torque_hf_rms_nm': m['torque']['hf_rms_nm'],
             'torque_tv_nm': m['torque']['total_variation_nm'], 'sat': m['saturation_fraction'],
-            'rate_hz': m['loop']['state_rate_hz'], 'missing': m['loop']['missing_steps']}
+            'rate_hz': m['loop']['state_rate_hz'], 'missing': m['loop']['missing_steps'],
+            'validity': m['run_validity']}
 
 
 def markdown_table(rows: list[dict]) -> str:
@@ -246,6 +273,9 @@ def main(argv=None) -> int:
     ap.add_argument('--quiet', action='store_true', help='no progress bar')
     ap.add_argument('--expect-laws', nargs='+', metavar='LAW',
                     help='fail (exit 3) unless bag i was recorded with law i')
+    ap.add_argument('--strict', action='store_true',
+                    help='fail (exit 4) if a run did not hold real time (valid_realtime false) '
+                         'or its recorder saw samples missing')
     args = ap.parse_args(argv)
     for bag in args.bags:
         if not os.path.isfile(os.path.join(bag, 'metadata.yaml')):
@@ -259,7 +289,15 @@ def main(argv=None) -> int:
     out = args.out or (os.path.join(os.path.dirname(os.path.abspath(args.bags[0])), 'analysis'))
     rows = analyze(args.bags, out, plots=not args.no_plots, progress=not args.quiet)
     print(plain_table(rows))
+    invalid = []
+    for r in rows:
+        print(validity_line(r['run'], r['validity']))
+        if not r['validity']['valid']:
+            invalid.append(r['run'])
     print(f'\nwrote {out}')
+    if args.strict and invalid:
+        print(f'analyze_bag: --strict: runs not valid: {invalid}', file=sys.stderr)
+        return 4
     if args.expect_laws:
         wrong = [(r['run'], r['law'], want) for r, want in zip(rows, args.expect_laws)
                  if r['law'] != want]

@@ -9,9 +9,14 @@ import numpy as np
 from rosbags.highlevel import AnyReader
 
 from gimbal_model.rotations import quaternion_matrices
+from gimbal_ros.accounting import ACCOUNTING_KEY
 
 NEEDED = ('/gimbal/joint_states', '/gimbal/controller_state', '/gimbal/torque_command',
-          '/sim/base_truth', '/los/error', '/gimbal/joint_target', '/los/target', '/gimbal/joint_reference')
+          '/sim/base_truth', '/los/error', '/gimbal/joint_target', '/los/target',
+          '/gimbal/joint_reference', '/diagnostics')
+#: The simulator's DiagnosticStatus name (its last one carries the run's valid_realtime).
+SIM_STATUS_NAME = 'gimbal_sim: plant'
+
 
 
 @dataclass
@@ -39,6 +44,8 @@ class BagData:
     commands: list = field(default_factory=list)   # (t, topic, [az, el])
     counts: dict = field(default_factory=dict)
     metadata_counts: dict = field(default_factory=dict)
+    sim_status: dict = field(default_factory=dict)   # the simulator's last diagnostics values
+    recording: dict = field(default_factory=dict)    # the recorder's accounting (custom_data)
 
 
 def read_bag(path: str, progress: bool = True) -> BagData:
@@ -48,6 +55,10 @@ def read_bag(path: str, progress: bool = True) -> BagData:
     meta = yaml.safe_load(open(Path(path) / 'metadata.yaml'))['rosbag2_bagfile_information']
     data.metadata_counts = {t['topic_metadata']['name']: t['message_count']
                             for t in meta['topics_with_message_count']}
+    raw_accounting = (meta.get('custom_data') or {}).get(ACCOUNTING_KEY)
+    if raw_accounting:
+        import json
+        data.recording = json.loads(raw_accounting)
     total = max(meta['message_count'], 1)
     rows = {k: [] for k in NEEDED}
     times = {k: [] for k in NEEDED}
@@ -78,6 +89,11 @@ def read_bag(path: str, progress: bool = True) -> BagData:
                 if not data.ctl_fields:
                     data.ctl_fields = tuple(msg.layout.dim[0].label.split(':', 1)[1].split(','))
                 rows[topic].append(np.asarray(msg.data[:10], float))
+            elif topic == '/diagnostics':
+                for status in msg.status:
+                    if status.name == SIM_STATUS_NAME:
+                        data.sim_status = {kv.key: kv.value for kv in status.values}
+                        data.sim_status['message'] = status.message
             elif topic in ('/gimbal/joint_target', '/los/target'):
                 data.commands.append((t_ns * 1e-9, topic, list(msg.data)))
             else:

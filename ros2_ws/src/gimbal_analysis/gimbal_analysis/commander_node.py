@@ -46,6 +46,7 @@ class ScenarioCommander(Node):
         except ValueError as exc:
             raise SystemExit(f'scenario_commander: {exc}') from exc
         self.pubs = {t: self.create_publisher(Float64MultiArray, t, STREAM_QOS) for t in TOPICS}
+        self.published = {t: 0 for t in TOPICS}
         # A steady 1 ms timer that reads the node's clock (sim time with use_sim_time): a timer
         # on sim time stalls whenever /clock does.
         from rclpy.clock import Clock, ClockType
@@ -56,6 +57,7 @@ class ScenarioCommander(Node):
         while self.pending and self.pending[0][0] <= now:
             t, topic, values = self.pending.pop(0)
             self.pubs[topic].publish(float_array(values, TARGET_LAYOUT))
+            self.published[topic] += 1
             self.get_logger().info(f't={now:.3f} s: {topic} {values}')
 
 

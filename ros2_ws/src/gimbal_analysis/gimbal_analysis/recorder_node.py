@@ -8,9 +8,22 @@ Every ``flush_period_s`` the writer closes the open MCAP chunk and flushes the f
 recorder killed with SIGKILL loses at most that much: ``reindex_bag BAG`` then makes the bag
 readable (see :mod:`gimbal_analysis.bag_recovery`).
 Timestamps are the recorder's receive time on its clock (sim time with ``use_sim_time``).
+
+Accounting (:mod:`gimbal_ros.accounting`): the recorder counts what it stored per topic and,
+on the stamped 1 kHz streams (joint states, IMU, truth, ``/clock``, ``/los/error``), the gaps in
+the stamps; it warns while recording when a gap appears and writes the per-topic figures into
+``metadata.yaml`` (``custom_data: gimbal_servo/stream_accounting``, JSON).
+
+Lossless in lockstep: the recorder publishes ``/bag_recorder/progress``
+(``rosgraph_msgs/Clock``: the stamp of the newest joint state it has taken) and the lockstep
+simulator never runs more than ``lockstep_window_steps`` ahead of it, so no DDS queue on the way
+can overflow, however slow the recorder (see the simulator's docstring). SIGINT/SIGTERM do not
+cut the bag short: the recorder keeps taking what is queued until its topics fall quiet
+(``drain``), then finalizes.
 """
 from __future__ import annotations
 
+import json
 import os
 import threading
 import time
@@ -20,10 +33,13 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
+from rosgraph_msgs.msg import Clock as ClockMsg
 
 from gimbal_analysis.bag_recovery import flush_chunk
+from gimbal_ros.accounting import (ACCOUNTING_KEY, PROGRESS_TOPIC, StampGapCounter, header_stamp_ns,
+                                   last_double_stamp_ns)
 from gimbal_ros.parameters import declare_all
-from gimbal_ros.qos import RECORDER_QOS
+from gimbal_ros.qos import CONTROL_QOS, RECORDER_QOS
 
 #: Topic -> ROS 2 type of everything the stack publishes.
 STACK_TOPICS = {
@@ -39,6 +55,17 @@ STACK_TOPICS = {
     '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
     '/clock': 'rosgraph_msgs/msg/Clock',
 }
+
+#: Stamped streams whose gaps the recorder counts, with the function that reads the stamp.
+STAMPED_TOPICS = {
+    '/gimbal/joint_states': header_stamp_ns,
+    '/gimbal/base_imu': header_stamp_ns,
+    '/sim/base_truth': header_stamp_ns,
+    '/clock': header_stamp_ns,
+    '/los/error': last_double_stamp_ns,
+}
+#: A progress message every this many joint states.
+PROGRESS_EVERY = 10
 
 PARAMETERS = {
     'output_dir': ('Bag folder to create (must not exist)', 'bag', {'read_only': True}),
@@ -56,6 +83,13 @@ PARAMETERS = {
                                       '(s, wall), naming the topics still without a publisher',
                                       10.0, {'read_only': True, 'minimum': 0.0,
                                              'maximum': 600.0}),
+    'write_delay_s': ('Test aid: sleep this long (s) in the callback of every message, to '
+                      'play a slow recorder (lockstep must still lose nothing)', 0.0,
+                      {'read_only': True, 'minimum': 0.0, 'maximum': 1.0}),
+    'drain_timeout_s': ('On SIGINT/SIGTERM keep taking queued messages until the topics are '
+                        'quiet (0.3 s without a message once no publisher is left, 1 s '
+                        'otherwise), but at most this long (s, wall)', 10.0,
+                        {'read_only': True, 'minimum': 0.0, 'maximum': 600.0}),
 }
 #: The topic whose subscription the recorder creates last (the simulator's start gate).
 GATE_TOPIC = '/gimbal/joint_states'
@@ -70,6 +104,9 @@ def _msg_class(ros_type: str):
 class BagRecorder(Node):
     """Serialized subscriptions -> queue -> writer thread -> rosbag2/MCAP."""
 
+    #: spin_node: stop on SIGINT/SIGTERM by draining (:meth:`drain`), not by cutting the queue.
+    DRAIN_ON_SIGNAL = True
+
     def __init__(self, **kwargs):
         super().__init__('bag_recorder', **kwargs)
         v = declare_all(self, PARAMETERS)
@@ -78,6 +115,14 @@ class BagRecorder(Node):
             raise SystemExit(f'bag_recorder: unknown topics {unknown}; known: {list(STACK_TOPICS)}')
         self.path = v['output_dir']
         self.flush_period_s = v['flush_period_s']
+        self.write_delay_s = v['write_delay_s']
+        self.drain_timeout_s = v['drain_timeout_s']
+        self.gaps = {t: StampGapCounter() for t in v['topics'] if t in STAMPED_TOPICS}
+        self.last_message_wall = time.monotonic()
+        self.gap_warned_at = 0.0
+        self.pub_progress = self.create_publisher(ClockMsg, PROGRESS_TOPIC, CONTROL_QOS)
+        self.progress_msg = ClockMsg()
+        self.progress_sent_ns = -1
         if os.path.exists(self.path):
             raise SystemExit(f'bag_recorder: {self.path} exists; refusing to overwrite')
         typestore = get_typestore(Stores.ROS2_JAZZY)
@@ -103,6 +148,8 @@ class BagRecorder(Node):
         self.wait_deadline = time.monotonic() + v['wait_for_publishers_timeout_s']
         self.gate_timer = None
         if GATE_TOPIC in self.connections:
+            self.create_timer(0.05, self._progress_tick,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
             self.gate_timer = self.create_timer(0.05, self._open_gate,
                                                 clock=Clock(clock_type=ClockType.STEADY_TIME))
             self._open_gate()
@@ -130,11 +177,69 @@ class BagRecorder(Node):
     def _callback(self, conn, topic):
         clock = self.get_clock()
         queue, counts = self.queue, self.counts
+        gaps = self.gaps.get(topic)
+        stamp_of = STAMPED_TOPICS.get(topic)
+        delay = self.write_delay_s
+        progress = topic == GATE_TOPIC
 
         def on_message(raw: bytes) -> None:
+            if delay:
+                time.sleep(delay)
             queue.append((conn, clock.now().nanoseconds, raw))
             counts[topic] += 1
+            self.last_message_wall = time.monotonic()
+            if gaps is None:
+                return
+            try:
+                stamp_ns = stamp_of(raw)
+            except Exception:  # noqa: BLE001  (a malformed message: stored, not accounted)
+                return
+            if gaps.add(stamp_ns):
+                self._warn_gaps()
+            if progress and (gaps.count % PROGRESS_EVERY == 1 or PROGRESS_EVERY == 1):
+                self._publish_progress(stamp_ns)
         return on_message
+
+    def _progress_tick(self) -> None:
+        """The newest state taken, if the 1-in-PROGRESS_EVERY messages have not said it yet
+        (the end of a run: the simulator waits for its last state before it exits)."""
+        g = self.gaps.get(GATE_TOPIC)
+        if g is not None and g.last_ns is not None and g.last_ns > self.progress_sent_ns:
+            self._publish_progress(g.last_ns)
+
+    def _publish_progress(self, stamp_ns: int) -> None:
+        self.progress_sent_ns = stamp_ns
+        self.progress_msg.clock.sec, self.progress_msg.clock.nanosec = divmod(stamp_ns,
+                                                                              1_000_000_000)
+        self.pub_progress.publish(self.progress_msg)
+
+    def _warn_gaps(self) -> None:
+        now = time.monotonic()
+        if now - self.gap_warned_at < 1.0:
+            return
+        self.gap_warned_at = now
+        lost = ', '.join(f'{t} {g.missing}' for t, g in self.gaps.items() if g.missing)
+        self.get_logger().warning(f'samples missing so far (gaps in the stamps): {lost}; the '
+                                  'machine or the recorder is not keeping up')
+
+    def accounting(self) -> dict:
+        """Per topic: stored count, and for stamped streams the gaps (plain data)."""
+        out = {}
+        for topic, n in self.counts.items():
+            out[topic] = self.gaps[topic].summary() if topic in self.gaps else {'stored': n}
+        return out
+
+    def drain(self, executor) -> None:
+        """Keep taking queued messages after a stop request until the topics are quiet."""
+        # The progress of the last state taken (the simulator may wait for it to exit).
+        self._progress_tick()
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < self.drain_timeout_s:
+            publishers_left = any(self.count_publishers(t) for t in self.counts)
+            quiet = time.monotonic() - self.last_message_wall
+            if quiet > (1.0 if publishers_left else 0.3):
+                break
+            executor.spin_once(timeout_sec=0.05)
 
     def _write_loop(self) -> None:
         idle = threading.Event()
@@ -154,12 +259,17 @@ class BagRecorder(Node):
         """Drain the queue and finalize the bag (metadata.yaml, MCAP summary)."""
         self.running = False
         self.thread.join(timeout=30.0)
+        accounting = self.accounting()
+        self.writer.set_custom_data(ACCOUNTING_KEY, json.dumps(accounting, sort_keys=True))
         self.writer.close()
         total = sum(self.counts.values())
         # The context may already be shut down (SIGINT): plain stderr, not rosout.
         import sys
+        missing = {t: a['missing'] for t, a in accounting.items() if a.get('missing')}
         print(f'[bag_recorder] bag {self.path} finalized: {total} messages: '
-              + ', '.join(f'{t}={n}' for t, n in self.counts.items() if n), file=sys.stderr)
+              + ', '.join(f'{t}={n}' for t, n in self.counts.items() if n)
+              + (f'; missing (gaps in the stamps): {missing}' if missing else
+                 '; no gaps in the stamped streams'), file=sys.stderr)
 
 
 def main(args=None) -> None:

@@ -16,6 +16,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from gimbal_model.params import load_params
+from gimbal_ros.cdr import Float64ArrayCodec, decode_float64_array, decode_joint_state
 from gimbal_ros.diagnostics import OK, STALE, WARN, RollingStats, diagnostic_array
 from gimbal_ros.messages import (MAX_ACCELERATION_RAD_S2, MAX_ANGLE_RAD, MAX_RATE_RAD_S,
                                  TORQUE_LAYOUT, MessageError, Throttle, bounded, finite_array,
@@ -86,14 +87,23 @@ class GimbalControllerNode(Node):
         self.state_layouts = {
             name: labelled_array(STATE_FIELDS + tuple(law.extra_names), []).layout
             for name, law in self.selector.laws.items()}
+        # The 1 kHz messages go out serialized from templates (gimbal_ros.cdr).
+        self.state_codecs = {
+            name: Float64ArrayCodec(self.state_layouts[name],
+                                    len(STATE_FIELDS) + len(law.extra_names))
+            for name, law in self.selector.laws.items()}
+        self.torque_codec = Float64ArrayCodec(TORQUE_LAYOUT, 2)
 
         qos = STREAM_QOS
         self.pub_torque = self.create_publisher(Float64MultiArray, '/gimbal/torque_command', qos)
         self.pub_state = self.create_publisher(Float64MultiArray, '/gimbal/controller_state', qos)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self.create_subscription(JointState, '/gimbal/joint_states', self._on_state, CONTROL_QOS)
+        self.published = {'/gimbal/torque_command': 0, '/gimbal/controller_state': 0}
+        # Raw (serialized) subscriptions, read by gimbal_ros.cdr: no rclpy message objects.
+        self.create_subscription(JointState, '/gimbal/joint_states', self._on_state, CONTROL_QOS,
+                                 raw=True)
         self.create_subscription(Float64MultiArray, '/gimbal/joint_reference', self._on_reference,
-                                 CONTROL_QOS)
+                                 CONTROL_QOS, raw=True)
         self.reference = None           # (q_d, qd_d, qdd_d)
         self.reference_time = None      # node clock (s) at arrival
         self.reference_fresh = False
@@ -134,9 +144,9 @@ class GimbalControllerNode(Node):
                 self.node_values[k] = changes[k]
 
     # ------------------------------------------------------------------ callbacks
-    def _on_reference(self, msg: Float64MultiArray) -> None:
+    def _on_reference(self, raw: bytes) -> None:
         try:
-            data = finite_array(msg, 6, 'joint_reference')
+            data = finite_array(decode_float64_array(raw), 6, 'joint_reference')
             bounded(data[0:2], MAX_ANGLE_RAD, 'joint_reference position')
             bounded(data[2:4], MAX_RATE_RAD_S, 'joint_reference rate')
             bounded(data[4:6], MAX_ACCELERATION_RAD_S2, 'joint_reference acceleration')
@@ -151,9 +161,10 @@ class GimbalControllerNode(Node):
             self.pending_state = None
             self._control(state, stamp, t_rx)
 
-    def _on_state(self, msg: JointState) -> None:
+    def _on_state(self, raw: bytes) -> None:
         t_rx = time.perf_counter()
         try:
+            msg = decode_joint_state(raw)
             state = parse_joint_state(msg)
         except MessageError as exc:
             self.throttle.warn('state', f'rejected joint state: {exc}')
@@ -187,7 +198,8 @@ class GimbalControllerNode(Node):
             self.throttle.warn('nan', 'law produced a non-finite torque; publishing zero')
             tau = np.zeros(2)
             self.selector.reset()
-        self.pub_torque.publish(float_array(tau, TORQUE_LAYOUT))
+        self.pub_torque.publish(self.torque_codec.encode(tau))
+        self.published['/gimbal/torque_command'] += 1
         t1 = time.perf_counter()
         self.reference_fresh = False
         self.compute_stats.add(t1 - t0)
@@ -197,10 +209,9 @@ class GimbalControllerNode(Node):
             return  # controller_state is for monitoring: not built while nobody subscribes
         values = [float(LAW_NAMES.index(self.selector.active_name)), *out.error_rad,
                   *out.error_rate_rad_s, *tau, *out.saturated.astype(float), t1 - t0]
-        msg = Float64MultiArray()
-        msg.layout = self.state_layouts[self.selector.active_name]
-        msg.data = values + [float(v) for v in out.extra]
-        self.pub_state.publish(msg)
+        self.pub_state.publish(self.state_codecs[self.selector.active_name].encode(
+            values + [float(v) for v in out.extra]))
+        self.published['/gimbal/controller_state'] += 1
 
     def _current_reference(self, state):
         if self.reference is None:  # no reference yet: hold the current position
@@ -219,6 +230,7 @@ class GimbalControllerNode(Node):
         if self._now_s() - self.last_state_clock > self.node_values['state_timeout_s']:
             self.stopped = True
             self.pub_torque.publish(float_array(np.zeros(2), TORQUE_LAYOUT))
+            self.published['/gimbal/torque_command'] += 1
             self.get_logger().warning(
                 f"no joint state for {self.node_values['state_timeout_s']} s: zero torque, "
                 'stopped until states return')

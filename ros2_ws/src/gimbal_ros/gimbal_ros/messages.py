@@ -96,9 +96,14 @@ def stamp_to_ns(stamp) -> int:
 
 
 def s_to_stamp(t_s: float, stamp) -> None:
+    stamp.sec, stamp.nanosec = divmod(s_to_ns(t_s), 1_000_000_000)
+
+
+def s_to_ns(t_s: float) -> int:
+    """Stamp (ns) of a time in s: whole seconds, and the fraction rounded to 1 ns (capped below
+    the next second, so that the seconds are never rounded up)."""
     sec = math.floor(t_s)
-    stamp.sec = int(sec)
-    stamp.nanosec = min(int(round((t_s - sec) * 1e9)), 999_999_999)
+    return int(sec) * 1_000_000_000 + min(int(round((t_s - sec) * 1e9)), 999_999_999)
 
 
 class Throttle:

@@ -5,11 +5,14 @@ import faulthandler
 import os
 import signal
 import sys
+import threading
 import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
+
+from gimbal_ros.accounting import format_published
 
 
 EXECUTORS = ('events', 'single_threaded')
@@ -74,14 +77,30 @@ def spin_node(node_cls, args=None, executor_cls=None) -> None:
     with a callback delays the exit by at most 0.1 s instead of hanging (seen with both
     sim-time timers and plain subscriptions). SIGUSR1 dumps every thread's stack to stderr.
     """
+    spin_nodes([node_cls], args, executor_cls)
+
+
+def spin_nodes(node_classes, args=None, executor_cls=None) -> None:
+    """:func:`spin_node` for several nodes in one process and one executor (composed mode):
+    each keeps its own name, parameters and topics; they are created in the order given and
+    stopped in reverse."""
     faulthandler.register(signal.SIGUSR1, all_threads=True)
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.ALL)
-    node = executor = None
+    # A node with DRAIN_ON_SIGNAL (the bag recorder) is stopped by a flag instead of rclpy's
+    # context shutdown, so that it can still take what DDS has queued for it (node.drain).
+    drain = any(getattr(cls, 'DRAIN_ON_SIGNAL', False) for cls in node_classes)
+    stop = threading.Event()
+    rclpy.init(args=args, signal_handler_options=(SignalHandlerOptions.NO if drain else
+                                                  SignalHandlerOptions.ALL))
+    if drain:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, lambda *_: stop.set())
+    nodes, executor = [], None
     try:
         executor = (executor_cls or executor_from_env())()
-        node = node_cls()
-        executor.add_node(node)
-        while rclpy.ok():
+        for cls in node_classes:
+            nodes.append(cls())
+            executor.add_node(nodes[-1])
+        while rclpy.ok() and not stop.is_set():
             try:
                 executor.spin_once(timeout_sec=0.1)
             except Exception:  # noqa: BLE001
@@ -91,6 +110,10 @@ def spin_node(node_cls, args=None, executor_cls=None) -> None:
                 time.sleep(0.2)
                 if rclpy.ok():
                     raise
+        if stop.is_set() and rclpy.ok():
+            for node in nodes:
+                if hasattr(node, 'drain'):
+                    node.drain(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except SystemExit as exc:
@@ -98,24 +121,31 @@ def spin_node(node_cls, args=None, executor_cls=None) -> None:
         rclpy.try_shutdown()
         sys.exit(2)
     finally:
-        # Release the node from the executor first: destroy_node() waits until no executor
+        # Release the nodes from the executor first: destroy_node() waits until no executor
         # holds the node's handle (seen hanging there in rclpy's destroy_when_not_in_use()).
         if executor is not None:
             executor.shutdown(timeout_sec=1.0)
-            if node is not None:
+            for node in nodes:
                 try:
                     executor.remove_node(node)  # what rclpy.spin() does: drop every reference
                 except Exception:  # noqa: BLE001  (already gone with the shutdown)
                     pass
-        if node is not None:
-            if hasattr(node, 'close'):
-                node.close()
-            # A rare hang inside rcl/DDS participant teardown (destroy_when_not_in_use) blocks
-            # with the GIL held; the C-level watchdog dumps every stack to the log for diagnosis
-            # if it lasts DESTROY_DIAGNOSE_AFTER_S (run_stack.sh then kills the node).
-            faulthandler.dump_traceback_later(DESTROY_DIAGNOSE_AFTER_S, exit=False)
-            try:
-                node.destroy_node()
-            finally:
-                faulthandler.cancel_dump_traceback_later()
+        for node in reversed(nodes):
+            _close(node)
         rclpy.try_shutdown()
+
+
+def _close(node) -> None:
+    if hasattr(node, 'close'):
+        node.close()
+    if getattr(node, 'published', None) is not None:
+        # The context may be shut down already: plain stderr, not rosout.
+        print(f'[{node.get_name()}] {format_published(node.published)}', file=sys.stderr)
+    # A rare hang inside rcl/DDS participant teardown (destroy_when_not_in_use) blocks with
+    # the GIL held; the C-level watchdog dumps every stack to the log for diagnosis if it
+    # lasts DESTROY_DIAGNOSE_AFTER_S (run_stack.sh then kills the node).
+    faulthandler.dump_traceback_later(DESTROY_DIAGNOSE_AFTER_S, exit=False)
+    try:
+        node.destroy_node()
+    finally:
+        faulthandler.cancel_dump_traceback_later()

@@ -1,7 +1,7 @@
 """ROS 2 adapter of the plant simulator: ``ros2 run gimbal_sim gimbal_sim_node``.
 
-Integrates the Pinocchio truth model (:mod:`gimbal_model.truth`) at ``rate_hz`` with ``substeps``
-RK4 steps, applies the latest ``/gimbal/torque_command``, and publishes ``/gimbal/joint_states``,
+Integrates the truth model (closed-form Newton-Euler kernels, or Pinocchio: ``plant_backend``)
+at ``rate_hz`` with ``substeps`` RK4 steps, applies the latest ``/gimbal/torque_command``, and publishes ``/gimbal/joint_states``,
 ``/gimbal/base_imu``, ``/sim/base_truth``, ``/diagnostics`` (and ``/clock`` in lockstep).
 
 Modes: ``realtime`` steps on the wall clock from a dedicated thread; ``lockstep`` publishes
@@ -15,6 +15,20 @@ depend only on the prescribed base motion, never on the torque, so the stabilize
 next reference while the simulator integrates (measured: lockstep throughput of the whole stack
 +25 %). Every message carries its sim-time stamp, so nothing downstream sees a difference
 except the wall-clock order.
+
+Lossless recording in lockstep: when a bag recorder is present (a publisher on
+``/bag_recorder/progress``, the stamp of the newest joint state it has taken), the simulator
+never publishes a joint state more than ``lockstep_window_steps`` ahead of it. Every stream of
+the loop is produced at the step rate in answer to the joint states, so no queue on the way
+(writer history 1000, recorder reader 5000) can hold more than about the window: nothing is
+overwritten, however slow the recorder. The window costs nothing while the recorder keeps up.
+At the end, the simulator exits only once the recorder has taken the last state.
+
+Honest real time: a step that ends after its deadline (late) or is integrated with no torque
+received since the last joint state (stale) is counted; when late + stale exceed
+``realtime_max_invalid_fraction`` of the steps (a step that is both counts once), the run is flagged (diagnostics at ERROR with
+``valid_realtime: false``, a log line, and the final diagnostics in the bag, which
+``analyze_bag`` prints and ``--strict`` fails on).
 """
 from __future__ import annotations
 
@@ -24,6 +38,7 @@ import time
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
+from builtin_interfaces.msg import Time
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
@@ -33,8 +48,10 @@ from gimbal_model.params import load_params
 from gimbal_model.plant import GimbalPlant, PlantParams
 from gimbal_model.rotations import quaternion_xyzw
 from gimbal_model.truth import TruthModel
-from gimbal_ros.diagnostics import OK, WARN, RollingStats, diagnostic_array
-from gimbal_ros.messages import JOINT_NAMES, MessageError, Throttle, finite_array, s_to_stamp
+from gimbal_ros.accounting import PROGRESS_TOPIC
+from gimbal_ros.cdr import ClockCodec, ImuCodec, JointStateCodec, decode_float64_array
+from gimbal_ros.diagnostics import ERROR, OK, WARN, RollingStats, diagnostic_array
+from gimbal_ros.messages import JOINT_NAMES, MessageError, Throttle, finite_array, s_to_ns
 from gimbal_ros.parameters import declare_all, guarded
 from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
 from gimbal_ros.runtime import REALTIME_PRIORITY_PARAMETER, apply_realtime_priority
@@ -67,6 +84,14 @@ SIM_PARAMETERS = {
     'min_subscribers': ('Subscribers /gimbal/joint_states must have before the first step (the '
                         'controller, plus e.g. a recorder or a test probe that needs state 0)',
                         1, {'read_only': True, 'minimum': 1, 'maximum': 64}),
+    'lockstep_window_steps': ('Lockstep: the most steps the simulator may run ahead of a bag '
+                              'recorder (its /bag_recorder/progress); bounds every queue on the '
+                              'way, so the bag loses nothing', 100,
+                              {'read_only': True, 'minimum': 1, 'maximum': 900}),
+    'realtime_max_invalid_fraction': ('Real time: a run whose late + stale steps exceed this '
+                                      'fraction of its steps is flagged invalid '
+                                      '(valid_realtime: false, diagnostics ERROR)', 0.001,
+                                      {'minimum': 0.0, 'maximum': 1.0}),
     'duration_s': ('Stop stepping after this much sim time (s); 0 = run forever', 0.0,
                    {'read_only': True, 'minimum': 0.0}),
     'exit_when_done': ('Shut the node down once duration_s of sim time is done (scripts)', False,
@@ -190,6 +215,17 @@ class GimbalSimNode(Node):
         self.finished = False
         self.step_period = RollingStats(5000)
         self.last_step_wall = None
+        self.published = {t: 0 for t in ('/gimbal/joint_states', '/gimbal/base_imu',
+                                         '/sim/base_truth')}
+        self.invalid_logged = False
+        self.last_step_stale = False
+        self.invalid_steps = 0           # real time: steps that were late, stale or both
+        # Lockstep window against the bag recorder's progress (see the module docstring).
+        self.recorder_present = False
+        self.recorded_k = -1             # newest step whose joint state the recorder has taken
+        self.blocked_on_recorder = False
+        self.blocked_since = 0.0
+        self.recorder_waits = 0          # times the window made the simulator wait
 
         qos = STREAM_QOS
         self.pub_js = self.create_publisher(JointState, '/gimbal/joint_states', qos)
@@ -197,19 +233,23 @@ class GimbalSimNode(Node):
         self.pub_truth = self.create_publisher(Imu, '/sim/base_truth', qos)
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.pub_clock = self.create_publisher(Clock, '/clock', qos) if self.lockstep else None
+        if self.lockstep:
+            self.published['/clock'] = 0
+            self.create_subscription(Clock, PROGRESS_TOPIC, self._on_recorder_progress,
+                                     CONTROL_QOS)
         self.create_subscription(Float64MultiArray, '/gimbal/torque_command', self._on_torque,
-                                 CONTROL_QOS)
-        self.js_msg = JointState()
-        self.js_msg.name = list(JOINT_NAMES)
-        self.imu_msg, self.truth_msg = self._imu_template(), self._imu_template(truth=True)
+                                 CONTROL_QOS, raw=True)
+        # Every 1 kHz message goes out serialized from a template (gimbal_ros.cdr).
+        self.js_codec = JointStateCodec(JOINT_NAMES)
+        self.imu_codec, self.truth_codec = self._imu_codec(), self._imu_codec(truth=True)
+        self.clock_codec = ClockCodec()
+        self.stamp_ns = 0  # of the newest joint state
         self.create_timer(1.0, self._publish_diagnostics, clock=self._wall_clock())
         self.started_wall = time.monotonic()
         if self.lockstep:
             self.start_ready_since = None
             self.lockstep_started = False
             self.create_timer(0.01, self._lockstep_tick, clock=self._wall_clock())
-            self.clock_msg = Clock()  # reused every step; first at 0 so sim-time nodes start there
-            self.pub_clock.publish(self.clock_msg)
         else:
             self.running = True
             self.thread = threading.Thread(target=self._realtime_loop, daemon=True)
@@ -223,26 +263,23 @@ class GimbalSimNode(Node):
         return RclClock(clock_type=ClockType.STEADY_TIME)
 
     def _validate(self, changes: dict) -> None:
-        for k in ('command_timeout_s', 'lockstep_timeout_s', 'start_delay_s'):
+        for k in ('command_timeout_s', 'lockstep_timeout_s', 'start_delay_s',
+                  'realtime_max_invalid_fraction'):
             if k in changes:
                 self.values[k] = float(changes[k])
 
-    def _imu_template(self, truth=False) -> Imu:
-        msg = Imu()
-        msg.header.frame_id = 'base_link'
+    def _imu_codec(self, truth=False) -> ImuCodec:
         cfg = self.imu_cfg
         g2 = 0.0 if truth else cfg.gyro_sigma_rad_s ** 2
         a2 = 0.0 if truth else cfg.accel_sigma_m_s2 ** 2
         o2 = 0.0 if truth else cfg.orientation_noise_rad ** 2
-        msg.angular_velocity_covariance = [g2, 0.0, 0.0, 0.0, g2, 0.0, 0.0, 0.0, g2]
-        msg.linear_acceleration_covariance = [a2, 0.0, 0.0, 0.0, a2, 0.0, 0.0, 0.0, a2]
-        msg.orientation_covariance = [o2, 0.0, 0.0, 0.0, o2, 0.0, 0.0, 0.0, o2]
-        return msg
+        diagonal = lambda v: [v, 0.0, 0.0, 0.0, v, 0.0, 0.0, 0.0, v]  # noqa: E731
+        return ImuCodec('base_link', diagonal(o2), diagonal(g2), diagonal(a2))
 
     # ------------------------------------------------------------------ torque input
-    def _on_torque(self, msg: Float64MultiArray) -> None:
+    def _on_torque(self, raw: bytes) -> None:
         try:
-            tau = finite_array(msg, 2, 'torque_command')
+            tau = finite_array(decode_float64_array(raw), 2, 'torque_command')
         except MessageError as exc:
             self.throttle.warn('tau', f'rejected torque command, keeping the last one: {exc}')
             tau = None
@@ -274,7 +311,8 @@ class GimbalSimNode(Node):
         t = self.k * self.dt
         with self.lock:
             tau = self._current_torque(t)
-            if not self.torque_fresh and self.k > 0:
+            self.last_step_stale = not self.torque_fresh and self.k > 0
+            if self.last_step_stale:
                 self.stale_steps += 1
         if self.lockstep:  # exogenous outputs of k + 1 first: see the module docstring
             self._publish_exogenous(self.k + 1)
@@ -300,8 +338,13 @@ class GimbalSimNode(Node):
             self.finished = True
             self.get_logger().info(f'done: {self.k} steps, {self.k * self.dt:.3f} s of sim time, '
                                    f'{self.lockstep_timeouts} lockstep timeouts, '
-                                   f'{self.overruns} overruns')
+                                   f'{self.overruns} overruns, {self.stale_steps} stale '
+                                   f'steps, {self.invalid_steps} late or stale, '
+                                   f'{self.recorder_waits} waits for the recorder, '
+                                   f'valid_realtime {self.realtime_validity()[0]}')
+            self._publish_diagnostics()  # the run's final figures (valid_realtime) into the bag
             if self.values['exit_when_done']:
+                self.done_wall = time.monotonic()
                 self.create_timer(0.2, self._exit, clock=self._wall_clock())
 
     def _publish_initial(self) -> None:
@@ -317,51 +360,79 @@ class GimbalSimNode(Node):
             base = self.plant.base_state(t)
             self.imu.measure(t, base)
         for sample in self.imu.pop_ready(t):
-            self._fill_imu(self.imu_msg, sample)
-            self.pub_imu.publish(self.imu_msg)
+            self.pub_imu.publish(self._encode_imu(self.imu_codec, sample))
+            self.published['/gimbal/base_imu'] += 1
         # The truth is for analysis: not built (about 30 us a step) while nobody subscribes.
         if base is not None and self.pub_truth.get_subscription_count() > 0:
-            self._fill_imu(self.truth_msg, self.imu.truth(t, base))
-            self.pub_truth.publish(self.truth_msg)
+            self.pub_truth.publish(self._encode_imu(self.truth_codec, self.imu.truth(t, base)))
+            self.published['/sim/base_truth'] += 1
 
     def _publish_state(self) -> None:
         """Joint state of the current step (effort = the torque applied over the last step),
         then ``/clock``."""
-        t = self.k * self.dt
-        msg = self.js_msg
-        s_to_stamp(t, msg.header.stamp)
+        self.stamp_ns = s_to_ns(self.k * self.dt)
         q, qd = self.encoder.measure(self.x[:2], self.x[2:], self.dt)
-        msg.position = [float(q[0]), float(q[1])]
-        msg.velocity = [float(qd[0]), float(qd[1])]
-        msg.effort = [float(self.applied[0]), float(self.applied[1])]
+        raw = self.js_codec.encode(self.stamp_ns, (float(q[0]), float(q[1])),
+                                   (float(qd[0]), float(qd[1])),
+                                   (float(self.applied[0]), float(self.applied[1])))
         with self.lock:
             self.torque_fresh = False
         if self.lockstep:
             self.awaiting = True
             self.await_since = time.monotonic()
-        self.pub_js.publish(msg)
+        self.pub_js.publish(raw)
+        self.published['/gimbal/joint_states'] += 1
         if self.pub_clock is not None:
-            s_to_stamp(t, self.clock_msg.clock)
-            self.pub_clock.publish(self.clock_msg)
+            self.pub_clock.publish(self.clock_codec.encode(self.stamp_ns))
+            self.published['/clock'] += 1
 
     @staticmethod
-    def _fill_imu(msg: Imu, sample) -> None:
-        s_to_stamp(sample.t_s, msg.header.stamp)
-        x, y, z, w = quaternion_xyzw(sample.rotation_world_from_base)
-        msg.orientation.x, msg.orientation.y, msg.orientation.z, msg.orientation.w = x, y, z, w
+    def _encode_imu(codec: ImuCodec, sample) -> bytes:
         av, sf = sample.angular_velocity_rad_s, sample.specific_force_m_s2
-        msg.angular_velocity.x, msg.angular_velocity.y, msg.angular_velocity.z = map(float, av)
-        msg.linear_acceleration.x, msg.linear_acceleration.y, msg.linear_acceleration.z = \
-            map(float, sf)
+        return codec.encode(s_to_ns(sample.t_s), quaternion_xyzw(sample.rotation_world_from_base),
+                            (float(av[0]), float(av[1]), float(av[2])),
+                            (float(sf[0]), float(sf[1]), float(sf[2])))
 
     def _lockstep_step(self) -> None:
         self.awaiting = False
         if self.finished:
             return
+        if self.recorder_present and self.k + 1 - self.recorded_k > \
+                self.values['lockstep_window_steps']:
+            if not self.blocked_on_recorder:
+                self.blocked_on_recorder = True
+                self.blocked_since = time.monotonic()
+                self.recorder_waits += 1
+            return  # _on_recorder_progress (or the tick, if the recorder is gone) resumes
+        self.blocked_on_recorder = False
         self._step()
 
+    def _on_recorder_progress(self, msg: Clock) -> None:
+        k = int(round((msg.clock.sec + 1e-9 * msg.clock.nanosec) / self.dt))
+        self.recorded_k = max(self.recorded_k, k)
+        self.recorder_present = True
+        if self.blocked_on_recorder:
+            self._lockstep_step()
+
+    def _check_recorder(self) -> None:
+        """Lockstep: whether a recorder is there to wait for; a vanished one is not waited for."""
+        present = self.count_publishers(PROGRESS_TOPIC) > 0
+        if present and not self.recorder_present:
+            self.get_logger().info('bag recorder present: lockstep keeps within '
+                                   f"{self.values['lockstep_window_steps']} steps of it")
+        self.recorder_present = present
+        if self.blocked_on_recorder:
+            if not present:
+                self.get_logger().warning('the bag recorder is gone: stepping on without it')
+                self._lockstep_step()
+            elif time.monotonic() - self.blocked_since > 5.0:
+                self.throttle.warn('recorder', f'waiting for the bag recorder at step {self.k} '
+                                               f'(it has taken up to step {self.recorded_k})')
+
     def _lockstep_tick(self) -> None:
-        """Wall-clock supervision of lockstep: the start-up handshake and the torque timeout."""
+        """Wall-clock supervision of lockstep: the start-up handshake, the torque timeout and
+        the recorder's presence."""
+        self._check_recorder()
         if not self.lockstep_started:
             # State 0 goes out once a controller has subscribed (plus a settling delay for the
             # other peers' discovery), so that the first step is not lost.
@@ -408,27 +479,58 @@ class GimbalSimNode(Node):
             self._step()
             next_deadline += period
             lag = time.perf_counter() - next_deadline
+            if lag > 0 or self.last_step_stale:
+                self.invalid_steps += 1
             if lag > 0:  # missed a deadline: count, and re-anchor after a long stall
                 self.overruns += 1
                 if lag > 10 * period:
                     next_deadline = time.perf_counter() + period
 
     # ------------------------------------------------------------------ diagnostics
+    def realtime_validity(self) -> tuple[bool | None, float]:
+        """(valid, invalid fraction): steps late or stale (or both) over all steps; valid is
+        None in lockstep."""
+        fraction = self.invalid_steps / max(self.k, 1)
+        if self.lockstep:
+            return None, fraction
+        return fraction <= self.values['realtime_max_invalid_fraction'], fraction
+
     def _publish_diagnostics(self) -> None:
         p50, p99 = self.step_period.percentiles(50, 99)
         elapsed = time.monotonic() - self.started_wall
+        valid, fraction = self.realtime_validity()
         level = OK if self.lockstep_timeouts == 0 and not self.command_timed_out else WARN
-        stamp = self.js_msg.header.stamp
+        message = 'command timed out' if self.command_timed_out else 'running'
+        if valid is False:
+            level = ERROR
+            message = (f'real time not held: {100 * fraction:.3f} % of steps late or stale '
+                       f"(limit {100 * self.values['realtime_max_invalid_fraction']:.3f} %)")
+            if not self.invalid_logged:
+                self.invalid_logged = True
+                self.get_logger().error(f'{message}: {self.invalid_steps} of {self.k} steps '
+                                        f'({self.overruns} late, {self.stale_steps} stale); '
+                                        "this run's closed-loop figures are not real-time "
+                                        'figures')
+        if self.finished:
+            message = 'done; ' + message
+        stamp = Time(sec=self.stamp_ns // 1_000_000_000, nanosec=self.stamp_ns % 1_000_000_000)
         self.pub_diag.publish(diagnostic_array(
-            stamp, 'gimbal_sim: plant', 'gimbal', level,
-            'command timed out' if self.command_timed_out else 'running',
+            stamp, 'gimbal_sim: plant', 'gimbal', level, message,
             {'mode': self.values['mode'], 'sim_time_s': f'{self.k * self.dt:.3f}',
              'steps': self.k, 'sim_per_wall': f'{self.k * self.dt / max(elapsed, 1e-9):.3f}',
              'step_period_p50_s': f'{p50:.6f}', 'step_period_p99_s': f'{p99:.6f}',
              'overruns': self.overruns, 'lockstep_timeouts': self.lockstep_timeouts,
-             'stale_steps': self.stale_steps}))
+             'stale_steps': self.stale_steps, 'invalid_steps': self.invalid_steps,
+             'recorder_waits': self.recorder_waits,
+             'invalid_fraction': f'{fraction:.6f}',
+             'valid_realtime': 'n/a' if valid is None else str(valid).lower(),
+             'finished': str(self.finished).lower()}))
 
     def _exit(self) -> None:
+        """Shut down once done, after the bag recorder (if any) has taken the last state."""
+        if self.lockstep and self.recorder_present and self.recorded_k < self.k and \
+                time.monotonic() - self.done_wall < 10.0:
+            return
         import rclpy
         rclpy.try_shutdown()
 

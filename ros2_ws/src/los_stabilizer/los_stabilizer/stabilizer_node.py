@@ -16,8 +16,9 @@ from std_msgs.msg import Float64MultiArray
 from gimbal_model import rotations
 from gimbal_model.kinematics import inverse_kinematics, los_vector
 from gimbal_model.params import load_params
+from gimbal_ros.cdr import Float64ArrayCodec, decode_imu, decode_joint_state
 from gimbal_ros.messages import (MAX_RATE_RAD_S, REFERENCE_LAYOUT, MessageError, Throttle,
-                                 bounded, finite_array, float_array, labelled_array,
+                                 bounded, finite_array, labelled_array,
                                  parse_joint_state, stamp_to_ns, stamp_to_s)
 from gimbal_ros.parameters import declare_all, guarded
 from gimbal_ros.runtime import REALTIME_PRIORITY_PARAMETER, apply_realtime_priority
@@ -102,8 +103,13 @@ class LosStabilizerNode(Node):
         qos = STREAM_QOS
         self.pub_ref = self.create_publisher(Float64MultiArray, '/gimbal/joint_reference', qos)
         self.pub_err = self.create_publisher(Float64MultiArray, '/los/error', qos)
-        self.create_subscription(Imu, '/gimbal/base_imu', self._on_imu, CONTROL_QOS)
-        self.create_subscription(JointState, '/gimbal/joint_states', self._on_state, CONTROL_QOS)
+        self.published = {'/gimbal/joint_reference': 0, '/los/error': 0}
+        # Raw (serialized) subscriptions on the 1 kHz streams, read by gimbal_ros.cdr.
+        self.create_subscription(Imu, '/gimbal/base_imu', self._on_imu, CONTROL_QOS, raw=True)
+        self.create_subscription(JointState, '/gimbal/joint_states', self._on_state, CONTROL_QOS,
+                                 raw=True)
+        self.ref_codec = Float64ArrayCodec(REFERENCE_LAYOUT, 6)
+        self.err_codec = Float64ArrayCodec(LOS_ERROR_LAYOUT, len(LOS_ERROR_FIELDS))
         self.create_subscription(Float64MultiArray, '/gimbal/joint_target',
                                  lambda m: self._on_target(m, 'joint'), CONTROL_QOS)
         self.create_subscription(Float64MultiArray, '/los/target',
@@ -144,8 +150,9 @@ class LosStabilizerNode(Node):
         self.values = merged
 
     # ------------------------------------------------------------------ callbacks
-    def _on_state(self, msg: JointState) -> None:
+    def _on_state(self, raw: bytes) -> None:
         try:
+            msg = decode_joint_state(raw)
             self.q, _ = parse_joint_state(msg, need_velocity=False)
         except MessageError as exc:
             self.throttle.warn('state', f'rejected joint state: {exc}')
@@ -176,8 +183,9 @@ class LosStabilizerNode(Node):
         self.get_logger().info(f'{kind} target {target.round(4).tolist()} rad: '
                                f'{self.loop.profile} slew of {duration:.3f} s')
 
-    def _on_imu(self, msg: Imu) -> None:
+    def _on_imu(self, raw: bytes) -> None:
         try:
+            msg = decode_imu(raw)
             rot = quaternion_matrix(msg.orientation)
             w = msg.angular_velocity
             omega = np.array([w.x, w.y, w.z], dtype=float)
@@ -217,7 +225,8 @@ class LosStabilizerNode(Node):
                 np.all(np.isfinite(qdd_d))):
             self.throttle.warn('nan', 'non-finite reference suppressed')
             return
-        self.pub_ref.publish(float_array(np.concatenate((q_d, qd_d, qdd_d)), REFERENCE_LAYOUT))
+        self.pub_ref.publish(self.ref_codec.encode((*q_d, *qd_d, *qdd_d)))
+        self.published['/gimbal/joint_reference'] += 1
         if self.pub_err.get_subscription_count() == 0:
             return
         target = self.loop.los_target_world(t)
@@ -231,8 +240,9 @@ class LosStabilizerNode(Node):
     def _publish_error(self, q, rot, target, t_az: float, t_polar: float, key: int) -> None:
         """``/los/error`` from the IMU attitude and the joint angles of the stamp ``key`` (ns)."""
         total, e_az, e_el = los_error(rot @ los_vector(q), target)
-        self.pub_err.publish(float_array((total, e_az, e_el, t_az, t_polar, key * 1e-9),
-                                         LOS_ERROR_LAYOUT))
+        self.pub_err.publish(self.err_codec.encode((total, e_az, e_el, t_az, t_polar,
+                                                    key * 1e-9)))
+        self.published['/los/error'] += 1
 
 
 def main(args=None) -> None:
