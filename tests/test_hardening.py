@@ -326,8 +326,11 @@ def test_run_stack_with_a_jazzy_style_ros2_run_stops_every_node(tmp_path):
     group), finalizes a complete bag, and leaves no process behind."""
     import uuid
     marker = f'GIMBAL_TEST_MARK={uuid.uuid4().hex}'
+    # A domain of its own: the module's fuzz rig (a real-time stack) is still running.
+    domain = (int(os.environ.get('ROS_DOMAIN_ID', '0')) + 50) % 100
     env = dict(os.environ, PATH=os.path.join(ROOT, 'tests', 'fake_ros2') + os.pathsep +
-               os.environ['PATH'], GIMBAL_TEST_MARK=marker.split('=', 1)[1])
+               os.environ['PATH'], GIMBAL_TEST_MARK=marker.split('=', 1)[1],
+               ROS_DOMAIN_ID=str(domain))
     proc = subprocess.run(['bash', os.path.join(ROOT, 'scripts', 'run_stack.sh'), '--scenario',
                            'trapezoid_azimuth', '--duration', '0.5', '--out', str(tmp_path)],
                           capture_output=True, text=True, timeout=300, env=env)

@@ -181,3 +181,16 @@ def test_unknown_executor_is_refused_with_the_choices():
     ctl.stop()
     assert rc == 2, out
     assert "GIMBAL_EXECUTOR='turbo' is not one of ('events', 'single_threaded')" in out
+
+
+def test_describe_names_the_built_in_defaults(stack):
+    """What `ros2 param describe /gimbal_controller robust.kp` shows."""
+    from rcl_interfaces.srv import DescribeParameters
+    probe, plant, ctl, client = stack
+    describe = probe.node.create_client(DescribeParameters,
+                                        '/gimbal_controller/describe_parameters')
+    assert describe.wait_for_service(timeout_sec=20.0)
+    future = describe.call_async(DescribeParameters.Request(names=['robust.kp', 'adaptive.km']))
+    probe.wait_for(future.done, timeout=10.0, what='describe_parameters')
+    for d in future.result().descriptors:
+        assert "built-in default: the paper's section 6 value" in d.description, d.description

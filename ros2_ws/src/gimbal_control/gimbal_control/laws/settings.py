@@ -48,6 +48,18 @@ LAW_PARAMETERS: dict[str, tuple[str, Any]] = {
 }
 
 
+#: The gains whose built-in default is the paper's section 6 value (the tuned set is a parameter
+#: file, config/gains_tuned.yaml, which scripts/run_stack.sh loads by default); the description
+#: says so, so that ``ros2 param describe`` tells a user which set a bare ``ros2 run`` gets.
+PAPER_DEFAULT_GAINS = ('inverse_dynamics.kp', 'inverse_dynamics.kd', 'inverse_dynamics.ki',
+                       'robust.kp', 'robust.kd', 'robust.ki', 'robust.rho', 'robust.epsilon',
+                       'robust.p_scale', 'adaptive.lambda', 'adaptive.kd', 'adaptive.km')
+for _name in PAPER_DEFAULT_GAINS:
+    _description, _default = LAW_PARAMETERS[_name]
+    LAW_PARAMETERS[_name] = (_description + "; built-in default: the paper's section 6 value "
+                             '(config/gains_tuned.yaml holds the tuned set)', _default)
+
+
 def settings_from_flat(values: Mapping[str, Any]) -> LawSettings:
     """Build validated :class:`LawSettings` from flat parameter values (defaults for missing).
 
