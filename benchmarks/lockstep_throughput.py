@@ -1,7 +1,9 @@
 """Benchmark: lockstep throughput over DDS (simulated seconds per wall second).
 
 Run: scripts/bench_lockstep.sh [--sim-seconds 20] [--repeat 3] [--stack sim+controller|full|
-full+recorder]. Each repeat starts the nodes fresh, with the simulator in lockstep (it steps
+full+recorder|composed|composed+recorder] [--floor] [--under-load N]. ``composed`` runs
+simulator, controller and stabilizer in one process (``gimbal_bringup gimbal_stack``);
+``--floor`` first measures the machine's ping-pong floor (``benchmarks/pingpong.py``). Each repeat starts the nodes fresh, with the simulator in lockstep (it steps
 only when the torque that answers its last joint state has arrived) and the standard shake. The
 figure comes from the simulator's own ``/diagnostics`` (its ``sim_time_s`` against the wall
 time at which each diagnostics message arrived), from the first message after the first step
@@ -43,6 +45,17 @@ def one_run(stack: str, sim_seconds: float, out_dir: str):
 
     probe.node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
     sim_time = {'use_sim_time': True}
+    sim_params = dict(SHAKE, mode='lockstep', duration_s=sim_seconds + 2.0, start_delay_s=1.5,
+                      initial_position_rad=[0.3, 1.2])
+    if stack.startswith('composed'):
+        nodes = {}
+        if stack == 'composed+recorder':
+            nodes['recorder'] = NodeProcess('gimbal_analysis', 'bag_recorder', dict(
+                sim_time, output_dir=os.path.join(out_dir, 'bag')))
+        nodes['gimbal_stack'] = NodeProcess('gimbal_bringup', 'gimbal_stack', dict(
+            sim_time, reference_sync=True, min_subscribers=3 if nodes else 2, **sim_params),
+            params_file=GAINS)
+        return _measure(probe, samples, nodes, sim_seconds)
     nodes = {'controller': NodeProcess('gimbal_control', 'gimbal_controller_node',
                                        dict(sim_time, reference_sync=stack != 'sim+controller'),
                                        params_file=GAINS)}
@@ -51,9 +64,11 @@ def one_run(stack: str, sim_seconds: float, out_dir: str):
     if stack == 'full+recorder':
         nodes['recorder'] = NodeProcess('gimbal_analysis', 'bag_recorder',
                                         dict(sim_time, output_dir=os.path.join(out_dir, 'bag')))
-    nodes['sim'] = NodeProcess('gimbal_sim', 'gimbal_sim_node', dict(
-        SHAKE, mode='lockstep', duration_s=sim_seconds + 2.0, start_delay_s=1.5,
-        initial_position_rad=[0.3, 1.2]))
+    nodes['sim'] = NodeProcess('gimbal_sim', 'gimbal_sim_node', sim_params)
+    return _measure(probe, samples, nodes, sim_seconds)
+
+
+def _measure(probe, samples, nodes, sim_seconds):
     t_cpu, cpu0 = None, {}
     try:
         probe.wait_for(lambda: samples and samples[-1][1] > 0.5, timeout=60,
@@ -79,9 +94,14 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--sim-seconds', type=float, default=20.0)
     ap.add_argument('--repeat', type=int, default=3)
-    ap.add_argument('--stack', choices=('sim+controller', 'full', 'full+recorder'),
-                    default='full')
+    ap.add_argument('--stack', choices=('sim+controller', 'full', 'full+recorder', 'composed',
+                                        'composed+recorder'), default='full')
+    ap.add_argument('--floor', action='store_true',
+                    help="measure the machine's ping-pong floor first (5 s)")
     args = ap.parse_args()
+    if args.floor:
+        import pingpong
+        pingpong.measure(5.0)
     print(f'stack {args.stack}, executor {executor_from_env().__name__}, '
           f'{args.sim_seconds} s of sim time per repeat')
     ratios = []

@@ -34,6 +34,8 @@ def main():
                     help='SCHED_FIFO via chrt: sim N+1, controller N, stabilizer N-1 (0: off)')
     ap.add_argument('--composed', action='store_true',
                     help='the three nodes in one process (ros2 run gimbal_bringup gimbal_stack)')
+    ap.add_argument('--stepping', choices=('thread', 'executor'), default='executor',
+                    help="with --composed: the simulator's realtime_stepping")
     ap.add_argument('--floor', action='store_true',
                     help='measure the machine floor (benchmarks/pingpong.py, 5 s) first')
     ap.add_argument('--no-probe', action='store_true',
@@ -65,7 +67,8 @@ def main():
     def rt(offset):  # the plant's stepping above the inner loop above the outer loop
         return ('chrt', '-f', str(args.rt_priority + offset)) if args.rt_priority else ()
     if args.composed:
-        stack = NodeProcess('gimbal_bringup', 'gimbal_stack', {'mode': 'realtime'},
+        stack = NodeProcess('gimbal_bringup', 'gimbal_stack',
+                            {'mode': 'realtime', 'realtime_stepping': args.stepping},
                             params_file=gains, prefix=rt(0))
         nodes = {'gimbal_stack (sim + controller + stabilizer)': stack}
     else:

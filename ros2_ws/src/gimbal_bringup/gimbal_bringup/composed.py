@@ -17,12 +17,17 @@ from gimbal_ros.runtime import spin_nodes
 from gimbal_sim.sim_node import GimbalSimNode
 from los_stabilizer.stabilizer_node import LosStabilizerNode
 
-#: Creation order: the consumers first, so the simulator's start gate sees them at once.
-NODES = (GimbalControllerNode, LosStabilizerNode, GimbalSimNode)
+class ComposedSimNode(GimbalSimNode):
+    """The simulator with ``realtime_stepping`` defaulting to ``executor`` (a ``-p`` still
+    chooses): a stepping thread of its own would contend for the GIL with the executor thread
+    that serves the controller and the stabilizer."""
+
+    DEFAULT_REALTIME_STEPPING = 'executor'
 
 
 def main(args=None) -> None:
-    spin_nodes(NODES, args)
+    # The consumers first, so that the simulator's start gate finds them at once.
+    spin_nodes((GimbalControllerNode, LosStabilizerNode, ComposedSimNode), args)
 
 
 if __name__ == '__main__':

@@ -92,6 +92,11 @@ SIM_PARAMETERS = {
                                       'fraction of its steps is flagged invalid '
                                       '(valid_realtime: false, diagnostics ERROR)', 0.001,
                                       {'minimum': 0.0, 'maximum': 1.0}),
+    'realtime_stepping': ('Real time: step from a thread of its own (thread: sleeps to each '
+                          'deadline) or from a 1 ms steady timer in the node\'s executor '
+                          '(executor: no second Python thread; what the composed gimbal_stack '
+                          'uses)', 'thread',
+                          {'read_only': True, 'choices': ('thread', 'executor')}),
     'duration_s': ('Stop stepping after this much sim time (s); 0 = run forever', 0.0,
                    {'read_only': True, 'minimum': 0.0}),
     'exit_when_done': ('Shut the node down once duration_s of sim time is done (scripts)', False,
@@ -162,10 +167,14 @@ def _imu_config(v) -> ImuConfig:
 class GimbalSimNode(Node):
     """Thin adapter around :class:`GimbalPlant`, :class:`BaseMotion` and :class:`ImuModel`."""
 
+    #: Default of ``realtime_stepping`` (the composed stack's subclass steps from the executor).
+    DEFAULT_REALTIME_STEPPING = 'thread'
+
     def __init__(self, **kwargs):
         super().__init__('gimbal_sim', **kwargs)
         self.throttle = Throttle(self.get_logger())
-        v = declare_all(self, SIM_PARAMETERS)
+        v = declare_all(self, SIM_PARAMETERS,
+                        overrides={'realtime_stepping': self.DEFAULT_REALTIME_STEPPING})
         self.values = v
         try:
             for name, entry in SIM_PARAMETERS.items():
@@ -252,8 +261,13 @@ class GimbalSimNode(Node):
             self.create_timer(0.01, self._lockstep_tick, clock=self._wall_clock())
         else:
             self.running = True
-            self.thread = threading.Thread(target=self._realtime_loop, daemon=True)
-            self.thread.start()
+            if v['realtime_stepping'] == 'thread':
+                self.thread = threading.Thread(target=self._realtime_loop, daemon=True)
+                self.thread.start()
+            else:  # 'executor': a 1 ms steady timer in the node's executor (composed mode)
+                self.rt_timer = None
+                self.rt_ready_since = None
+                self.create_timer(0.01, self._realtime_start_tick, clock=self._wall_clock())
         self.get_logger().info(f"gimbal_sim ready: mode={v['mode']}, rate={v['rate_hz']} Hz, "
                                f"base_motion={self.base_cfg.profile}, plant={v['plant_backend']}")
 
@@ -461,6 +475,35 @@ class GimbalSimNode(Node):
         while self.running and not self._peers_ready():
             time.sleep(0.01)
         time.sleep(self.values['start_delay_s'])
+
+    def _realtime_start_tick(self) -> None:
+        """``realtime_stepping: executor``: start the step timer once the peers are there."""
+        if self.rt_timer is not None or not self._peers_ready():
+            return
+        if self.rt_ready_since is None:
+            self.rt_ready_since = time.monotonic()
+        if time.monotonic() - self.rt_ready_since < self.values['start_delay_s']:
+            return
+        self._publish_initial()  # state 0
+        self.rt_t0 = time.perf_counter()
+        self.rt_timer = self.create_timer(self.dt, self._realtime_timer_step,
+                                          clock=self._wall_clock())
+
+    def _realtime_timer_step(self) -> None:
+        """One step per tick. An rcl timer skips the ticks a busy executor missed: each missed
+        tick is a step the plant did not take in its slot, counted late (and the schedule
+        re-anchored); a step that ends after the next slot is late too."""
+        if self.finished:
+            return
+        self._step()
+        lag = time.perf_counter() - (self.rt_t0 + (self.k + 1) * self.dt)
+        missed = int(lag / self.dt) if lag > 0 else 0
+        if lag > 0 or self.last_step_stale:
+            self.invalid_steps += 1 + missed
+        if lag > 0:
+            self.overruns += 1 + missed
+            if missed:
+                self.rt_t0 += missed * self.dt
 
     def _realtime_loop(self) -> None:
         self._wait_for_peers()

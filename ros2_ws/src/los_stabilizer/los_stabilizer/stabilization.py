@@ -72,7 +72,14 @@ def spherical_to_los(az_rad: float, polar_rad: float) -> np.ndarray:
 
 @jitable
 def dirty_derivative_kernel(omega, dt: float, tau_s: float, omega_f, state) -> np.ndarray:
-    """Gyro dirty derivative ``alpha = (omega - omega_f) / tau``, ``omega_f += alpha min(dt, tau)``.
+    """Gyro dirty derivative: the rate of change of the low-passed gyro over the stamps' ``dt``.
+
+    The filter ``omega_f' = (omega - omega_f) / tau`` steps by ``h = min(dt, tau)`` (forward
+    Euler, stable for any ``dt``), and the output is ``alpha = (omega - omega_f) / max(dt, tau)``,
+    i.e. ``delta omega_f / dt``. For ``dt <= tau`` (every sample present: 1 ms against
+    ``tau`` = 10 ms) this is the classic ``(omega - omega_f) / tau``; after a gap longer than
+    ``tau`` it is the mean acceleration over the gap instead of a spike of ``delta omega / tau``
+    (``tests/test_jitter.py``). ``dt`` comes from message stamps, never arrival times.
 
     ``omega_f`` (3,) and ``state`` (1,) (1 once initialised) are updated in place; the first call
     (or ``dt <= 0``) initialises the filter and returns zero.
@@ -82,6 +89,12 @@ def dirty_derivative_kernel(omega, dt: float, tau_s: float, omega_f, state) -> n
         omega_f[:] = omega
         state[0] = 1.0
         return alpha
+    h = min(dt, tau_s)
+    for i in range(3):
+        delta = omega[i] - omega_f[i]
+        alpha[i] = delta / max(dt, tau_s)
+        omega_f[i] += delta * h / tau_s
+    return alpha
     h = min(dt, tau_s)
     for i in range(3):
         alpha[i] = (omega[i] - omega_f[i]) / tau_s
