@@ -3,7 +3,8 @@
 Run: scripts/bench_lockstep.sh [--sim-seconds 20] [--repeat 3] [--stack sim+controller|full|
 full+recorder|composed|composed+recorder] [--floor] [--under-load N]. ``composed`` runs
 simulator, controller and stabilizer in one process (``gimbal_bringup gimbal_stack``);
-``--floor`` first measures the machine's ping-pong floor (``benchmarks/pingpong.py``). Each repeat starts the nodes fresh, with the simulator in lockstep (it steps
+``--floor`` first measures the machine's ping-pong floor (``benchmarks/pingpong.py``). Each
+repeat starts the nodes fresh, with the simulator in lockstep (it steps
 only when the torque that answers its last joint state has arrived) and the standard shake. The
 figure comes from the simulator's own ``/diagnostics`` (its ``sim_time_s`` against the wall
 time at which each diagnostics message arrived), from the first message after the first step

@@ -24,6 +24,9 @@ import time
 
 import numpy as np
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'tests'))
+from dds import cpu_seconds  # noqa: E402
+
 
 def echo_main(raw: bool = False) -> None:
     import rclpy
@@ -49,7 +52,8 @@ def echo_main(raw: bool = False) -> None:
         pub.publish(reply)
 
     def on_ping_raw(msg: bytes) -> None:
-        struct.pack_into('<d', template, len(template) - 8, float(struct.unpack_from('<I', msg, 8)[0]))
+        nanosec = struct.unpack_from('<I', msg, 8)[0]  # the stamp's nanosec: the ping's number
+        struct.pack_into('<d', template, len(template) - 8, float(nanosec))
         pub.publish(bytes(template))
     node.create_subscription(JointState, '/pingpong/ping', on_ping_raw if raw else on_ping, qos,
                              raw=raw)
@@ -62,11 +66,6 @@ def echo_main(raw: bool = False) -> None:
         pass
     finally:
         rclpy.try_shutdown()
-
-
-def cpu_seconds(pid: int) -> float:
-    fields = open(f'/proc/{pid}/stat').read().rsplit(')', 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
 def measure(duration_s: float = 8.0, rate_hz: float = 1000.0, quiet: bool = False,
@@ -150,9 +149,9 @@ def measure(duration_s: float = 8.0, rate_hz: float = 1000.0, quiet: bool = Fals
 
 
 def floor_line(f: dict) -> str:
-    return (f"machine floor (rclpy ping-pong at 1 kHz, {os.environ.get('GIMBAL_EXECUTOR', 'events')}"
-            f" executor): RTT p50 {f['rtt_ms_p50']:.3f} ms, p99 {f['rtt_ms_p99']:.3f} ms, "
-            f"p99.9 {f['rtt_ms_p999']:.3f} ms; answered {f['answered_pct']:.2f} % "
+    executor = os.environ.get('GIMBAL_EXECUTOR', 'events')
+    return (f"machine floor (rclpy ping-pong at 1 kHz, {executor} executor): RTT p50 "
+            f"{f['rtt_ms_p50']:.3f} ms, p99 {f['rtt_ms_p99']:.3f} ms, p99.9 {f['rtt_ms_p999']:.3f} ms; answered {f['answered_pct']:.2f} % "
             f"({f['answered_before_next_pct']:.2f} % before the next ping); echo process "
             f"{f['echo_cpu_cores']:.2f} cores")
 

@@ -3,15 +3,33 @@
 # on the whole stack over DDS in lockstep, record each run to an MCAP bag, analyse all bags and
 # print the comparison table.
 #
-#   bash scripts/run_main.sh [--out DIR]
+#   bash scripts/run_main.sh [--out DIR] [--separate] [--under-load N]
+#
+# Each run is lockstep and lossless: run_stack.sh prints, per stream, stored/published (equal,
+# or the run fails). By default simulator, controller and stabilizer run composed in one
+# process (gimbal_bringup gimbal_stack: 1.7-1.8x real time in lockstep against 0.6-0.7x as
+# separate processes on a slow machine; README, "Lockstep throughput"); --separate runs them
+# as three processes. --under-load N runs N bounded CPU hogs beside it (scripts/load.sh).
 #
 # Output (default runs/<timestamp>/): <scenario>__<label>/bag (rosbag2 + MCAP) and node logs;
 # analysis/comparison.md, analysis/metrics.json, analysis/<run>/{report.md, *.png}.
 set -euo pipefail
 . "$(dirname "${BASH_SOURCE[0]}")/env.sh"
+. "$GIMBAL_ROOT/scripts/load.sh"
 out="$GIMBAL_ROOT/runs/$(date +%Y%m%d-%H%M%S)"
-[ "${1:-}" = "--out" ] && out=$2
+load_parse_args "$@"
+set -- ${GIMBAL_ARGS[@]+"${GIMBAL_ARGS[@]}"}
+composed=(--composed)
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --out) out=$2; shift 2;;
+    --separate) composed=(); shift;;
+    *) echo "run_main.sh: unknown option $1" >&2; exit 2;;
+  esac
+done
 bash "$GIMBAL_ROOT/scripts/bootstrap.sh"
+trap load_stop EXIT
+load_start "$GIMBAL_UNDER_LOAD"
 gimbal_activate
 mkdir -p "$out"
 export ROS_DOMAIN_ID=${ROS_DOMAIN_ID:-$(( ( $$ % 90 ) + 10 ))}
@@ -47,10 +65,11 @@ for r in "${runs[@]}"; do
   case "$scenario" in *+*) overlay_args=(--overlay "${scenario#*+}");; esac
   dir="$out/${scenario/+/_}__${label}"
   bash "$GIMBAL_ROOT/scripts/run_stack.sh" --scenario "${scenario%%+*}" --law "$law" \
-    --gains "$gains" --stabilization "$stab" --mode lockstep --out "$dir" "${overlay_args[@]}"
+    --gains "$gains" --stabilization "$stab" --mode lockstep --out "$dir" \
+    ${overlay_args[@]+"${overlay_args[@]}"} ${composed[@]+"${composed[@]}"}
   bags+=("$dir/bag"); laws+=("$law")
 done
 echo "[main] ${#runs[@]} runs recorded in $(( $(date +%s) - t0 )) s; analysing"
 python -m gimbal_analysis.analyze "${bags[@]}" --out "$out/analysis" --quiet \
-  --expect-laws "${laws[@]}"
+  --expect-laws "${laws[@]}" --strict
 echo "[main] report: $out/analysis/comparison.md ($(( $(date +%s) - t0 )) s in all)"

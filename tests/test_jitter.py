@@ -39,9 +39,9 @@ def test_missing_imu_samples_make_no_spike_in_the_reference():
     # Position and rate identical to the full stream's. The acceleration feedforward (a dirty
     # derivative of the gyro over the stamps' dt) differs after the burst by what 50 ms of
     # lost samples explain (the mean acceleration over the gap, against the full stream's
-    # 10 ms-lagged estimate), and stays within 15 % of the full stream's peak. Before dt entered the
-    # output (alpha = delta omega / tau whatever the gap) the burst gave 7.3 rad/s^2 against a
-    # 2.5 rad/s^2 peak: a 3x spike.
+    # 10 ms-lagged estimate), and stays within 15 % of the full stream's peak. Before dt
+    # entered the output (alpha = delta omega / tau whatever the gap) the burst gave
+    # 7.3 rad/s^2 against a 2.5 rad/s^2 peak: a 3x spike.
     assert diff[:, 0:4].max() < 1e-9, diff[:, 0:4].max()
     assert diff[:, 4:6].max() < 0.6 * qdd_peak, (diff[:, 4:6].max(), qdd_peak)
     assert max(np.abs(r[4:6]).max() for r in gappy.values()) <= 1.15 * qdd_peak
