@@ -80,7 +80,9 @@ sim_time=false; sync=false
 [ "$mode" = lockstep ] && { sim_time=true; sync=true; }
 # The first step waits for the controller, the stabilizer and the recorder on
 # /gimbal/joint_states (min_subscribers), so the bag starts with state 0.
-sim_args=(-p "mode:=$mode" -p exit_when_done:=true -p min_subscribers:=3)
+# The IMU likewise waits for the stabilizer and the recorder (min_imu_subscribers).
+sim_args=(-p "mode:=$mode" -p exit_when_done:=true -p min_subscribers:=3
+          -p min_imu_subscribers:=2)
 if [ -n "$duration" ]; then
   case "$duration" in *.*|*e*) ;; *) duration="$duration.0";; esac  # a DOUBLE parameter
   sim_args+=(-p "duration_s:=$duration")

@@ -37,6 +37,11 @@ def assert_lossless(out) -> dict:
                   '/los/error', '/clock'):
         assert rows[topic]['published'] > 0, topic
     assert all(r['stored'] == r['published'] for r in rows.values()), rows
+    # The loop itself produced every sample (no lockstep timeout: every state was answered),
+    # so the stamped streams have no gaps either.
+    timeouts = int(re.search(r'(\d+) lockstep timeouts', open(os.path.join(out, 'sim.log'))
+                             .read()).group(1))
+    assert timeouts == 0
     assert all(not r['missing'] for r in rows.values()), rows
     return rows
 

@@ -97,6 +97,11 @@ SIM_PARAMETERS = {
                           '(executor: no second Python thread; what the composed gimbal_stack '
                           'uses)', 'thread',
                           {'read_only': True, 'choices': ('thread', 'executor')}),
+    'min_imu_subscribers': ('Subscribers /gimbal/base_imu must have before the first step (the '
+                            'stabilizer, a recorder): an IMU sample 0 that the stabilizer never '
+                            'got left the first reference, and so the first lockstep torque, '
+                            'missing on a loaded machine', 0,
+                            {'read_only': True, 'minimum': 0, 'maximum': 64}),
     'duration_s': ('Stop stepping after this much sim time (s); 0 = run forever', 0.0,
                    {'read_only': True, 'minimum': 0.0}),
     'exit_when_done': ('Shut the node down once duration_s of sim time is done (scripts)', False,
@@ -468,7 +473,8 @@ class GimbalSimNode(Node):
             self._lockstep_step()
 
     def _peers_ready(self) -> bool:
-        return self.pub_js.get_subscription_count() >= self.values['min_subscribers']
+        return (self.pub_js.get_subscription_count() >= self.values['min_subscribers'] and
+                self.pub_imu.get_subscription_count() >= self.values['min_imu_subscribers'])
 
     def _wait_for_peers(self) -> None:
         """Block the stepping thread until ``min_subscribers`` are there, plus ``start_delay_s``."""
