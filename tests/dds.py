@@ -98,7 +98,13 @@ class Probe:
             time.sleep(0.005)
 
     def close(self):
+        """Stop spinning and really destroy the node's endpoints. The executor must be shut
+        down too: while it lives it holds the subscriptions, and their DDS readers then stay
+        matched (``_NODE_NAME_UNKNOWN_`` in the graph) for the rest of the pytest process. Such
+        leftover readers on the joint states, torques and controller state were seen, under
+        load, to go with a recorder in a later test never receiving those three topics."""
         self._run = False
         self.thread.join(2.0)
         self.executor.remove_node(self.node)
+        self.executor.shutdown(timeout_sec=1.0)
         self.node.destroy_node()

@@ -88,6 +88,10 @@ SIM_PARAMETERS = {
                               'recorder (its /bag_recorder/progress); bounds every queue on the '
                               'way, so the bag loses nothing', 100,
                               {'read_only': True, 'minimum': 1, 'maximum': 900}),
+    'recorder_timeout_s': ('Lockstep: stop waiting for a bag recorder that has taken no joint '
+                           'state for this long (s, wall; an error, counted, and the run\'s '
+                           'stream counts show the loss) instead of waiting for ever', 10.0,
+                           {'minimum': 0.1, 'maximum': 600.0}),
     'realtime_max_invalid_fraction': ('Real time: a run whose late + stale steps exceed this '
                                       'fraction of its steps is flagged invalid '
                                       '(valid_realtime: false, diagnostics ERROR)', 0.001,
@@ -240,6 +244,8 @@ class GimbalSimNode(Node):
         self.blocked_on_recorder = False
         self.blocked_since = 0.0
         self.recorder_waits = 0          # times the window made the simulator wait
+        self.recorder_timeouts = 0       # times it stopped waiting (recorder_timeout_s)
+        self.recorder_given_up = False
 
         qos = STREAM_QOS
         self.pub_js = self.create_publisher(JointState, '/gimbal/joint_states', qos)
@@ -283,7 +289,7 @@ class GimbalSimNode(Node):
 
     def _validate(self, changes: dict) -> None:
         for k in ('command_timeout_s', 'lockstep_timeout_s', 'start_delay_s',
-                  'realtime_max_invalid_fraction'):
+                  'realtime_max_invalid_fraction', 'recorder_timeout_s'):
             if k in changes:
                 self.values[k] = float(changes[k])
 
@@ -429,22 +435,36 @@ class GimbalSimNode(Node):
     def _on_recorder_progress(self, msg: Clock) -> None:
         k = int(round((msg.clock.sec + 1e-9 * msg.clock.nanosec) / self.dt))
         self.recorded_k = max(self.recorded_k, k)
-        self.recorder_present = True
+        self.recorder_present = not self.recorder_given_up
         if self.blocked_on_recorder:
             self._lockstep_step()
 
     def _check_recorder(self) -> None:
         """Lockstep: whether a recorder is there to wait for; a vanished one is not waited for."""
-        present = self.count_publishers(PROGRESS_TOPIC) > 0
+        present = self.count_publishers(PROGRESS_TOPIC) > 0 and not self.recorder_given_up
         if present and not self.recorder_present:
             self.get_logger().info('bag recorder present: lockstep keeps within '
                                    f"{self.values['lockstep_window_steps']} steps of it")
         self.recorder_present = present
         if self.blocked_on_recorder:
+            waited = time.monotonic() - self.blocked_since
             if not present:
                 self.get_logger().warning('the bag recorder is gone: stepping on without it')
                 self._lockstep_step()
-            elif time.monotonic() - self.blocked_since > 5.0:
+            elif waited > self.values['recorder_timeout_s']:
+                # Never a deadlock: a recorder that takes nothing for this long (it does not
+                # receive the joint states) is stepped past, counted, and the run's stream
+                # counts then show what it lost.
+                self.recorder_timeouts += 1
+                self.get_logger().error(
+                    f"the bag recorder took no joint state for {self.values['recorder_timeout_s']}"
+                    f' s (it has taken up to step {self.recorded_k}, the simulator is at '
+                    f'{self.k}): stepping on without waiting for it')
+                self.recorder_present = False
+                self.recorder_given_up = True
+                self.blocked_on_recorder = False
+                self._lockstep_step()
+            elif waited > 1.0:
                 self.throttle.warn('recorder', f'waiting for the bag recorder at step {self.k} '
                                                f'(it has taken up to step {self.recorded_k})')
 
@@ -571,6 +591,7 @@ class GimbalSimNode(Node):
              'overruns': self.overruns, 'lockstep_timeouts': self.lockstep_timeouts,
              'stale_steps': self.stale_steps, 'invalid_steps': self.invalid_steps,
              'recorder_waits': self.recorder_waits,
+             'recorder_timeouts': self.recorder_timeouts,
              'invalid_fraction': f'{fraction:.6f}',
              'valid_realtime': 'n/a' if valid is None else str(valid).lower(),
              'finished': str(self.finished).lower()}))
