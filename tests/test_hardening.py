@@ -36,7 +36,8 @@ class StackWatch:
             lambda m: self.ctl_tau.append(list(m.data[5:7])), RELIABLE)
         probe.node.create_subscription(
             JointState, '/gimbal/joint_states',
-            lambda m: self.states.append((time.monotonic(), list(m.position), list(m.effort))),
+            lambda m: self.states.append((time.monotonic(), list(m.position), list(m.effort),
+                                          m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec)),
             RELIABLE)
         probe.node.create_subscription(
             Float64MultiArray, '/gimbal/torque_command',
@@ -64,11 +65,20 @@ def test_controller_kill9_zero_torque_then_clean_resume():
         ctl.proc.kill()  # SIGKILL: no goodbye
         t_kill = time.monotonic()
         probe.wait_for(lambda: watch.states[-1][0] > t_kill and watch.states[-1][2] == [0.0, 0.0],
-                       timeout=2.0, what='zero applied torque')
-        zero_at = next(t for t, _, e in watch.states if t > t_kill and e == [0.0, 0.0])
-        # command_timeout_s (0.1 s) plus what a loaded 2-core machine adds on the way to the
-        # probe: bounded, not a timing figure.
-        assert zero_at - t_kill <= 0.1 + 0.5
+                       timeout=10.0, what='zero applied torque')
+        # In the simulator's own time (the stamps), so that a probe lagging behind on a loaded
+        # machine does not count: the last torque received is held (the same effort, state
+        # after state) for command_timeout_s (0.1 s), then zero is applied. A lagging probe's
+        # shallow queue can drop some of the held states, so the run it sees is at most that.
+        states = watch.states
+        first_zero = next(i for i, (t, _, e, _) in enumerate(states)
+                          if t > t_kill and e == [0.0, 0.0])
+        held = states[first_zero - 1][2]
+        j = first_zero - 1
+        while j > 0 and states[j - 1][2] == held:
+            j -= 1
+        gap_s = states[first_zero][3] - states[j][3]
+        assert gap_s <= 0.1 + 0.003, gap_s
         time.sleep(0.3)
         assert 'no torque command' in sim.output()
         n_before = len(watch.torques)
@@ -76,10 +86,13 @@ def test_controller_kill9_zero_torque_then_clean_resume():
         try:
             probe.wait_for(lambda: len(watch.torques) > n_before + 3000, timeout=30,
                            what='restarted controller')
+            # Back on the held LOS: a handshake on the state, not a fixed time. On a loaded
+            # machine the unpowered elevation can have fallen several radians before the
+            # restart; the error clamp brings it back at about 1.5 rad/s.
+            probe.wait_for(lambda: np.all(np.abs(np.array(watch.states[-1][1]) - [0.3, 1.2])
+                                          < 5e-3), timeout=40, what='back on the held LOS')
             after = np.array([tau for _, tau in watch.torques[n_before:]])
             assert np.all(np.isfinite(after)) and np.abs(after).max() <= LIMIT_NM
-            q_end = np.array(watch.states[-1][1])
-            assert np.all(np.abs(q_end - [0.3, 1.2]) < 5e-3), q_end  # back on the held LOS
         finally:
             assert ctl2.stop() == 0
     finally:
@@ -269,7 +282,7 @@ def test_fuzz_left_no_trace(fuzz_rig):
     assert len(torques) > 1000
     assert np.all(np.isfinite(torques)) and np.abs(torques).max() <= LIMIT_NM
     # The simulator's joint states are the ones with efforts (the fuzzer sends none).
-    sim_states = [(p, e) for _, p, e in watch.states if len(e) == 2]
+    sim_states = [(p, e) for _, p, e, _ in watch.states if len(e) == 2]
     assert len(sim_states) > 1000
     assert all(np.all(np.isfinite(p)) and np.all(np.isfinite(e)) for p, e in sim_states)
 
