@@ -196,7 +196,7 @@ class BagRecorder(Node):
                 return
             if gaps.add(stamp_ns):
                 self._warn_gaps()
-            if progress and (gaps.count % PROGRESS_EVERY == 1 or PROGRESS_EVERY == 1):
+            if progress and (gaps.count - 1) % PROGRESS_EVERY == 0:  # the 1st, 11th, ...
                 self._publish_progress(stamp_ns)
         return on_message
 

@@ -1,8 +1,9 @@
 """ROS 2 adapter of the plant simulator: ``ros2 run gimbal_sim gimbal_sim_node``.
 
 Integrates the truth model (closed-form Newton-Euler kernels, or Pinocchio: ``plant_backend``)
-at ``rate_hz`` with ``substeps`` RK4 steps, applies the latest ``/gimbal/torque_command``, and publishes ``/gimbal/joint_states``,
-``/gimbal/base_imu``, ``/sim/base_truth``, ``/diagnostics`` (and ``/clock`` in lockstep).
+at ``rate_hz`` with ``substeps`` RK4 steps, applies the latest ``/gimbal/torque_command``, and
+publishes ``/gimbal/joint_states``, ``/gimbal/base_imu``, ``/sim/base_truth``, ``/diagnostics``
+(and ``/clock`` in lockstep).
 
 Modes: ``realtime`` steps on the wall clock from a dedicated thread; ``lockstep`` publishes
 ``/clock`` and advances one step only when the torque answering the last published state has
@@ -26,7 +27,8 @@ At the end, the simulator exits only once the recorder has taken the last state.
 
 Honest real time: a step that ends after its deadline (late) or is integrated with no torque
 received since the last joint state (stale) is counted; when late + stale exceed
-``realtime_max_invalid_fraction`` of the steps (a step that is both counts once), the run is flagged (diagnostics at ERROR with
+``realtime_max_invalid_fraction`` of the steps (a step that is both counts once), the run is
+flagged (diagnostics at ERROR with
 ``valid_realtime: false``, a log line, and the final diagnostics in the bag, which
 ``analyze_bag`` prints and ``--strict`` fails on).
 """
@@ -524,12 +526,18 @@ class GimbalSimNode(Node):
         self._step()
         lag = time.perf_counter() - (self.rt_t0 + (self.k + 1) * self.dt)
         missed = int(lag / self.dt) if lag > 0 else 0
+        self._count_lateness(lag, missed)
+        if missed:
+            self.rt_t0 += missed * self.dt
+
+    def _count_lateness(self, lag: float, missed: int = 0) -> None:
+        """Account the step just taken: late when it ended ``lag`` > 0 s after the next slot
+        (``missed`` further slots skipped count as late steps too), invalid when late or
+        stale; both stepping paths (thread, executor) count through here."""
         if lag > 0 or self.last_step_stale:
             self.invalid_steps += 1 + missed
         if lag > 0:
             self.overruns += 1 + missed
-            if missed:
-                self.rt_t0 += missed * self.dt
 
     def _realtime_loop(self) -> None:
         self._wait_for_peers()
@@ -548,12 +556,9 @@ class GimbalSimNode(Node):
             self._step()
             next_deadline += period
             lag = time.perf_counter() - next_deadline
-            if lag > 0 or self.last_step_stale:
-                self.invalid_steps += 1
-            if lag > 0:  # missed a deadline: count, and re-anchor after a long stall
-                self.overruns += 1
-                if lag > 10 * period:
-                    next_deadline = time.perf_counter() + period
+            self._count_lateness(lag)
+            if lag > 10 * period:  # a long stall: re-anchor the schedule
+                next_deadline = time.perf_counter() + period
 
     # ------------------------------------------------------------------ diagnostics
     def realtime_validity(self) -> tuple[bool | None, float]:
