@@ -2,13 +2,13 @@
 import numpy as np
 import pytest
 
-from gimbal_control.laws.settings import (LAW_PARAMETERS, PAPER_DEFAULT_GAINS, gain_file,
+from gimbal_control.laws.settings import (LAW_SCHEMA, PAPER_DEFAULT_GAINS, gain_file,
                                           read_parameter_file)
 
 
 @pytest.mark.parametrize('name', PAPER_DEFAULT_GAINS)
 def test_built_in_gain_defaults_are_the_paper_values(name):
-    description, default = LAW_PARAMETERS[name]
+    description, default = LAW_SCHEMA[name].description, LAW_SCHEMA[name].default
     assert "built-in default: the paper's section 6 value" in description
     assert 'gains_tuned.yaml' in description
     if name == 'adaptive.km':

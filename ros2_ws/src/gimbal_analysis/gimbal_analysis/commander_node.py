@@ -11,13 +11,14 @@ from std_msgs.msg import Float64MultiArray
 
 from gimbal_ros.messages import TARGET_LAYOUT, float_array
 from gimbal_ros.parameters import declare_all
+from gimbal_ros.schema import Schema
 from gimbal_ros.qos import STREAM_QOS
 
 TOPICS = ('/gimbal/joint_target', '/los/target')
-PARAMETERS = {
+PARAMETERS = Schema('scenario_commander', {
     'commands': ('Timed commands "<t_s> <topic> <az> <el>" (topics: /gimbal/joint_target, '
                  '/los/target)', [''], {'read_only': True}),
-}
+})
 
 
 def parse_commands(entries) -> list[tuple[float, str, list[float]]]:

@@ -166,7 +166,7 @@ def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseM
     law.reset()
     plant_params = CompiledPlant(truth_params, motion).params
     imu_z = imu.rng.standard_normal((n, DRAWS_PER_SAMPLE))
-    imu_args = (imu._gyro_bias, imu.bias_walk, *imu.sigmas, float(imu.gravity))
+    imu_args = imu.kernel_args
     lo, hi = stabilizer_cfg.elevation_limits_rad
     stab_args = (float(stabilizer_cfg.accel_filter_time_constant_s), np.zeros(3), np.zeros(1),
                  float(initial_azimuth_rad), float(lo), float(hi),

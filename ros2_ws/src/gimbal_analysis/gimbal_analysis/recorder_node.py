@@ -39,6 +39,7 @@ from gimbal_analysis.bag_recovery import flush_chunk
 from gimbal_ros.accounting import (ACCOUNTING_KEY, PROGRESS_TOPIC, StampGapCounter, header_stamp_ns,
                                    last_double_stamp_ns)
 from gimbal_ros.parameters import declare_all
+from gimbal_ros.schema import Schema
 from gimbal_ros.qos import CONTROL_QOS, RECORDER_QOS
 
 #: Topic -> ROS 2 type of everything the stack publishes.
@@ -67,7 +68,7 @@ STAMPED_TOPICS = {
 #: A progress message every this many joint states.
 PROGRESS_EVERY = 10
 
-PARAMETERS = {
+PARAMETERS = Schema('bag_recorder', {
     'output_dir': ('Bag folder to create (must not exist)', 'bag', {'read_only': True}),
     'topics': ('Topics to record (default: every stack topic)', list(STACK_TOPICS),
                {'read_only': True}),
@@ -90,7 +91,7 @@ PARAMETERS = {
                         'quiet (0.3 s without a message once no publisher is left, 1 s '
                         'otherwise), but at most this long (s, wall)', 10.0,
                         {'read_only': True, 'minimum': 0.0, 'maximum': 600.0}),
-}
+})
 #: The topic whose subscription the recorder creates last (the simulator's start gate).
 GATE_TOPIC = '/gimbal/joint_states'
 

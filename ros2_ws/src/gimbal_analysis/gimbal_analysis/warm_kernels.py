@@ -46,7 +46,7 @@ def warm() -> list[tuple[str, float]]:
     u = np.array([0.3, 0.2, 0.9]) / np.linalg.norm([0.3, 0.2, 0.9])
     timed('stabilizer', lambda: stabilizer.reference(u, np.zeros(3), np.zeros(3), np.eye(3),
                                                      np.zeros(3), 1e-3))
-    timed('acceleration estimator', lambda: stabilizer.accel.update(np.zeros(3), 1e-3))
+    timed('acceleration estimator', lambda: stabilizer.accel.update(np.zeros(3), 1e-3, 0.01))
     motion = BaseMotion(BaseMotionConfig(profile='sinusoid'))
     timed('base motion', lambda: motion(0.001))
     imu = ImuModel(ImuConfig(), params.gravity_m_s2)

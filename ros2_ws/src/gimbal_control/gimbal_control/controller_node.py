@@ -22,32 +22,14 @@ from gimbal_ros.messages import (MAX_ACCELERATION_RAD_S2, MAX_ANGLE_RAD, MAX_RAT
                                  TORQUE_LAYOUT, MessageError, Throttle, bounded, finite_array,
                                  float_array, labelled_array, parse_joint_state, stamp_to_s)
 from gimbal_ros.parameters import declare_all, guarded
-from gimbal_ros.runtime import REALTIME_PRIORITY_PARAMETER, apply_realtime_priority
+from gimbal_ros.runtime import apply_realtime_priority
+from gimbal_ros.schema import Schema
 from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
 
 from .laws import LAW_NAMES, ControllerConfigError
-from .laws.settings import LAW_PARAMETERS, settings_from_flat
+from .laws.settings import LAW_SCHEMA, settings_from_flat
+from .parameters import NODE_SCHEMA, controller_schema
 from .selector import LawSelector
-
-NODE_PARAMETERS = {
-    'controller': ('Inner-loop law: inverse_dynamics | robust | adaptive (switchable live, '
-                   'bumpless)', 'robust', {'choices': LAW_NAMES}),
-    'state_timeout_s': ('No joint state for this long (s) -> publish zero torque and stop', 0.05,
-                        {'minimum': 1e-3, 'maximum': 10.0}),
-    'reference_timeout_s': ('No reference for this long (s) -> hold the last reference position '
-                            'with zero rate', 0.5, {'minimum': 1e-3, 'maximum': 60.0}),
-    'reference_sync': ('Lockstep: compute only once the reference of the same step has arrived '
-                       '(deterministic runs with the stabilizer)', False),
-    'bumpless_time_constant_s': ('Decay time of the torque offset captured at a law switch (s)',
-                                 0.2, {'minimum': 1e-3, 'maximum': 10.0}),
-    'model.urdf_path': ('URDF of the controller model (empty: the shipped gimbal.urdf)', '',
-                        {'read_only': True}),
-    'model.params_file': ('YAML overrides of the controller model (empty: none)', '',
-                          {'read_only': True}),
-    'model.inertia_scale': ('Scale of the nominal model inertias vs the URDF (1.3 = 30 % off)',
-                            1.0, {'read_only': True, 'minimum': 0.1, 'maximum': 10.0}),
-    **REALTIME_PRIORITY_PARAMETER,
-}
 
 STATE_FIELDS = ('law_index', 'e_az_rad', 'e_el_rad', 'e_dot_az_rad_s', 'e_dot_el_rad_s',
                 'tau_az_nm', 'tau_el_nm', 'sat_az', 'sat_el', 'compute_time_s')
@@ -59,7 +41,7 @@ class GimbalControllerNode(Node):
     def __init__(self, **kwargs):
         super().__init__('gimbal_controller', **kwargs)
         self.throttle = Throttle(self.get_logger())
-        node_values = declare_all(self, NODE_PARAMETERS)
+        node_values = declare_all(self, NODE_SCHEMA)
         apply_realtime_priority(self, node_values['realtime_priority'],
                                 realtime=not self.get_parameter('use_sim_time').value)
         model_path = node_values['model.params_file'] or None
@@ -69,12 +51,9 @@ class GimbalControllerNode(Node):
             nominal = GimbalParams.from_urdf(node_values['model.urdf_path'])
         nominal = nominal.scaled_inertia(node_values['model.inertia_scale']) \
             if node_values['model.inertia_scale'] != 1.0 else nominal
-        law_spec = {k: (d, default) for k, (d, default) in LAW_PARAMETERS.items()}
-        law_spec['torque_limit_nm'] = (law_spec['torque_limit_nm'][0],
-                                       [float(v) for v in nominal.effort_limit_nm])
-        law_spec['friction_smoothing_rad_s'] = (law_spec['friction_smoothing_rad_s'][0],
-                                                nominal.friction_smoothing_rad_s)
-        self.law_values = declare_all(self, law_spec)
+        self.schema = controller_schema(nominal)
+        self.law_values = declare_all(self, Schema('gimbal_controller', [
+            p for p in self.schema if p.name in LAW_SCHEMA]))
         self.node_values = node_values
         try:
             settings = settings_from_flat(self.law_values)
@@ -82,7 +61,7 @@ class GimbalControllerNode(Node):
                                         node_values['bumpless_time_constant_s'])
         except ControllerConfigError as exc:
             raise SystemExit(f'gimbal_controller: invalid start-up parameters: {exc}') from exc
-        self.add_on_set_parameters_callback(guarded(self._apply_parameters))
+        self.add_on_set_parameters_callback(guarded(self.schema, self._apply_parameters))
         # controller_state layouts, built once per law (not in the 1 kHz path).
         self.state_layouts = {
             name: labelled_array(STATE_FIELDS + tuple(law.extra_names), []).layout
@@ -123,10 +102,7 @@ class GimbalControllerNode(Node):
 
     # ------------------------------------------------------------------ parameters
     def _apply_parameters(self, changes: dict) -> None:
-        if 'controller' in changes and changes['controller'] not in LAW_NAMES:
-            raise ValueError(f"unknown controller {changes['controller']!r}; choose one of "
-                             f'{LAW_NAMES}; keeping {self.selector.active_name!r}')
-        law_changes = {k: v for k, v in changes.items() if k in LAW_PARAMETERS}
+        law_changes = {k: v for k, v in changes.items() if k in LAW_SCHEMA}
         if law_changes:
             merged = dict(self.law_values, **{k: list(v) if isinstance(v, (list, tuple)) or
                                               hasattr(v, 'tolist') else v
@@ -135,7 +111,7 @@ class GimbalControllerNode(Node):
             self.selector.update_settings(settings)
             self.law_values = merged
         if 'bumpless_time_constant_s' in changes:
-            self.selector.tau_b = float(changes['bumpless_time_constant_s'])
+            self.selector.set_bumpless_time_constant(changes['bumpless_time_constant_s'])
         if 'controller' in changes and changes['controller'] != self.selector.active_name:
             self.selector.select(changes['controller'])
             self.get_logger().info(f"switched to {changes['controller']!r} (bumpless)")

@@ -72,6 +72,12 @@ class LawSelector:
                 law.pi_hat[:] = old.pi_hat
         self.laws, self.settings, self._pending = new, settings, True
 
+    def set_bumpless_time_constant(self, tau_s: float) -> None:
+        """Decay time of the transfer offset (s), > 0."""
+        if not tau_s > 0:
+            raise ControllerConfigError('bumpless_time_constant_s must be > 0')
+        self.tau_b = float(tau_s)
+
     def reset(self) -> None:
         for law in self.laws.values():
             law.reset()

@@ -66,11 +66,6 @@ def gravity_in_base(gravity_m_s2: float, rotation_world_from_base=None) -> np.nd
     return np.asarray(rotation_world_from_base).T @ g_world
 
 
-def smooth_sign(x, smoothing):
-    """Smooth sign ``tanh(x / smoothing)``, a differentiable stand-in for ``sgn(x)``."""
-    return np.tanh(np.asarray(x, dtype=float) / smoothing)
-
-
 def parameter_vector(params: GimbalParams) -> np.ndarray:
     """Base-parameter vector ``pi`` (16,) of ``params`` such that ``Y pi`` is the dynamics (eq. 34).
 

@@ -10,7 +10,6 @@ from typing import Callable
 import numpy as np
 
 from .base_state import BaseState
-from .kinematics import los_vector
 from .truth import TruthModel
 
 BaseMotion = Callable[[float], BaseState]
@@ -35,17 +34,10 @@ class PlantParams:
     torque_limit_nm: np.ndarray
 
 
-def plant_derivative(t: float, x: np.ndarray, u: np.ndarray, params: PlantParams) -> np.ndarray:
-    """``x_dot = [q_dot, q_ddot]`` with ``q_ddot`` from the truth model (paper eq. (5))."""
-    base = BaseState.static() if params.base_motion is None else params.base_motion(t)
-    tau = np.clip(u, -params.torque_limit_nm, params.torque_limit_nm)
-    qdd = params.truth.forward_dynamics(x[:2], x[2:], tau, base)
-    return np.concatenate((x[2:], qdd))
-
-
 class GimbalPlant:
-    """Callable form ``f(t, x, u, params=None)`` of :func:`plant_derivative` for the integrators
-    (its own :class:`PlantParams` are bound; ``params`` is ignored).
+    """The plant ``x_dot = f(t, x, u, params=None)`` on Pinocchio's dynamics (paper eq. (5)), for
+    the integrators: ``q_ddot`` from the truth model with ``u`` saturated at the torque limit (its
+    own :class:`PlantParams` are bound; ``params`` is ignored).
 
     The base motion callable is expected to memoize repeated instants (``BaseMotion`` does).
     """
@@ -65,7 +57,3 @@ class GimbalPlant:
         tau = np.clip(u, -p.torque_limit_nm, p.torque_limit_nm)
         qdd = p.truth.forward_dynamics(x[:2], x[2:], tau, self.base_state(t))
         return np.concatenate((x[2:], qdd))
-
-    def los_world(self, t: float, x: np.ndarray) -> np.ndarray:
-        """Output: true LOS unit vector in the world frame, ``R_WB(t) u(q)``."""
-        return self.base_state(t).rotation_world_from_base @ los_vector(x[:2])

@@ -11,6 +11,8 @@ import math
 
 import numpy as np
 
+from .jit import jitable
+
 
 def quaternion_xyzw(r) -> tuple[float, float, float, float]:
     """Unit quaternion ``(x, y, z, w)`` of the rotation matrix ``r`` (Shepperd's method, w >= 0
@@ -58,3 +60,13 @@ def quaternion_matrices(q) -> np.ndarray:
         np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
         np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
         np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1)], 1)
+
+
+@jitable
+def euler_zyx_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """``R_WB = Rz(yaw) Ry(pitch) Rx(roll)``."""
+    cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch),
+                              math.cos(yaw), math.sin(yaw))
+    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                     [-sp, cp * sr, cp * cr]])

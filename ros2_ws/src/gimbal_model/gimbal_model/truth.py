@@ -108,10 +108,3 @@ class TruthModel:
         self._q[7:9] = q
         self._v[6:8] = 0.0
         return pin.rnea(self.model, self.data, self._q, self._v, self._a)[6:8].copy()
-
-    def frame_rotation(self, q, frame: str = 'elevation_link', base: BaseState | None = None):
-        """Rotation of a URDF frame in the world frame (3x3) for joint angles ``q``."""
-        self._set_base(BaseState.static() if base is None else base)
-        self._q[7:9] = q
-        pin.framesForwardKinematics(self.model, self.data, self._q)
-        return self.data.oMf[self.model.getFrameId(frame)].rotation.copy()

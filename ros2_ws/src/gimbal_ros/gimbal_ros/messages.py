@@ -6,7 +6,7 @@ import math
 import numpy as np
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, MultiArrayLayout
 
-JOINT_NAMES = ('azimuth', 'elevation')
+from gimbal_model.params import JOINT_NAMES  # noqa: E402  (the one definition)
 
 
 class MessageError(ValueError):

@@ -1,11 +1,14 @@
-"""Declaring parameters with descriptors, and validating changes with a reason."""
+"""Declaring a node's :class:`~gimbal_ros.schema.Schema` with descriptors, and the shared
+set-parameters callback that enforces it with a reason."""
 from __future__ import annotations
 
 from typing import Any, Callable
 
-from rclpy.exceptions import InvalidParameterTypeException
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
+
+from .schema import ParameterValueError, Schema
 
 _TYPES = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
           float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING}
@@ -46,20 +49,27 @@ def descriptor(description: str, default: Any, *, read_only: bool = False,
     return d
 
 
-def declare_all(node, spec: dict[str, tuple], overrides: dict[str, Any] | None = None) -> dict:
-    """Declare ``spec = {name: (description, default, {descriptor kwargs})}``; return values."""
+def declare_all(node, schema: Schema, overrides: dict[str, Any] | None = None) -> dict:
+    """Declare every parameter of ``schema`` (descriptors from it; ``overrides`` replace
+    defaults) and return the values; a value the schema rejects (a choice, a range) stops the
+    node with the reason, before anything runs."""
     values = {}
-    for name, entry in spec.items():
-        description, default = entry[0], entry[1]
-        kwargs = entry[2] if len(entry) > 2 else {}
-        if overrides and name in overrides:
-            default = overrides[name]
+    for p in schema:
+        default = overrides[p.name] if overrides and p.name in overrides else p.default
         try:
-            node.declare_parameter(name, default, descriptor(description, default, **kwargs))
+            node.declare_parameter(p.name, default, descriptor(
+                p.description, default, read_only=p.read_only, minimum=p.minimum,
+                maximum=p.maximum, choices=p.choices))
         except InvalidParameterTypeException as exc:
-            raise SystemExit(f'{node.get_name()}: parameter {name!r} has the wrong type: {exc} '
+            raise SystemExit(f'{node.get_name()}: parameter {p.name!r} has the wrong type: {exc} '
                              f'(write 60.0, not 60, for a double)') from None
-        values[name] = node.get_parameter(name).value
+        except InvalidParameterValueException as exc:
+            raise SystemExit(f'{node.get_name()}: parameter {p.name!r}: {exc}') from None
+        values[p.name] = node.get_parameter(p.name).value
+    try:
+        schema.check(values)
+    except ParameterValueError as exc:
+        raise SystemExit(f'{node.get_name()}: invalid parameter: {exc}') from None
     return values
 
 
@@ -67,12 +77,17 @@ def result(ok: bool, reason: str = '') -> SetParametersResult:
     return SetParametersResult(successful=ok, reason=reason)
 
 
-def guarded(validate: Callable[[dict], None]) -> Callable:
-    """Wrap ``validate(changes)`` (raises ValueError with a reason) as an on-set callback."""
+def guarded(schema: Schema, apply: Callable[[dict], None] | None = None) -> Callable:
+    """The shared on-set-parameters callback: every change is checked against ``schema``
+    (choices, ranges: rejected with the rule, e.g. the list of choices), then handed to
+    ``apply(changes)``, which may raise ValueError or TypeError with a reason to reject it.
+    Nothing is applied unless all of it is valid."""
     def callback(params):
         changes = {p.name: p.value for p in params}
         try:
-            validate(changes)
+            schema.check(changes)
+            if apply is not None:
+                apply(changes)
         except (ValueError, TypeError) as exc:
             return result(False, str(exc))
         return result(True)

@@ -19,17 +19,6 @@ EXECUTORS = ('events', 'single_threaded')
 #: Seconds of a stuck ``destroy_node()`` after which every thread's stack goes to stderr.
 DESTROY_DIAGNOSE_AFTER_S = 5.0
 
-#: The ``realtime_priority`` parameter every node of the loop declares.
-REALTIME_PRIORITY_PARAMETER = {
-    'realtime_priority': ('SCHED_FIFO priority (1-98) of every thread of this node in real-time '
-                          'operation; 0: the default scheduler. Like ros2_control\'s '
-                          'thread_priority: needs CAP_SYS_NICE or an rtprio limit, else a '
-                          'warning. Ignored with sim time (a lockstep run is CPU-bound and '
-                          'would starve the machine)', 0,
-                          {'read_only': True, 'minimum': 0, 'maximum': 98}),
-}
-
-
 def apply_realtime_priority(node, priority: int, realtime: bool) -> bool:
     """Put every thread of this process under SCHED_FIFO ``priority`` (threads started later
     inherit it), as ``chrt -f`` would at start. Returns whether it did; logs why not."""

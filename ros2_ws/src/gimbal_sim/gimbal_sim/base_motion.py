@@ -14,6 +14,7 @@ import numpy as np
 
 from gimbal_model.base_state import BaseState
 from gimbal_model.jit import jitable, kernel
+from gimbal_model.rotations import euler_zyx_matrix
 
 PROFILES = ('none', 'sinusoid', 'shake', 'random_swing', 'aircraft')
 #: Integer code of each profile in the kernels (index in :data:`PROFILES`).
@@ -22,16 +23,6 @@ PROFILE_CODES = {name: i for i, name in enumerate(PROFILES)}
 
 class BaseMotionError(ValueError):
     """Invalid base-motion settings."""
-
-
-@jitable
-def euler_zyx_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """``R_WB = Rz(yaw) Ry(pitch) Rx(roll)``."""
-    cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch),
-                              math.cos(yaw), math.sin(yaw))
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
 
 
 @jitable
@@ -246,10 +237,6 @@ class BaseMotion:
     def kernel_args(self) -> tuple:
         """Arguments after ``t`` of :func:`euler_kernel` / :func:`base_state_kernel`."""
         return self._kernel_args
-
-    def euler(self, t: float):
-        """``(e, e_dot, e_ddot)`` (rad, rad/s, rad/s^2), each ``[roll, pitch, yaw]``."""
-        return euler_kernel(t, *self._kernel_args)
 
     def __call__(self, t: float) -> BaseState:
         """Base state at ``t`` (s): attitude, body rate and angular acceleration in base frame.

@@ -42,7 +42,7 @@ def moving_base_plant(t, x, u, params):
     """``x_dot = f(t, x, u, params)`` of the gimbal on the prescribed base (paper eq. (5)).
 
     ``x = [q, q_dot]`` (rad, rad/s), ``u`` torque (N m) saturated at the limit as in
-    :func:`gimbal_model.plant.plant_derivative`; ``params = (model array, torque limit (2,),
+    :class:`gimbal_model.plant.GimbalPlant`; ``params = (model array, torque limit (2,),
     base memo, base-motion kernel arguments...)`` (:meth:`CompiledPlant.params`).
     """
     m, limit, memo, code, amp, om, aw, aww, phase, window = params

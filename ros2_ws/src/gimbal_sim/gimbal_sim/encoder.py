@@ -37,7 +37,7 @@ class EncoderConfig:
     """
 
     resolution_bits: int = 0
-    velocity_filter_tau_s: float = 0.0
+    velocity_filter_tau_s: float = 0.002
 
     def __post_init__(self):
         if not (isinstance(self.resolution_bits, int) and 0 <= self.resolution_bits <= 32):

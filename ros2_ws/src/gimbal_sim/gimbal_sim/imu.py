@@ -168,6 +168,13 @@ class ImuModel:
         return sample
 
     @property
+    def kernel_args(self) -> tuple:
+        """Arguments of :func:`imu_measure_kernel` after the draws: ``(gyro bias, bias walk
+        state, walk, gyro, accel, attitude sigmas, gravity)``; the walk state is updated in
+        place by the kernel."""
+        return (self._gyro_bias, self.bias_walk, *self.sigmas, float(self.gravity))
+
+    @property
     def sigmas(self) -> tuple:
         """``(walk per sample, gyro, accel, attitude)`` standard deviations of the kernel."""
         cfg = self.cfg

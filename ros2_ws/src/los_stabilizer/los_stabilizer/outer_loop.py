@@ -62,7 +62,7 @@ class OuterLoop:
         self.mode = None            # 'joint' | 'los'
         self.slew = None
         self.last_reference = None
-        self.t_last = None
+        self.t_last = None          # IMU time of the last step (s)
         self.initialized = False
 
     def reconfigure(self, other: 'OuterLoop') -> None:
@@ -71,8 +71,7 @@ class OuterLoop:
         target."""
         self.profile, self.limits, self.scan = other.profile, other.limits, other.scan
         self.stabilize = other.stabilize
-        self.stabilizer.cfg = other.stabilizer.cfg
-        self.stabilizer.accel.tau = other.stabilizer.accel.tau
+        self.stabilizer.reconfigure(other.stabilizer.cfg)
 
     # ------------------------------------------------------------------ initialisation
     def initialize(self, t: float, q_rad, rotation_world_from_base) -> None:
@@ -132,6 +131,10 @@ class OuterLoop:
         u_w = self._last_rotation @ los_vector(q)
         return inverse_kinematics(u_w, float(q[0]))
 
+    def resynchronize(self) -> None:
+        """Forget the last IMU time (the stream restarted): the next step takes ``dt = 0``."""
+        self.t_last = None
+
     # ------------------------------------------------------------------ per IMU sample
     def step(self, t: float, rotation_world_from_base, omega_b_rad_s):
         """Joint reference ``(q_d, qd_d, qdd_d)`` at IMU time ``t`` (s)."""
@@ -142,9 +145,8 @@ class OuterLoop:
         self._last_rotation = np.asarray(rotation_world_from_base)
         p, v, a = self.slew.sample(t)
         if self.mode == 'joint':
-            self.stabilizer.accel.update(omega_b_rad_s, dt)  # keep the estimator running
+            self.stabilizer.track_joint_reference(omega_b_rad_s, dt, p[0])
             ref = (p, v, a)
-            self.stabilizer.previous_azimuth = float(p[0])
         else:
             so, sv, sa = self.scan.offset(t)
             u_w, ud, udd = world_target_derivatives(p + so, v + sv, a + sa)

@@ -65,11 +65,6 @@ class StabilizerConfig:
                 raise ValueError(f'{name} must be > 0, got {v}')
 
 
-def spherical_to_los(az_rad: float, polar_rad: float) -> np.ndarray:
-    """LOS unit vector for azimuth and polar angle, the joints' spherical convention."""
-    return los_vector((az_rad, polar_rad))
-
-
 @jitable
 def dirty_derivative_kernel(omega, dt: float, tau_s: float, omega_f, state) -> np.ndarray:
     """Gyro dirty derivative: the rate of change of the low-passed gyro over the stamps' ``dt``.
@@ -170,11 +165,12 @@ def los_reference_kernel(u_w, u_w_dot, u_w_ddot, rotation_world_from_base, omega
 class AngularAccelerationEstimator:
     """Dirty derivative of the gyro: ``omega_f' = (omega - omega_f) / tau``, ``alpha = omega_f'``.
 
-    State in arrays for :func:`dirty_derivative_kernel`: ``omega_f`` (rad/s) and ``state``.
+    State in arrays for :func:`dirty_derivative_kernel`: ``omega_f`` (rad/s) and ``state``; the
+    time constant ``tau`` is the caller's setting (``accel_filter_time_constant_s``), passed per
+    update, so that it is stored once.
     """
 
-    def __init__(self, tau_s: float):
-        self.tau = tau_s
+    def __init__(self):
         self.omega_f = np.zeros(3)
         self.state = np.zeros(1)
         self._kernel = kernel(dirty_derivative_kernel)
@@ -183,8 +179,9 @@ class AngularAccelerationEstimator:
         self.omega_f[:] = 0.0
         self.state[0] = 0.0
 
-    def update(self, omega, dt: float) -> np.ndarray:
-        return self._kernel(np.array(omega, dtype=float), float(dt), float(self.tau),
+    def update(self, omega, dt: float, tau_s: float) -> np.ndarray:
+        """Base angular acceleration (rad/s^2) from the gyro ``omega`` (rad/s) after ``dt``."""
+        return self._kernel(np.array(omega, dtype=float), float(dt), float(tau_s),
                             self.omega_f, self.state)
 
 
@@ -193,13 +190,23 @@ class LosStabilizer:
 
     def __init__(self, cfg: StabilizerConfig, initial_azimuth_rad: float = 0.0):
         self.cfg = cfg
-        self.accel = AngularAccelerationEstimator(cfg.accel_filter_time_constant_s)
+        self.accel = AngularAccelerationEstimator()
         self.previous_azimuth = initial_azimuth_rad
         self._kernel = kernel(los_reference_kernel)
 
     def reset(self, azimuth_rad: float = 0.0) -> None:
         self.accel.reset()
         self.previous_azimuth = azimuth_rad
+
+    def reconfigure(self, cfg: StabilizerConfig) -> None:
+        """New settings (validated by the config), keeping the estimator and azimuth state."""
+        self.cfg = cfg
+
+    def track_joint_reference(self, omega_b, dt: float, azimuth_rad: float) -> None:
+        """While the loop follows joint targets: keep the acceleration estimator running and the
+        IK's azimuth continuous with the joint reference ``azimuth_rad``."""
+        self.accel.update(omega_b, dt, self.cfg.accel_filter_time_constant_s)
+        self.previous_azimuth = float(azimuth_rad)
 
     def reference(self, u_w, u_w_dot, u_w_ddot, rotation_world_from_base, omega_b, dt: float,
                   stabilize: bool = True):
@@ -217,17 +224,13 @@ class LosStabilizer:
         cfg, est = self.cfg, self.accel
         lo, hi = cfg.elevation_limits_rad
         q, qd, qdd = self._kernel(u_w, u_w_dot, u_w_ddot, rotation, omega, float(dt),
-                                  bool(stabilize), float(est.tau), est.omega_f, est.state,
+                                  bool(stabilize), float(cfg.accel_filter_time_constant_s),
+                                  est.omega_f, est.state,
                                   float(self.previous_azimuth), float(lo), float(hi),
                                   float(cfg.max_rate_rad_s), float(cfg.max_acceleration_rad_s2),
                                   float(cfg.singularity_damping), float(cfg.singularity_region))
         self.previous_azimuth = float(q[0])
         return q, qd, qdd
-
-    def damping(self, elevation_rad: float) -> float:
-        """Variable damping: ``lambda_0 sqrt(1 - (s2 / region)^2)`` inside the region, else 0."""
-        return singularity_damping(elevation_rad, self.cfg.singularity_damping,
-                                   self.cfg.singularity_region)
 
 
 def world_target_derivatives(angles, rates, accels):

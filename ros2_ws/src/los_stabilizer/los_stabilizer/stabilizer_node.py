@@ -6,7 +6,6 @@ All algorithms live in :mod:`los_stabilizer.outer_loop` (no rclpy there).
 """
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from rclpy.node import Node
@@ -21,42 +20,11 @@ from gimbal_ros.messages import (MAX_RATE_RAD_S, REFERENCE_LAYOUT, MessageError,
                                  bounded, finite_array, labelled_array,
                                  parse_joint_state, stamp_to_ns, stamp_to_s)
 from gimbal_ros.parameters import declare_all, guarded
-from gimbal_ros.runtime import REALTIME_PRIORITY_PARAMETER, apply_realtime_priority
+from gimbal_ros.runtime import apply_realtime_priority
 from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
 
-from .outer_loop import OuterLoop, ScanConfig, TargetError, los_error
-from .stabilization import StabilizerConfig
-from .trajectories import PROFILES, SlewLimits
-
-PARAMETERS = {
-    'stabilization': ('Base-motion compensation of LOS targets from the IMU (on/off)', True),
-    'trajectory.profile': ('Slew profile: trapezoid (acceleration-limited) or scurve '
-                           '(jerk-limited, Ruckig)', 'trapezoid', {'choices': PROFILES}),
-    'trajectory.max_velocity_rad_s': ('Slew velocity limit per axis (rad/s)', 0.5,
-                                      {'minimum': 1e-3, 'maximum': 10.0}),
-    'trajectory.max_acceleration_rad_s2': ('Slew acceleration limit per axis (rad/s^2)', 0.8,
-                                           {'minimum': 1e-3, 'maximum': 100.0}),
-    'trajectory.max_jerk_rad_s3': ('Slew jerk limit per axis for scurve (rad/s^3)', 8.0,
-                                   {'minimum': 1e-3, 'maximum': 10000.0}),
-    'scan.enabled': ('Add a sinusoidal LOS scan around the LOS target (Fig. 19-20)', False),
-    'scan.amplitude_rad': ('Scan amplitude [az, el] (rad)', [0.1, 0.05]),
-    'scan.frequency_hz': ('Scan frequency [az, el] (Hz)', [0.2, 0.3]),
-    'max_rate_rad_s': ('Clip of the joint-rate reference (rad/s)', 3.0,
-                       {'minimum': 1e-3, 'maximum': 100.0}),
-    'max_acceleration_rad_s2': ('Clip of the joint-acceleration reference (rad/s^2)', 50.0,
-                                {'minimum': 1e-3, 'maximum': 1e4}),
-    'singularity_damping': ('Damping of the LOS-rate inverse at the singularity', 0.02,
-                            {'minimum': 1e-6, 'maximum': 1.0}),
-    'singularity_region': ('|sin(elevation)| below which damping acts', 0.1,
-                           {'minimum': 1e-6, 'maximum': 1.0}),
-    'accel_filter_time_constant_s': ('Gyro dirty-derivative time constant for the angular '
-                                     'acceleration feedforward (s); delay about this', 0.01,
-                                     {'minimum': 1e-4, 'maximum': 1.0}),
-    'model.params_file': ('YAML overrides of the URDF (joint limits)', '', {'read_only': True}),
-    **REALTIME_PRIORITY_PARAMETER,
-}
-
-
+from .outer_loop import OuterLoop, TargetError, los_error
+from .parameters import STABILIZER_SCHEMA, make_outer_loop
 
 #: Consecutive out-of-order IMU samples after which the node re-synchronizes to the stream.
 RESYNC_AFTER = 50
@@ -90,7 +58,7 @@ class LosStabilizerNode(Node):
     def __init__(self, **kwargs):
         super().__init__('los_stabilizer', **kwargs)
         self.throttle = Throttle(self.get_logger())
-        self.values = declare_all(self, PARAMETERS)
+        self.values = declare_all(self, STABILIZER_SCHEMA)
         apply_realtime_priority(self, self.values['realtime_priority'],
                                 realtime=not self.get_parameter('use_sim_time').value)
         params = load_params(self.values['model.params_file'] or None)
@@ -99,7 +67,7 @@ class LosStabilizerNode(Node):
             self.loop = self._make_loop(self.values)
         except ValueError as exc:
             raise SystemExit(f'los_stabilizer: invalid parameters: {exc}') from exc
-        self.add_on_set_parameters_callback(guarded(self._apply))
+        self.add_on_set_parameters_callback(guarded(STABILIZER_SCHEMA, self._apply))
         qos = STREAM_QOS
         self.pub_ref = self.create_publisher(Float64MultiArray, '/gimbal/joint_reference', qos)
         self.pub_err = self.create_publisher(Float64MultiArray, '/los/error', qos)
@@ -125,22 +93,7 @@ class LosStabilizerNode(Node):
         self.get_logger().info('los_stabilizer ready: waiting for joint states and IMU')
 
     def _make_loop(self, v) -> OuterLoop:
-        cfg = StabilizerConfig(elevation_limits_rad=self.joint_limits[1],
-                               max_rate_rad_s=v['max_rate_rad_s'],
-                               max_acceleration_rad_s2=v['max_acceleration_rad_s2'],
-                               singularity_damping=v['singularity_damping'],
-                               singularity_region=v['singularity_region'],
-                               accel_filter_time_constant_s=v['accel_filter_time_constant_s'])
-        limits = SlewLimits(v['trajectory.max_velocity_rad_s'],
-                            v['trajectory.max_acceleration_rad_s2'],
-                            v['trajectory.max_jerk_rad_s3'])
-        scan = ScanConfig(bool(v['scan.enabled']), tuple(v['scan.amplitude_rad']),
-                          tuple(v['scan.frequency_hz']))
-        if v['trajectory.profile'] not in PROFILES:
-            raise ValueError(f"trajectory.profile must be one of {PROFILES}, got "
-                             f"{v['trajectory.profile']!r}")
-        return OuterLoop(cfg, v['trajectory.profile'], limits, scan, bool(v['stabilization']),
-                         self.joint_limits)
+        return make_outer_loop(v, self.joint_limits)
 
     def _apply(self, changes: dict) -> None:
         merged = dict(self.values, **{k: (list(v) if hasattr(v, '__len__') and not
@@ -203,7 +156,7 @@ class LosStabilizerNode(Node):
                 # (a spoofed or corrupt future stamp): follow the stream again.
                 self.get_logger().warning(f'base_imu: {self.backwards} samples behind '
                                           f'{self.t_imu:.6f} s: re-synchronizing to {t:.6f} s')
-                self.loop.t_last = None
+                self.loop.resynchronize()
             self.backwards = 0
         except MessageError as exc:
             self.throttle.warn('imu', f'rejected IMU sample: {exc}')

@@ -63,11 +63,6 @@ class AdaptiveLaw(ControlLaw):
     def reset(self) -> None:
         self.pi_hat[:] = self.pi_initial
 
-    def sliding_variable(self, state, reference) -> np.ndarray:
-        """``s = (q_dot - qd_d) + Lambda (q - q_d)`` (rad/s)."""
-        return (np.asarray(state[1]) - reference[1]) + self.adaptive.lambda_ * \
-            (np.asarray(state[0]) - reference[0])
-
     def kernel_args(self) -> tuple:
         """Settings and state arrays in :func:`adaptive_kernel`'s order after ``dt``."""
         a, c = self.adaptive, self.common

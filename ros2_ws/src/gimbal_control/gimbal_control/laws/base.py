@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gimbal_model.dynamics import ClosedFormDynamics, nonlinear_kernel
+from gimbal_model.dynamics import ClosedFormDynamics
 from gimbal_model.jit import kernel
 from gimbal_model.params import GimbalParams
 
@@ -72,13 +72,8 @@ class ControlLaw(abc.ABC):
                              out[OUT_E:OUT_E + 2].copy(), out[OUT_EDOT:OUT_EDOT + 2].copy(),
                              extra)
 
-    def nominal_bias(self, q, qd) -> np.ndarray:
-        """``N_hat(q, q_dot) = C_hat q_dot + F_hat + g_hat`` of the nominal model (eq. (10)),
-        friction with the law's own smooth sign."""
-        f = lambda v: np.asarray(v, dtype=float)  # noqa: E731
-        return nonlinear_kernel(self.model.packed, f(q), f(qd),
-                                float(self.common.friction_smoothing_rad_s),
-                                self.model.gravity_base)
+#: Robust-term arguments that switch the term off (see :meth:`ComputedTorqueLaw.robust_kernel_args`).
+_INERT_ROBUST_ARGS = (False, np.zeros((2, 6)), 1.0, 1.0, False, np.eye(2))
 
 
 def as_vector(v) -> np.ndarray:
@@ -107,28 +102,23 @@ class ComputedTorqueLaw(ControlLaw):
         self._last_tau = np.zeros(2)
         self._out = np.zeros(OUT_SIZE)
         self._kernel = kernel(computed_torque_kernel)
-        # Robust-term settings (G^T Q, rho, epsilon, constant D_hat); inert for plain PID.
-        self._gtq = np.zeros((2, 6))
-        self._rho = self._eps = 1.0
-        self._d_const = None
 
     def reset(self) -> None:
         self.integral[:] = 0.0
         self._last_saturated[:] = 0.0
         self._last_tau[:] = 0.0
 
-    def mass_matrix_estimate(self, q) -> np.ndarray:
-        return self.model.mass_matrix(q) if self._d_const is None else self._d_const
-
     def kernel_args(self) -> tuple:
         """Settings and state arrays in :func:`computed_torque_kernel`'s order after ``dt``."""
         g, c = self.gains, self.common
-        const = self._d_const is not None
         return (g.kp, g.kd, g.ki, float(c.max_position_error_rad), c.torque_limit_nm,
                 float(c.friction_smoothing_rad_s), self.model.gravity_base, self.integral,
-                self._last_saturated, self._last_tau, self.robust_term_enabled, self._gtq,
-                float(self._rho), float(self._eps), const,
-                self._d_const if const else np.eye(2))
+                self._last_saturated, self._last_tau, *self.robust_kernel_args())
+
+    def robust_kernel_args(self) -> tuple:
+        """The kernel's robust-term arguments ``(enabled, G^T Q, rho, epsilon, constant D_hat?,
+        D_hat)``: inert here (plain computed-torque PID); :class:`RobustLaw` gives its own."""
+        return _INERT_ROBUST_ARGS
 
     def _step(self, state, reference, dt) -> np.ndarray:
         """Run the kernel; returns its ``out`` array (see :mod:`.kernels`)."""

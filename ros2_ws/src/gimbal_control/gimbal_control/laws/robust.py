@@ -57,10 +57,14 @@ class RobustLaw(ComputedTorqueLaw):
         # G^T Q: the rows of Q that belong to e_dot (G = [0; I; 0]).
         self._gtq = self.q_matrix[2:4, :].copy()
         self._rho, self._eps = float(robust.rho), float(robust.epsilon)
-        if robust.mass_matrix_estimate == 'constant':
-            self._d_const, self.mass_bound_a = constant_mass_estimate(self.model)
-        else:
-            self._d_const, self.mass_bound_a = None, None
+        # Eq. (14): a constant D_hat (the bound a of eq. (16) is not used by the law).
+        self._d_const = (constant_mass_estimate(self.model)[0]
+                         if robust.mass_matrix_estimate == 'constant' else None)
+
+    def robust_kernel_args(self) -> tuple:
+        const = self._d_const is not None
+        return (True, self._gtq, self._rho, self._eps, const,
+                self._d_const if const else np.eye(2))
 
     def compute(self, state, reference, dt) -> ControlOutput:
         out = self._step(state, reference, dt)

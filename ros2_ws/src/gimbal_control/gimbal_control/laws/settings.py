@@ -7,17 +7,17 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
-import numpy as np
 import yaml
 
 from gimbal_model.dynamics import N_PARAMETERS
+from gimbal_ros.schema import Schema
 
 from . import LawSettings
 from .config import (AdaptiveConfig, CommonConfig, ControllerConfigError, PidGains,
                      RobustConfig)
 
-#: Flat name -> (description with units, default). Order is the declaration order.
-LAW_PARAMETERS: dict[str, tuple[str, Any]] = {
+#: Flat name -> (description with units, default[, schema options]), in declaration order.
+LAW_PARAMETERS: dict[str, tuple] = {
     'torque_limit_nm': ('Torque saturation per axis [az, el] (N m); default: URDF effort limits',
                         [1.5, 1.5]),
     'friction_smoothing_rad_s': ('Velocity scale of the smooth sign tanh(qd/v) in friction '
@@ -38,8 +38,9 @@ LAW_PARAMETERS: dict[str, tuple[str, Any]] = {
     'robust.epsilon': ('Boundary-layer width on |G^T Q zeta|, eq. (33b)', 0.04),
     'robust.p_scale': ('P = p_scale * I in H^T Q + Q H = -P, eq. (31)', 1.0),
     'robust.mass_matrix_estimate': ("D_hat: 'nominal' model D(q) or 'constant' (eq. (14))",
-                                    'nominal'),
-    'adaptive.lambda': ('Sliding-surface gain Lambda per axis (1/s), eq. (35)', [5.0, 5.0]),
+                                    'nominal', {'choices': ('nominal', 'constant')}),
+    'adaptive.lambda': ('Sliding-surface gain Lambda per axis (1/s), eq. (35)', [5.0, 5.0],
+                        {'field': 'lambda_'}),
     'adaptive.kd': ('Damping gain K_D on s per axis (N m s/rad), eq. (38)', [2.5, 2.5]),
     'adaptive.km': (f'Adaptation weights K_m, {N_PARAMETERS} values (Gamma = 1/K_m; .inf '
                     'freezes a parameter), eq. (43)', [0.01] * N_PARAMETERS),
@@ -55,9 +56,12 @@ PAPER_DEFAULT_GAINS = ('inverse_dynamics.kp', 'inverse_dynamics.kd', 'inverse_dy
                        'robust.kp', 'robust.kd', 'robust.ki', 'robust.rho', 'robust.epsilon',
                        'robust.p_scale', 'adaptive.lambda', 'adaptive.kd', 'adaptive.km')
 for _name in PAPER_DEFAULT_GAINS:
-    _description, _default = LAW_PARAMETERS[_name]
+    _description, *_rest = LAW_PARAMETERS[_name]
     LAW_PARAMETERS[_name] = (_description + "; built-in default: the paper's section 6 value "
-                             '(config/gains_tuned.yaml holds the tuned set)', _default)
+                             '(config/gains_tuned.yaml holds the tuned set)', *_rest)
+
+#: The laws' parameters of the controller node (:mod:`gimbal_ros.schema`).
+LAW_SCHEMA = Schema('gimbal_controller', LAW_PARAMETERS)
 
 
 def settings_from_flat(values: Mapping[str, Any]) -> LawSettings:
@@ -68,25 +72,17 @@ def settings_from_flat(values: Mapping[str, Any]) -> LawSettings:
     ControllerConfigError
         With the offending parameter's name in the message.
     """
-    v = {k: values.get(k, default) for k, (_, default) in LAW_PARAMETERS.items()}
     unknown = set(values) - set(LAW_PARAMETERS)
     if unknown:
         raise ControllerConfigError(f'unknown law parameters {sorted(unknown)}')
+    s = LAW_SCHEMA
     try:
-        return LawSettings(
-            common=CommonConfig(torque_limit_nm=v['torque_limit_nm'],
-                                friction_smoothing_rad_s=float(v['friction_smoothing_rad_s']),
-                                max_position_error_rad=float(v['max_position_error_rad'])),
-            inverse_dynamics=PidGains(kp=v['inverse_dynamics.kp'], kd=v['inverse_dynamics.kd'],
-                                      ki=v['inverse_dynamics.ki']),
-            robust_pid=PidGains(kp=v['robust.kp'], kd=v['robust.kd'], ki=v['robust.ki']),
-            robust=RobustConfig(rho=float(v['robust.rho']), epsilon=float(v['robust.epsilon']),
-                                p_scale=float(v['robust.p_scale']),
-                                mass_matrix_estimate=str(v['robust.mass_matrix_estimate'])),
-            adaptive=AdaptiveConfig(lambda_=v['adaptive.lambda'], kd=v['adaptive.kd'],
-                                    km=np.asarray(v['adaptive.km'], dtype=float),
-                                    bound_ratio=float(v['adaptive.bound_ratio'])),
-        )
+        s.check(values)
+        pid = lambda prefix: s.config(PidGains, values, prefix)  # noqa: E731
+        return LawSettings(common=s.config(CommonConfig, values), inverse_dynamics=pid(
+            'inverse_dynamics.'), robust_pid=pid('robust.'),
+            robust=s.config(RobustConfig, values, 'robust.'),
+            adaptive=s.config(AdaptiveConfig, values, 'adaptive.'))
     except (TypeError, ValueError) as exc:
         if isinstance(exc, ControllerConfigError):
             raise

@@ -1,0 +1,202 @@
+"""One parameter schema per node: declaration, type, range, choices, read-only, description,
+validation and the mapping to the core's frozen config dataclasses, in one table (ROS-free).
+
+The idea of ``generate_parameter_library``, in Python: a node's table is a dict
+``{name: (description with units, default, {options})}`` with the options
+
+``minimum``, ``maximum``
+    numeric range (rclpy enforces it from the descriptor; :meth:`Schema.check` too);
+``choices``
+    the allowed strings of a string parameter (enforced here: ROS has no such constraint);
+``read_only``
+    structural: set at start only;
+``field``
+    the config dataclass field the value maps to (default: the name after its prefix).
+
+:mod:`gimbal_ros.parameters` declares a schema on a node and installs the shared
+set-parameters callback that enforces it; :meth:`Schema.config` builds a core config from the
+flat values; :meth:`Schema.markdown` writes the README's tables
+(``python -m gimbal_ros.param_docs``).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any, Iterable, Mapping
+
+OPTIONS = ('minimum', 'maximum', 'choices', 'read_only', 'field')
+
+#: The ``realtime_priority`` parameter every node of the loop declares.
+REALTIME_PRIORITY_PARAMETER = {
+    'realtime_priority': ('SCHED_FIFO priority (1-98) of every thread of this node in real-time '
+                          'operation; 0: the default scheduler. Like ros2_control\'s '
+                          'thread_priority: needs CAP_SYS_NICE or an rtprio limit, else a '
+                          'warning. Ignored with sim time (a lockstep run is CPU-bound and '
+                          'would starve the machine)', 0,
+                          {'read_only': True, 'minimum': 0, 'maximum': 98}),
+}
+
+
+class ParameterValueError(ValueError):
+    """A parameter value outside its schema (the message names the parameter and the rule)."""
+
+
+@dataclass(frozen=True)
+class Param:
+    """One parameter of a node's schema."""
+
+    name: str
+    description: str
+    default: Any
+    minimum: float | None = None
+    maximum: float | None = None
+    choices: tuple[str, ...] | None = None
+    read_only: bool = False
+    field: str | None = None
+
+    @property
+    def type_name(self) -> str:
+        d = self.default
+        if isinstance(d, (list, tuple)):
+            inner = {bool: 'bool', int: 'integer', float: 'double', str: 'string'}
+            kinds = {type(v) for v in d}
+            if kinds <= {int, float} and float in kinds:
+                return 'double[]'
+            return (inner.get(kinds.pop(), 'string') if len(kinds) == 1 else 'string') + '[]'
+        return {bool: 'bool', int: 'integer', float: 'double', str: 'string'}[type(d)]
+
+    def check(self, value: Any) -> None:
+        """Raise :class:`ParameterValueError` if ``value`` breaks a choice or range rule."""
+        if self.choices is not None and value not in self.choices:
+            raise ParameterValueError(
+                f'{self.name} must be one of: {", ".join(self.choices)} (got {value!r})')
+        if self.minimum is None and self.maximum is None or isinstance(value, (str, bool)):
+            return
+        values = list(value) if isinstance(value, (list, tuple)) or hasattr(value, 'tolist') \
+            else [value]
+        for v in values:
+            if isinstance(v, (int, float)) and not isinstance(v, bool):
+                if (self.minimum is not None and v < self.minimum) or \
+                        (self.maximum is not None and v > self.maximum) or math.isnan(v):
+                    raise ParameterValueError(
+                        f'{self.name} = {value!r} outside [{self.minimum}, {self.maximum}]')
+
+
+class Schema:
+    """The parameters of one node, in declaration order.
+
+    Parameters
+    ----------
+    node_name : str
+        The node the table belongs to (README section, parameter files).
+    table : mapping
+        ``{name: (description, default[, {options}])}`` (see the module docstring).
+    """
+
+    def __init__(self, node_name: str, table: Mapping[str, tuple] | Iterable[Param]):
+        self.node_name = node_name
+        if isinstance(table, Mapping):
+            params = []
+            for name, entry in table.items():
+                options = dict(entry[2]) if len(entry) > 2 else {}
+                unknown = set(options) - set(OPTIONS)
+                if unknown:
+                    raise ValueError(f'{node_name}.{name}: unknown schema options {unknown}')
+                if 'choices' in options:
+                    options['choices'] = tuple(options['choices'])
+                params.append(Param(name, entry[0], entry[1], **options))
+        else:
+            params = list(table)
+        self.params: dict[str, Param] = {p.name: p for p in params}
+
+    def __iter__(self):
+        return iter(self.params.values())
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.params
+
+    def __getitem__(self, name: str) -> Param:
+        return self.params[name]
+
+    @property
+    def defaults(self) -> dict[str, Any]:
+        return {p.name: p.default for p in self}
+
+    def with_defaults(self, **defaults) -> 'Schema':
+        """The same schema with some defaults replaced (e.g. taken from the model's URDF)."""
+        unknown = set(defaults) - set(self.params)
+        if unknown:
+            raise KeyError(f'{self.node_name}: no parameters {sorted(unknown)}')
+        return Schema(self.node_name, [dataclasses.replace(p, default=defaults[p.name])
+                                       if p.name in defaults else p for p in self])
+
+    def merged(self, other: 'Schema') -> 'Schema':
+        """This schema followed by ``other``'s parameters (one node, two tables)."""
+        clash = set(self.params) & set(other.params)
+        if clash:
+            raise ValueError(f'{self.node_name}: parameters declared twice: {sorted(clash)}')
+        return Schema(self.node_name, [*self, *other])
+
+    def string_choices(self) -> dict[str, tuple[str, ...]]:
+        """``{name: choices}`` of every string parameter with choices."""
+        return {p.name: p.choices for p in self if p.choices is not None}
+
+    def check(self, values: Mapping[str, Any]) -> None:
+        """Check the values of known parameters (unknown names are not this schema's)."""
+        for name, value in values.items():
+            if name in self.params:
+                self.params[name].check(value)
+
+    def config(self, cls, values: Mapping[str, Any], prefix: str = '', **fixed):
+        """``cls(**fields)`` from the flat ``values`` of the parameters named ``prefix...``.
+
+        Each parameter maps to the field its ``field`` option names, else to its name without
+        ``prefix``; list values become tuples (frozen configs hold tuples), integral
+        fields get ints. ``fixed`` adds fields that are not parameters. The dataclass checks
+        its own invariants (and raises its own errors).
+        """
+        fields = {f.name: f for f in dataclasses.fields(cls)}
+        kwargs = dict(fixed)
+        for p in self:
+            if not p.name.startswith(prefix):
+                continue
+            key = p.field or p.name[len(prefix):]
+            if key not in fields:
+                continue
+            value = values.get(p.name, p.default)
+            if isinstance(value, list) or hasattr(value, 'tolist'):
+                value = tuple(value.tolist() if hasattr(value, 'tolist') else value)
+            if fields[key].type in ('int', int) and not isinstance(value, bool):
+                value = int(value)
+            kwargs[key] = value
+        return cls(**kwargs)
+
+    def markdown(self) -> str:
+        """The README table of this node's parameters."""
+        lines = ['| parameter | type | default | range / choices | description |',
+                 '|---|---|---|---|---|']
+        for p in self:
+            rule = (', '.join(f'`{c}`' for c in p.choices) if p.choices else
+                    _range_text(p.minimum, p.maximum))
+            flags = ' (read-only)' if p.read_only else ''
+            description = p.description.replace('|', '\\|')
+            lines.append(f'| `{p.name}` | {p.type_name} | `{_default_text(p.default)}` | '
+                         f'{rule} | {description}{flags} |')
+        return '\n'.join(lines)
+
+
+def _range_text(lo, hi) -> str:
+    if lo is None and hi is None:
+        return ''
+    return f'[{"-inf" if lo is None else f"{lo:g}"}, {"inf" if hi is None else f"{hi:g}"}]'
+
+
+def _default_text(value) -> str:
+    if isinstance(value, (list, tuple)):
+        if len(value) > 4 and len(set(value)) == 1:
+            return f'[{value[0]!r}] * {len(value)}'
+        return '[' + ', '.join(repr(v) for v in value) + ']'
+    if isinstance(value, bool):
+        return str(value).lower()
+    return repr(value) if not isinstance(value, str) else (f"'{value}'" if value else "''")

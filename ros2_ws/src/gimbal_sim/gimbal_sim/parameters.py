@@ -1,0 +1,120 @@
+"""The simulator node's parameters: one schema (:mod:`gimbal_ros.schema`), ROS-free.
+
+The node declares it, the shared set-parameters callback enforces it, and
+:func:`simulator_config` maps it onto :class:`gimbal_sim.simulator.SimulatorConfig`.
+"""
+from __future__ import annotations
+
+from gimbal_ros.schema import REALTIME_PRIORITY_PARAMETER, Schema
+
+from .base_motion import PROFILES, BaseMotionConfig
+from .encoder import EncoderConfig
+from .imu import ImuConfig
+from .simulator import PLANT_BACKENDS, SimulatorConfig
+
+READ_ONLY = {'read_only': True}
+SIM_SCHEMA = Schema('gimbal_sim', {
+    'mode': ('Timing: realtime (wall-clock steps) or lockstep (/clock, waits for each torque)',
+             'realtime', {'read_only': True, 'choices': ('realtime', 'lockstep')}),
+    'rate_hz': ('Integration and joint-state rate (Hz)', 1000.0,
+                {'read_only': True, 'minimum': 10.0, 'maximum': 10000.0}),
+    'substeps': ('RK4 substeps per step', 2, {'read_only': True, 'minimum': 1, 'maximum': 100}),
+    'plant_backend': ('Truth dynamics: closed_form (Newton-Euler kernels, numba-compiled; equal '
+                      'to Pinocchio to 1e-10) or pinocchio (rigid-body library, about 10x the '
+                      'CPU per step)', 'closed_form',
+                      {'read_only': True, 'choices': PLANT_BACKENDS}),
+    'command_timeout_s': ('No torque command for this long (s, sim time) -> zero torque', 0.1,
+                          {'minimum': 1e-3, 'maximum': 10.0}),
+    'lockstep_timeout_s': ('Lockstep: step anyway if no torque answers within this (s, wall)',
+                           1.0, {'minimum': 1e-3, 'maximum': 60.0}),
+    'start_delay_s': ('Wall time to wait, once /gimbal/joint_states has min_subscribers, before '
+                      'the first step (s): lets every peer (recorder, stabilizer) be discovered',
+                      0.5, {'minimum': 0.0, 'maximum': 60.0}),
+    **REALTIME_PRIORITY_PARAMETER,
+    'min_subscribers': ('Subscribers /gimbal/joint_states must have before the first step (the '
+                        'controller, plus e.g. a recorder or a test probe that needs state 0)',
+                        1, {'read_only': True, 'minimum': 1, 'maximum': 64}),
+    'lockstep_window_steps': ('Lockstep: the most steps the simulator may run ahead of a bag '
+                              'recorder (its /bag_recorder/progress); bounds every queue on the '
+                              'way, so the bag loses nothing', 100,
+                              {'read_only': True, 'minimum': 1, 'maximum': 900}),
+    'recorder_timeout_s': ('Lockstep: stop waiting for a bag recorder that has taken no joint '
+                           'state for this long (s, wall; an error, counted, and the run\'s '
+                           'stream counts show the loss) instead of waiting for ever', 10.0,
+                           {'minimum': 0.1, 'maximum': 600.0}),
+    'realtime_max_invalid_fraction': ('Real time: a run whose late + stale steps exceed this '
+                                      'fraction of its steps is flagged invalid '
+                                      '(valid_realtime: false, diagnostics ERROR)', 0.001,
+                                      {'minimum': 0.0, 'maximum': 1.0}),
+    'realtime_stepping': ('Real time: step from a thread of its own (thread: sleeps to each '
+                          'deadline) or from a 1 ms steady timer in the node\'s executor '
+                          '(executor: no second Python thread; what the composed gimbal_stack '
+                          'uses)', 'thread',
+                          {'read_only': True, 'choices': ('thread', 'executor')}),
+    'min_imu_subscribers': ('Subscribers /gimbal/base_imu must have before the first step (the '
+                            'stabilizer, a recorder): an IMU sample 0 that the stabilizer never '
+                            'got left the first reference, and so the first lockstep torque, '
+                            'missing on a loaded machine', 0,
+                            {'read_only': True, 'minimum': 0, 'maximum': 64}),
+    'duration_s': ('Stop stepping after this much sim time (s); 0 = run forever', 0.0,
+                   {'read_only': True, 'minimum': 0.0}),
+    'exit_when_done': ('Shut the node down once duration_s of sim time is done (scripts)', False,
+                       {'read_only': True}),
+    'initial_position_rad': ('Initial joint angles [azimuth, elevation] (rad)', [0.0, 1.2],
+                             READ_ONLY),
+    'initial_velocity_rad_s': ('Initial joint rates [azimuth, elevation] (rad/s)', [0.0, 0.0],
+                               READ_ONLY),
+    'model.params_file': ('YAML overrides of the truth model on the URDF (empty: URDF as is)', '',
+                          READ_ONLY),
+    'base_motion.profile': ('Base motion: ' + ' | '.join(PROFILES), 'none',
+                            {'read_only': True, 'choices': PROFILES}),
+    'base_motion.amplitude_rad': ('sinusoid/shake amplitude [roll, pitch, yaw] (rad)',
+                                  [0.0, 0.0, 0.0], READ_ONLY),
+    'base_motion.frequency_hz': ('sinusoid/shake frequency [roll, pitch, yaw] (Hz)',
+                                 [1.0, 1.0, 1.0], READ_ONLY),
+    'base_motion.phase_rad': ('sinusoid/shake phase [roll, pitch, yaw] (rad)', [0.0, 0.0, 0.0],
+                              READ_ONLY),
+    'base_motion.start_s': ('shake: start (s)', 1.0, READ_ONLY),
+    'base_motion.stop_s': ('shake: stop (s)', 13.0, READ_ONLY),
+    'base_motion.ramp_s': ('shake: on/off ramp (s)', 0.5, READ_ONLY),
+    'base_motion.rms_rad': ('random_swing/aircraft: RMS attitude per axis (rad)', 0.02,
+                            READ_ONLY),
+    'base_motion.bandwidth_hz': ('random_swing/aircraft: bandwidth (Hz)', 2.0, READ_ONLY),
+    'base_motion.bank_rad': ('aircraft: bank angle of the manoeuvre (rad)', 0.15, READ_ONLY),
+    'base_motion.heading_change_rad': ('aircraft: heading change (rad)', 0.3, READ_ONLY),
+    'base_motion.seed': ('random_swing/aircraft: seed', 1, READ_ONLY),
+    'imu.rate_hz': ('IMU sample rate (Hz); must divide rate_hz', 1000.0, READ_ONLY),
+    'imu.gyro_noise_density': ('Gyro white-noise density (rad/s/sqrt(Hz))', 1e-4,
+                               {'read_only': True, 'minimum': 0.0,
+                                'field': 'gyro_noise_density_rad_s_sqrt_hz'}),
+    'imu.gyro_bias_rad_s': ('Constant gyro bias [x, y, z] in the base frame (rad/s)',
+                            [0.0, 0.0, 0.0], READ_ONLY),
+    'imu.gyro_bias_random_walk': ('Gyro bias random-walk density (rad/s^2/sqrt(Hz))', 0.0,
+                                  {'read_only': True, 'minimum': 0.0,
+                                   'field': 'gyro_bias_random_walk_rad_s2_sqrt_hz'}),
+    'imu.accel_noise_density': ('Accelerometer noise density (m/s^2/sqrt(Hz))', 1e-3,
+                                {'read_only': True, 'minimum': 0.0,
+                                 'field': 'accel_noise_density_m_s2_sqrt_hz'}),
+    'imu.orientation_noise_rad': ('Attitude output error std per axis (rad)', 1e-5, READ_ONLY),
+    'imu.latency_s': ('IMU sample latency (s)', 0.0, READ_ONLY),
+    'imu.seed': ('IMU noise seed', 7, READ_ONLY),
+    'encoder.resolution_bits': ('Joint encoder counts per revolution 2^bits; 0 = ideal (true '
+                                'angles and rates in the joint states)', 0,
+                                {'read_only': True, 'minimum': 0, 'maximum': 32}),
+    'encoder.velocity_filter_tau_s': ('Low-pass time constant of the rate differenced from the '
+                                      'quantized angle (s); 0 = raw difference', 0.002,
+                                      {'read_only': True, 'minimum': 0.0, 'maximum': 1.0}),
+})
+
+
+#: The parameters that may change while the node runs (the rest are read-only).
+LIVE_PARAMETERS = tuple(p.name for p in SIM_SCHEMA if not p.read_only)
+
+
+def simulator_config(values) -> SimulatorConfig:
+    """:class:`SimulatorConfig` from the node's flat parameter values (defaults for missing)."""
+    s = SIM_SCHEMA
+    return s.config(SimulatorConfig, values,
+                    base_motion=s.config(BaseMotionConfig, values, 'base_motion.'),
+                    imu=s.config(ImuConfig, values, 'imu.'),
+                    encoder=s.config(EncoderConfig, values, 'encoder.'))

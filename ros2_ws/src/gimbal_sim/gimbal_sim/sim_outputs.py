@@ -1,0 +1,63 @@
+"""The simulator's output messages: publishers, serialized templates and published counts.
+
+Every 1 kHz message goes out serialized from a template (:mod:`gimbal_ros.cdr`): no rclpy
+message objects in the step.
+"""
+from __future__ import annotations
+
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu, JointState
+
+from gimbal_model.rotations import quaternion_xyzw
+from gimbal_ros.cdr import ClockCodec, ImuCodec, JointStateCodec
+from gimbal_ros.messages import JOINT_NAMES, s_to_ns
+from gimbal_ros.qos import STREAM_QOS
+
+STREAMS = ('/gimbal/joint_states', '/gimbal/base_imu', '/sim/base_truth')
+
+
+def _imu_codec(imu_cfg, truth: bool) -> ImuCodec:
+    var = [0.0] * 3 if truth else [imu_cfg.orientation_noise_rad ** 2,
+                                   imu_cfg.gyro_sigma_rad_s ** 2, imu_cfg.accel_sigma_m_s2 ** 2]
+    return ImuCodec('base_link', *([v, 0.0, 0.0, 0.0, v, 0.0, 0.0, 0.0, v] for v in var))
+
+
+def _encode_imu(codec: ImuCodec, sample) -> bytes:
+    av, sf = sample.angular_velocity_rad_s, sample.specific_force_m_s2
+    return codec.encode(s_to_ns(sample.t_s), quaternion_xyzw(sample.rotation_world_from_base),
+                        (float(av[0]), float(av[1]), float(av[2])),
+                        (float(sf[0]), float(sf[1]), float(sf[2])))
+
+
+class SimOutputs:
+    """Publishers of the simulator node and what each has published."""
+
+    def __init__(self, node, imu_cfg, with_clock: bool):
+        self.js = node.create_publisher(JointState, STREAMS[0], STREAM_QOS)
+        self.imu = node.create_publisher(Imu, STREAMS[1], STREAM_QOS)
+        self.truth = node.create_publisher(Imu, STREAMS[2], STREAM_QOS)
+        self.clock = node.create_publisher(Clock, '/clock', STREAM_QOS) if with_clock else None
+        self.published = dict.fromkeys(STREAMS + (('/clock',) if with_clock else ()), 0)
+        self.js_codec, self.clock_codec = JointStateCodec(JOINT_NAMES), ClockCodec()
+        self.imu_codec, self.truth_codec = _imu_codec(imu_cfg, False), _imu_codec(imu_cfg, True)
+
+    def exogenous(self, sim, k: int) -> None:
+        """IMU sample(s) due at step ``k`` and the base truth: functions of the base motion only."""
+        base = sim.imu_due(k)
+        for sample in sim.imu_ready(k):
+            self.imu.publish(_encode_imu(self.imu_codec, sample))
+            self.published[STREAMS[1]] += 1
+        # The truth is for analysis: not built (about 30 us a step) while nobody subscribes.
+        if base is not None and self.truth.get_subscription_count() > 0:
+            self.truth.publish(_encode_imu(self.truth_codec, sim.base_truth(k, base)))
+            self.published[STREAMS[2]] += 1
+
+    def joint_state(self, stamp_ns: int, q, qd, effort) -> None:
+        """The joint state (effort = the torque applied over the last step), then ``/clock``."""
+        self.js.publish(self.js_codec.encode(stamp_ns, (float(q[0]), float(q[1])),
+                                             (float(qd[0]), float(qd[1])),
+                                             (float(effort[0]), float(effort[1]))))
+        self.published[STREAMS[0]] += 1
+        if self.clock is not None:
+            self.clock.publish(self.clock_codec.encode(stamp_ns))
+            self.published['/clock'] += 1

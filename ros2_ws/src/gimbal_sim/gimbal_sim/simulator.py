@@ -1,0 +1,221 @@
+"""The simulator core, ROS-free: the plant on its moving base, the sensors, and one step.
+
+``Simulator.step()`` advances one control period ``dt = 1 / rate_hz`` with the held torque
+command (zero-order hold, ``substeps`` RK4 steps of the plant ``x_dot = f(t, x, u)``, paper eq.
+(5)), and the outputs of the step are read from it: the joint state through the encoder
+model, the base IMU samples through the IMU error model, and the base truth (for analysis
+only). What the simulator node adds is transport: messages, the clock, the lockstep handshake
+and diagnostics (:mod:`gimbal_sim.sim_node`).
+
+Timing (the same in every path: the node, :mod:`gimbal_loop.offline`, the compiled loop):
+at step ``k`` the state is ``x(t_k)``, ``t_k = k dt``; a torque command received before the
+step is held over ``[t_k, t_k+1)``; a command older than ``command_timeout_s`` of sim time
+(or none yet) gives zero torque; a command beyond the effort limit is clipped to it.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gimbal_model.base_state import BaseState
+from gimbal_model.integrators import integrate_zoh
+from gimbal_model.params import GimbalParams
+
+from .base_motion import BaseMotion, BaseMotionConfig, make_base_motion
+from .encoder import Encoder, EncoderConfig
+from .imu import ImuConfig, ImuModel, ImuSample
+
+#: ``plant_backend`` choices: closed-form Newton-Euler kernels, or Pinocchio.
+PLANT_BACKENDS = ('closed_form', 'pinocchio')
+
+
+class SimulatorConfigError(ValueError):
+    """Settings the simulator cannot run (the message names the setting)."""
+
+
+@dataclass(frozen=True)
+class SimulatorConfig:
+    """Settings of :class:`Simulator` (the node's parameters of the same names).
+
+    Attributes
+    ----------
+    rate_hz : float
+        Control (step) rate (Hz); the joint state rate.
+    substeps : int
+        RK4 steps per control period.
+    plant_backend : str
+        One of :data:`PLANT_BACKENDS`.
+    command_timeout_s : float
+        Sim time without a torque command after which zero torque is applied (s).
+    initial_position_rad, initial_velocity_rad_s : tuple (2,)
+        Initial joint state ``[azimuth, elevation]`` (rad, rad/s).
+    base_motion, imu, encoder
+        The base motion and the sensor models.
+    """
+
+    rate_hz: float = 1000.0
+    substeps: int = 2
+    plant_backend: str = 'closed_form'
+    command_timeout_s: float = 0.1
+    initial_position_rad: tuple = (0.0, 1.2)
+    initial_velocity_rad_s: tuple = (0.0, 0.0)
+    base_motion: BaseMotionConfig = field(default_factory=BaseMotionConfig)
+    imu: ImuConfig = field(default_factory=ImuConfig)
+    encoder: EncoderConfig = field(default_factory=EncoderConfig)
+
+    def __post_init__(self):
+        if self.plant_backend not in PLANT_BACKENDS:
+            raise SimulatorConfigError(f'plant_backend must be one of {PLANT_BACKENDS}, got '
+                                       f'{self.plant_backend!r}')
+        if not (math.isfinite(self.rate_hz) and self.rate_hz > 0) or self.substeps < 1:
+            raise SimulatorConfigError('rate_hz must be > 0 and substeps >= 1')
+        if len(self.initial_position_rad) != 2 or len(self.initial_velocity_rad_s) != 2:
+            raise SimulatorConfigError('initial_position_rad and initial_velocity_rad_s need 2 '
+                                       'values')
+        ratio = self.rate_hz / self.imu.rate_hz
+        if abs(ratio - round(ratio)) > 1e-9 or ratio < 1:
+            raise SimulatorConfigError(f'imu.rate_hz ({self.imu.rate_hz}) must divide rate_hz '
+                                       f'({self.rate_hz})')
+
+    @property
+    def dt_s(self) -> float:
+        return 1.0 / self.rate_hz
+
+    @property
+    def imu_decimation(self) -> int:
+        """Control steps per IMU sample."""
+        return int(round(self.rate_hz / self.imu.rate_hz))
+
+
+class PinocchioPlant:
+    """The plant step on Pinocchio's rigid-body dynamics (:class:`gimbal_model.plant.GimbalPlant`,
+    the oracle the closed form is tested against; about 10x the CPU per step)."""
+
+    def __init__(self, params: GimbalParams, motion: BaseMotion | None):
+        from gimbal_model.plant import GimbalPlant, PlantParams
+        from gimbal_model.truth import TruthModel
+        self._f = GimbalPlant(PlantParams(TruthModel(params), motion, params.effort_limit_nm))
+
+    def step(self, t: float, x, u, dt: float, substeps: int) -> np.ndarray:
+        """State after one control period ``dt`` (s) from ``x`` at ``t`` with torque ``u``."""
+        return integrate_zoh(self._f, t, x, u, dt, substeps)
+
+
+def make_plant(backend: str, params: GimbalParams, motion: BaseMotion | None):
+    """The plant step of ``backend`` (one of :data:`PLANT_BACKENDS`): an object with
+    ``step(t, x, u, dt, substeps) -> x_next``. Only the plant asked for is built."""
+    if backend == 'closed_form':
+        from .compiled_plant import CompiledPlant
+        return CompiledPlant(params, motion)
+    if backend == 'pinocchio':
+        return PinocchioPlant(params, motion)
+    raise SimulatorConfigError(f'plant_backend must be one of {PLANT_BACKENDS}, got {backend!r}')
+
+
+@dataclass(frozen=True)
+class StepEvents:
+    """What happened in one :meth:`Simulator.step` (for the adapter to log)."""
+
+    t_s: float
+    torque_nm: np.ndarray
+    command_timed_out: bool   #: the command timed out in this step (first zero-torque step)
+    diverged: bool            #: the integration went non-finite; the state was held
+
+
+class Simulator:
+    """The gimbal plant on its base, its sensors and the command hold, stepped at ``rate_hz``.
+
+    Parameters
+    ----------
+    cfg : SimulatorConfig
+        Settings.
+    params : GimbalParams
+        The truth model (what the controller's model is compared against; never shared with
+        the controller).
+    """
+
+    def __init__(self, cfg: SimulatorConfig, params: GimbalParams):
+        self.cfg, self.params = cfg, params
+        self.dt = cfg.dt_s
+        self.motion = make_base_motion(cfg.base_motion)
+        self.plant = make_plant(cfg.plant_backend, params, self.motion)
+        self.imu = ImuModel(cfg.imu, params.gravity_m_s2)
+        self.encoder = Encoder(cfg.encoder)
+        self._static = BaseState.static()
+        self.limit_nm = np.asarray(params.effort_limit_nm, dtype=float)
+        self.x = np.array([*cfg.initial_position_rad, *cfg.initial_velocity_rad_s], float)
+        self.k = 0
+        self.command_nm = np.zeros(2)
+        self.command_time_s = None   # sim time of the last valid command
+        self.command_timed_out = False
+        self.applied_nm = np.zeros(2)   # the torque held over the last step
+        self.command_timeout_s = cfg.command_timeout_s
+
+    @property
+    def t_s(self) -> float:
+        """Sim time of the current state (s)."""
+        return self.k * self.dt
+
+    def command(self, torque_nm) -> bool:
+        """Take a (validated, finite) torque command now; returns True if commands are back
+        after a timeout."""
+        self.command_nm = np.asarray(torque_nm, dtype=float)
+        self.command_time_s = self.t_s
+        back, self.command_timed_out = self.command_timed_out, False
+        return back
+
+    def held_torque(self, t_s: float) -> tuple[np.ndarray, bool]:
+        """``(torque, timed out now)``: the command held at ``t_s``, clipped to the effort
+        limit, or zero with no command for more than ``command_timeout_s``."""
+        if self.command_time_s is None or t_s - self.command_time_s > self.command_timeout_s:
+            started = self.command_time_s is not None and not self.command_timed_out
+            self.command_timed_out = self.command_timed_out or started
+            return np.zeros(2), started
+        return np.clip(self.command_nm, -self.limit_nm, self.limit_nm), False
+
+    def step(self) -> StepEvents:
+        """Advance one control period with the held torque (:meth:`held_torque`)."""
+        return self.advance(*self.held_torque(self.t_s))
+
+    def advance(self, torque_nm, command_timed_out: bool = False) -> StepEvents:
+        """Advance one control period with ``torque_nm`` held (already clipped: what
+        :meth:`held_torque` returned). A diverged integration holds the angles at rest rather
+        than publish NaN."""
+        t = self.t_s
+        x_new = self.plant.step(t, self.x, torque_nm, self.dt, self.cfg.substeps)
+        diverged = not np.all(np.isfinite(x_new))
+        if diverged:
+            x_new = np.concatenate((self.x[:2], np.zeros(2)))
+        self.x = x_new
+        self.applied_nm = torque_nm
+        self.k += 1
+        return StepEvents(t, torque_nm, command_timed_out, diverged)
+
+    # ------------------------------------------------------------------ outputs
+    def base_state(self, t_s: float) -> BaseState:
+        """Base attitude, rate and angular acceleration at ``t_s`` (static and upright for
+        ``base_motion.profile: none``)."""
+        return self._static if self.motion is None else self.motion(t_s)
+
+    def imu_due(self, k: int) -> BaseState | None:
+        """Sample the IMU if step ``k`` is an IMU instant; returns the base truth sampled
+        (``None`` between samples). Read the outputs with :meth:`imu_ready`."""
+        if k % self.cfg.imu_decimation:
+            return None
+        base = self.base_state(k * self.dt)
+        self.imu.measure(k * self.dt, base)
+        return base
+
+    def imu_ready(self, k: int) -> list[ImuSample]:
+        """IMU samples whose output time (validity plus latency) has come at step ``k``."""
+        return self.imu.pop_ready(k * self.dt)
+
+    def base_truth(self, k: int, base: BaseState) -> ImuSample:
+        """The true base motion as an ideal IMU sample (analysis only)."""
+        return self.imu.truth(k * self.dt, base)
+
+    def joint_measurement(self) -> tuple[np.ndarray, np.ndarray]:
+        """Encoder output ``(q, q_dot)`` of the current state (call once per step)."""
+        return self.encoder.measure(self.x[:2], self.x[2:], self.dt)

@@ -1,0 +1,142 @@
+"""When the simulator node steps: lockstep (each step waits for the torque answering the last
+state) or real time (wall-clock deadlines, from a thread or the executor). Mixins of
+:class:`gimbal_sim.sim_node.GimbalSimNode`; the step itself is ``node._step()``.
+
+Lockstep: state 0 goes out once the peers are subscribed (``min_subscribers`` on the joint
+states, ``min_imu_subscribers`` on the IMU) plus ``start_delay_s``; then each torque that
+answers the last state triggers the next step, within the bag recorder's window
+(:class:`gimbal_sim.recorder_window.RecorderWindow`), or after ``lockstep_timeout_s`` without
+one. Real time: deadlines every ``dt``; late and stale steps are counted
+(:class:`gimbal_sim.step_accounting.StepAccounting`).
+"""
+from __future__ import annotations
+
+import threading
+import time
+
+from rosgraph_msgs.msg import Clock
+
+from gimbal_ros.accounting import PROGRESS_TOPIC
+from gimbal_ros.qos import CONTROL_QOS
+
+
+def steady_clock():
+    from rclpy.clock import Clock as RclClock, ClockType
+    return RclClock(clock_type=ClockType.STEADY_TIME)
+
+
+class LockstepStepping:
+    """Lockstep: the start-up handshake, the torque trigger, the recorder window."""
+
+    def _start_lockstep(self) -> None:
+        self.awaiting, self.await_since, self.lockstep_started = False, 0.0, False
+        self.start_ready_since = None
+        self.create_subscription(Clock, PROGRESS_TOPIC, self._on_recorder_progress, CONTROL_QOS)
+        self.create_timer(0.01, self._lockstep_tick, clock=steady_clock())
+
+    def _lockstep_step(self) -> None:
+        self.awaiting = False
+        if self.finished or not self.window.may_step(self.sim.k + 1, time.monotonic()):
+            return  # a blocked window resumes from _on_recorder_progress or the tick
+        self._step()
+
+    def _on_recorder_progress(self, msg: Clock) -> None:
+        k = int(round((msg.clock.sec + 1e-9 * msg.clock.nanosec) / self.sim.dt))
+        if self.window.progress(k):
+            self._lockstep_step()
+
+    def _lockstep_tick(self) -> None:
+        """Wall-clock supervision: the start-up handshake, the torque timeout, the recorder."""
+        w = self.window
+        event = w.supervise(self.count_publishers(PROGRESS_TOPIC) > 0, time.monotonic())
+        log = self.get_logger()
+        if event == 'appeared':
+            log.info(f'bag recorder present: lockstep keeps within {w.window_steps} steps of it')
+        elif event == 'gone':
+            log.warning('the bag recorder is gone: stepping on without it')
+            self._lockstep_step()
+        elif event == 'timeout':
+            log.error(f'the bag recorder took no joint state for {w.timeout_s} s (it has taken '
+                      f'up to step {w.recorded_k}, the simulator is at {self.sim.k}): stepping '
+                      'on without waiting for it')
+            self._lockstep_step()
+        elif event == 'waiting':
+            self.throttle.warn('recorder', f'waiting for the bag recorder at step {self.sim.k} '
+                                           f'(it has taken up to step {w.recorded_k})')
+        if not self.lockstep_started:
+            if self._peers_ready():
+                if self.start_ready_since is None:
+                    self.start_ready_since = time.monotonic()
+                if time.monotonic() - self.start_ready_since >= self.values['start_delay_s']:
+                    self.lockstep_started = True
+                    self._publish_initial()
+            return
+        timeout = self.values['lockstep_timeout_s']
+        if self.awaiting and not self.finished and time.monotonic() - self.await_since > timeout:
+            self.accounting.lockstep_timeouts += 1
+            self.throttle.warn('lockstep', f'lockstep: no torque within {timeout} s at step '
+                                           f'{self.sim.k}; stepping with the last torque '
+                                           f'({self.accounting.lockstep_timeouts} timeouts)')
+            self._lockstep_step()
+
+
+class RealtimeStepping:
+    """Real time: a stepping thread that sleeps to each deadline, or a 1 ms executor timer."""
+
+    def _start_realtime(self, stepping: str) -> None:
+        self.running = True
+        if stepping == 'thread':
+            self.thread = threading.Thread(target=self._realtime_loop, daemon=True)
+            self.thread.start()
+        else:  # 'executor': a 1 ms steady timer in the node's executor (composed mode)
+            self.rt_timer, self.rt_ready_since = None, None
+            self.create_timer(0.01, self._realtime_start_tick, clock=steady_clock())
+
+    def _realtime_start_tick(self) -> None:
+        """``realtime_stepping: executor``: start the step timer once the peers are there."""
+        if self.rt_timer is not None or not self._peers_ready():
+            return
+        if self.rt_ready_since is None:
+            self.rt_ready_since = time.monotonic()
+        if time.monotonic() - self.rt_ready_since < self.values['start_delay_s']:
+            return
+        self._publish_initial()  # state 0
+        self.rt_t0 = time.perf_counter()
+        self.rt_timer = self.create_timer(self.sim.dt, self._realtime_timer_step,
+                                          clock=steady_clock())
+
+    def _realtime_timer_step(self) -> None:
+        """One step per tick. An rcl timer skips the ticks a busy executor missed: each missed
+        tick is a step the plant did not take in its slot, counted late (and the schedule
+        re-anchored); a step that ends after the next slot is late too."""
+        if self.finished:
+            return
+        self._step()
+        dt = self.sim.dt
+        lag = time.perf_counter() - (self.rt_t0 + (self.sim.k + 1) * dt)
+        missed = int(lag / dt) if lag > 0 else 0
+        self.accounting.count_lateness(lag, missed)
+        if missed:
+            self.rt_t0 += missed * dt
+
+    def _realtime_loop(self) -> None:
+        while self.running and not self._peers_ready():
+            time.sleep(0.01)
+        time.sleep(self.values['start_delay_s'])
+        self._publish_initial()  # state 0
+        period = self.sim.dt
+        next_deadline = time.perf_counter() + period
+        while self.running and not self.finished:
+            remaining = next_deadline - time.perf_counter()
+            # A plain sleep to the deadline (hrtimer, ~50 us late at SCHED_OTHER, ~10 us at
+            # SCHED_FIFO). Tried and dropped: finishing the wait in a sleep(0) spin, which held
+            # the GIL against the executor thread that takes the torques (more stale steps,
+            # more CPU; scripts/bench_realtime.sh).
+            if remaining > 0:
+                time.sleep(remaining)
+            self._step()
+            next_deadline += period
+            lag = time.perf_counter() - next_deadline
+            self.accounting.count_lateness(lag)
+            if lag > 10 * period:  # a long stall: re-anchor the schedule
+                next_deadline = time.perf_counter() + period

@@ -1,0 +1,48 @@
+"""The stabilizer node's parameters: one schema (:mod:`gimbal_ros.schema`), ROS-free, and
+its mapping onto the outer loop's configs."""
+from __future__ import annotations
+
+from gimbal_ros.schema import REALTIME_PRIORITY_PARAMETER, Schema
+
+from .outer_loop import OuterLoop, ScanConfig
+from .stabilization import StabilizerConfig
+from .trajectories import PROFILES, SlewLimits
+
+STABILIZER_SCHEMA = Schema('los_stabilizer', {
+    'stabilization': ('Base-motion compensation of LOS targets from the IMU (on/off)', True),
+    'trajectory.profile': ('Slew profile: trapezoid (acceleration-limited) or scurve '
+                           '(jerk-limited, Ruckig)', 'trapezoid', {'choices': PROFILES}),
+    'trajectory.max_velocity_rad_s': ('Slew velocity limit per axis (rad/s)', 0.5,
+                                      {'minimum': 1e-3, 'maximum': 10.0}),
+    'trajectory.max_acceleration_rad_s2': ('Slew acceleration limit per axis (rad/s^2)', 0.8,
+                                           {'minimum': 1e-3, 'maximum': 100.0}),
+    'trajectory.max_jerk_rad_s3': ('Slew jerk limit per axis for scurve (rad/s^3)', 8.0,
+                                   {'minimum': 1e-3, 'maximum': 10000.0}),
+    'scan.enabled': ('Add a sinusoidal LOS scan around the LOS target (Fig. 19-20)', False),
+    'scan.amplitude_rad': ('Scan amplitude [az, el] (rad)', [0.1, 0.05]),
+    'scan.frequency_hz': ('Scan frequency [az, el] (Hz)', [0.2, 0.3]),
+    'max_rate_rad_s': ('Clip of the joint-rate reference (rad/s)', 3.0,
+                       {'minimum': 1e-3, 'maximum': 100.0}),
+    'max_acceleration_rad_s2': ('Clip of the joint-acceleration reference (rad/s^2)', 50.0,
+                                {'minimum': 1e-3, 'maximum': 1e4}),
+    'singularity_damping': ('Damping of the LOS-rate inverse at the singularity', 0.02,
+                            {'minimum': 1e-6, 'maximum': 1.0}),
+    'singularity_region': ('|sin(elevation)| below which damping acts', 0.1,
+                           {'minimum': 1e-6, 'maximum': 1.0}),
+    'accel_filter_time_constant_s': ('Gyro dirty-derivative time constant for the angular '
+                                     'acceleration feedforward (s); delay about this', 0.01,
+                                     {'minimum': 1e-4, 'maximum': 1.0}),
+    'model.params_file': ('YAML overrides of the URDF (joint limits)', '', {'read_only': True}),
+    **REALTIME_PRIORITY_PARAMETER,
+})
+
+
+def make_outer_loop(values, joint_limits_rad) -> OuterLoop:
+    """The :class:`OuterLoop` of the flat parameter ``values`` (ValueError with the reason);
+    ``joint_limits_rad`` ``((az_lo, az_hi), (el_lo, el_hi))`` from the model's URDF."""
+    s = STABILIZER_SCHEMA
+    cfg = s.config(StabilizerConfig, values, elevation_limits_rad=tuple(joint_limits_rad[1]))
+    return OuterLoop(cfg, values['trajectory.profile'],
+                     s.config(SlewLimits, values, 'trajectory.'),
+                     s.config(ScanConfig, values, 'scan.'), bool(values['stabilization']),
+                     joint_limits_rad)
