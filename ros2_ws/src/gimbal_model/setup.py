@@ -10,6 +10,8 @@ setup(
     packages=find_packages(exclude=['test']),
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        # Holds numba kernels: gimbal_model.jit keys the kernel cache by its sources.
+        ('share/ament_index/resource_index/gimbal_kernels', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/urdf', glob('urdf/*.urdf')),
         ('share/' + package_name + '/config', glob('config/*.yaml')),

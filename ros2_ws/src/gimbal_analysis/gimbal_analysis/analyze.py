@@ -17,13 +17,14 @@ import time
 import numpy as np
 
 from gimbal_model.kinematics import los_vector
+from gimbal_control.laws import LAWS
 from gimbal_model.vec3 import angles_between
 
 from .bag_io import BagData, read_bag
 from .metrics import error_stats, high_frequency_rms, rms, settling_time, \
     total_variation
 
-LAW_NAMES = ('inverse_dynamics', 'robust', 'adaptive')
+LAW_BY_CODE = {info.code: name for name, info in LAWS.items()}
 
 
 def _los_vectors(q) -> np.ndarray:
@@ -62,7 +63,7 @@ def bag_metrics(d: BagData) -> dict:
     m: dict = {'bag': d.path}
     if len(ctl):
         law_idx = int(round(np.median(ctl[:, col['law_index']])))
-        m['law'] = LAW_NAMES[law_idx]
+        m['law'] = LAW_BY_CODE[law_idx]
     tstats = error_stats(err * 1e3)
     m['tracking_error_mrad'] = {'rms': tstats['rms'], 'max': tstats['max'], 'p95': tstats['p95']}
     t_los, los = true_los_error(d)

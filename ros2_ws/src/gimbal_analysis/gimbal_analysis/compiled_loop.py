@@ -20,7 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from gimbal_control.laws import AdaptiveLaw, ControlLaw
+from gimbal_control.laws import (LAW_CODE_ADAPTIVE, LAW_CODE_ROBUST, LAWS, AdaptiveLaw,
+                                 ControlLaw)
 from gimbal_control.laws.base import ComputedTorqueLaw
 from gimbal_control.laws.kernels import (OUT_NORM, OUT_SAT, OUT_SIZE, OUT_TAU, OUT_W,
                                          adaptive_kernel, computed_torque_kernel)
@@ -74,7 +75,7 @@ def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, u_w, u_w_
         previous_azimuth = q_d[0]
         # Inner loop on the true state (ideal joint sensors).
         law_dt = dt if k > 0 else 0.0
-        if law_code == 2:
+        if law_code == LAW_CODE_ADAPTIVE:
             adaptive_kernel(x[:2], x[2:], q_d, qd_d, qdd_d, law_dt, lam, ad_kd, ad_e_max,
                             ad_limit, ad_smoothing, ad_gravity, gamma, pi_hat, lower, upper,
                             y_buf, out)
@@ -84,7 +85,7 @@ def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, u_w, u_w_
                                    law_dt, kp, kd, ki, e_max, ct_limit, ct_smoothing, ct_gravity,
                                    integral, last_sat, last_tau, robust, gtq, rho, eps,
                                    use_const, d_const, out)
-            if law_code == 1:  # RobustLaw.extra_names: w, |G^T Q zeta|, integral
+            if law_code == LAW_CODE_ROBUST:  # RobustLaw.extra_names: w, |G^T Q zeta|, integral
                 rec_extra[k, 0] = out[OUT_W]
                 rec_extra[k, 1] = out[OUT_W + 1]
                 rec_extra[k, 2] = out[OUT_NORM]
@@ -111,9 +112,6 @@ def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, u_w, u_w_
         if not np.all(np.isfinite(x)):
             return k
     return n
-
-
-LAW_CODES = {'inverse_dynamics': 0, 'robust': 1, 'adaptive': 2}
 
 
 def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseMotion,
@@ -160,7 +158,7 @@ def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseM
     """
     if imu.cfg.latency_s != 0.0:
         raise CompiledLoopError('the compiled loop has no IMU latency queue; use latency_s = 0')
-    if law.name not in LAW_CODES:
+    if law.name not in LAWS:
         raise CompiledLoopError(f'unknown law {law.name!r}')
     n = int(round(duration_s / dt_s))
     law.reset()
@@ -184,7 +182,7 @@ def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseM
     los = np.zeros(n)
     done = compiled(_los_hold_loop)(n, float(dt_s), int(substeps), f(x0), plant_params, imu_z, imu_args,
                           f(u_w), f(u_w_dot), f(u_w_ddot), stab_args, bool(stabilize),
-                          LAW_CODES[law.name], law.model.packed, ct_args, ad_args, rec['q'],
+                          LAWS[law.name].code, law.model.packed, ct_args, ad_args, rec['q'],
                           rec['qd'], rec['qr'], rec['qdr'], rec['tau'], sat, extra, los)
     if done < n:
         raise FloatingPointError(f'plant state became non-finite at t = {done * dt_s:.4f} s')

@@ -26,7 +26,7 @@ from gimbal_ros.runtime import apply_realtime_priority
 from gimbal_ros.schema import Schema
 from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
 
-from .laws import LAW_NAMES, ControllerConfigError
+from .laws import LAWS, ControllerConfigError
 from .laws.settings import LAW_SCHEMA, settings_from_flat
 from .parameters import NODE_SCHEMA, controller_schema
 from .selector import LawSelector
@@ -183,7 +183,7 @@ class GimbalControllerNode(Node):
         self.n_states += 1
         if self.pub_state.get_subscription_count() == 0:
             return  # controller_state is for monitoring: not built while nobody subscribes
-        values = [float(LAW_NAMES.index(self.selector.active_name)), *out.error_rad,
+        values = [float(LAWS[self.selector.active_name].code), *out.error_rad,
                   *out.error_rate_rad_s, *tau, *out.saturated.astype(float), t1 - t0]
         self.pub_state.publish(self.state_codecs[self.selector.active_name].encode(
             values + [float(v) for v in out.extra]))

@@ -8,9 +8,11 @@ therefore sticks to what both run: scalars, ``math``, float64 arrays, no formatt
 
 :func:`kernel` gives the form the callers use: the compiled dispatcher (default) or the plain
 function (``GIMBAL_KERNELS=interpreted``). Compiled code is cached on disk in
-:func:`kernel_cache_dir`, keyed by a hash of every source file of the workspace packages:
-numba's own cache check looks only at the decorated function's file, so an edited kernel in
-another module would otherwise be served stale. The first call of a kernel in a fresh cache
+:func:`kernel_cache_dir`, keyed by a hash of every source file of the packages that hold
+kernels: numba's own cache check looks only at the decorated function's file, so an edited
+kernel in another module would otherwise be served stale. A package says that it holds kernels
+by installing the ament index resource ``gimbal_kernels`` (its ``setup.py``), so this module
+names no package above it; without an ament index (sources run in place) nothing is cached. The first call of a kernel in a fresh cache
 compiles it (seconds); ``python -m gimbal_analysis.warm_kernels`` (run by the bootstrap) fills
 the cache.
 """
@@ -26,9 +28,8 @@ from numba.extending import register_jitable
 
 jitable = register_jitable
 
-#: Packages whose sources may hold kernels that compiled code inlines.
-KERNEL_PACKAGES = ('gimbal_model', 'gimbal_sim', 'gimbal_control', 'los_stabilizer',
-                   'gimbal_analysis')
+#: The ament index resource type of the packages whose sources hold kernels.
+KERNEL_RESOURCE_TYPE = 'gimbal_kernels'
 KERNEL_MODES = ('compiled', 'interpreted')
 
 _cache_dir = None
@@ -43,12 +44,27 @@ def kernel_mode() -> str:
     return mode
 
 
-def kernel_cache_dir() -> str:
-    """``$GIMBAL_NUMBA_CACHE`` (default ``~/.cache/gimbal_servo/numba``) / hash of the sources."""
+def kernel_packages() -> tuple[str, ...]:
+    """The packages that registered :data:`KERNEL_RESOURCE_TYPE` in the ament index (sorted);
+    empty without an ament index."""
+    try:
+        from ament_index_python.packages import get_resources
+        return tuple(sorted(get_resources(KERNEL_RESOURCE_TYPE)))
+    except Exception:  # noqa: BLE001 - no ament index (AMENT_PREFIX_PATH unset)
+        return ()
+
+
+def kernel_cache_dir() -> str | None:
+    """``$GIMBAL_NUMBA_CACHE`` (default ``~/.cache/gimbal_servo/numba``) / hash of the sources of
+    :func:`kernel_packages`; ``None`` (no cache) when no package registered."""
     global _cache_dir
     if _cache_dir is None:
+        packages = kernel_packages()
+        if not packages:
+            _cache_dir = ''
+            return None
         digest = hashlib.sha256(numba.__version__.encode())
-        for pkg in KERNEL_PACKAGES:
+        for pkg in packages:
             spec = importlib.util.find_spec(pkg)
             if spec is None or not spec.submodule_search_locations:
                 continue
@@ -62,7 +78,7 @@ def kernel_cache_dir() -> str:
         base = os.environ.get('GIMBAL_NUMBA_CACHE') or os.path.join(
             os.path.expanduser('~'), '.cache', 'gimbal_servo', 'numba')
         _cache_dir = os.path.join(base, digest.hexdigest()[:16])
-    return _cache_dir
+    return _cache_dir or None
 
 
 def compiled(fn):
@@ -71,6 +87,8 @@ def compiled(fn):
     One dispatcher per function (compiles lazily, per argument-type signature).
     """
     dispatcher = _compiled.get(fn)
+    if dispatcher is None and kernel_cache_dir() is None:
+        dispatcher = _compiled[fn] = njit(cache=False)(fn)  # sources in place: never stale
     if dispatcher is None:
         previous = numba.config.CACHE_DIR
         numba.config.CACHE_DIR = kernel_cache_dir()
@@ -86,4 +104,5 @@ def kernel(fn):
     return compiled(fn) if kernel_mode() == 'compiled' else fn
 
 
-__all__ = ['jitable', 'compiled', 'kernel', 'kernel_mode', 'kernel_cache_dir']
+__all__ = ['jitable', 'compiled', 'kernel', 'kernel_mode', 'kernel_cache_dir',
+           'kernel_packages']

@@ -19,6 +19,9 @@ from gimbal_model.rotations import euler_zyx_matrix
 PROFILES = ('none', 'sinusoid', 'shake', 'random_swing', 'aircraft')
 #: Integer code of each profile in the kernels (index in :data:`PROFILES`).
 PROFILE_CODES = {name: i for i, name in enumerate(PROFILES)}
+#: The kernels' profile codes by name (numba compiles the comparisons to constants).
+PROFILE_NONE, PROFILE_SINUSOID, PROFILE_SHAKE, PROFILE_RANDOM_SWING, PROFILE_AIRCRAFT = \
+    (PROFILE_CODES[p] for p in PROFILES)
 
 
 class BaseMotionError(ValueError):
@@ -122,13 +125,13 @@ def euler_kernel(t: float, profile_code: int, amplitude, omega, amp_omega, amp_o
     heading change (smooth windows); ``window`` holds start, stop, ramp, bank, heading change,
     manoeuvre start and duration (s, rad).
     """
-    if profile_code == 0:
+    if profile_code == PROFILE_NONE:
         return np.zeros(3), np.zeros(3), np.zeros(3)
     e, ed, edd = sum_of_sines(t, amplitude, omega, amp_omega, amp_omega2, phase)
-    if profile_code == 2:
+    if profile_code == PROFILE_SHAKE:
         w, wd, wdd = smooth_window(t, window[_W_START], window[_W_STOP], window[_W_RAMP])
         return w * e, wd * e + w * ed, wdd * e + 2 * wd * ed + w * edd
-    if profile_code == 4:
+    if profile_code == PROFILE_AIRCRAFT:
         m_start, m_dur = window[_W_M_START], window[_W_M_DURATION]
         m, md, mdd = smooth_window(t, m_start, m_start + m_dur, 0.25 * m_dur)
         h, hd, hdd = smooth_window(t, m_start, 1e12, m_dur)

@@ -6,6 +6,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 from .adaptive import AdaptiveLaw
 from .base import ControlLaw, ControlOutput
@@ -14,7 +15,26 @@ from .config import (AdaptiveConfig, CommonConfig, ControllerConfigError, PidGai
 from .inverse_dynamics import InverseDynamicsLaw
 from .robust import RobustLaw
 
-LAW_NAMES = ('inverse_dynamics', 'robust', 'adaptive')
+
+
+class LawInfo(NamedTuple):
+    """A law of the registry: its ``controller`` name, its code in compiled loops and
+    ``controller_state`` (``law_index``), its class, and the names of its extra outputs."""
+
+    name: str
+    code: int
+    cls: type
+    extra_names: tuple
+
+
+#: The registry: every law by name, in code order. The controller node, the compiled loop and
+#: the bag analysis all read it.
+LAWS = {info.name: info for info in (
+    LawInfo('inverse_dynamics', 0, InverseDynamicsLaw, InverseDynamicsLaw.extra_names),
+    LawInfo('robust', 1, RobustLaw, RobustLaw.extra_names),
+    LawInfo('adaptive', 2, AdaptiveLaw, AdaptiveLaw.extra_names))}
+LAW_NAMES = tuple(LAWS)
+LAW_CODE_INVERSE_DYNAMICS, LAW_CODE_ROBUST, LAW_CODE_ADAPTIVE = (LAWS[n].code for n in LAW_NAMES)
 
 
 @dataclass(frozen=True)
@@ -45,6 +65,6 @@ def make_law(name: str, nominal, settings: LawSettings) -> ControlLaw:
     raise ControllerConfigError(f'unknown controller {name!r}; choose one of {LAW_NAMES}')
 
 
-__all__ = ['LAW_NAMES', 'LawSettings', 'make_law', 'ControlLaw', 'ControlOutput',
+__all__ = ['LAWS', 'LawInfo', 'LAW_NAMES', 'LawSettings', 'make_law', 'ControlLaw', 'ControlOutput',
            'ControllerConfigError', 'CommonConfig', 'PidGains', 'RobustConfig', 'AdaptiveConfig',
            'InverseDynamicsLaw', 'RobustLaw', 'AdaptiveLaw']
