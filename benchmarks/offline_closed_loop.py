@@ -3,9 +3,9 @@
 Run: scripts/bench_offline.sh [--engine compiled|python|both] [--monte-carlo N ...]. Prints
 
 * throughput: simulated seconds per wall second at 1 kHz for the standard shake (median of
-  repeats) per law and engine. ``compiled`` is :mod:`gimbal_analysis.compiled_loop` (the same
+  repeats) per law and engine. ``compiled`` is :mod:`gimbal_loop.compiled_loop` (the same
   kernels compiled with numba; its first call, compile or cache load, is timed separately, and
-  the scenario set-up is split off); ``python`` is :func:`gimbal_analysis.closed_loop.simulate`
+  the scenario set-up is split off); ``python`` is :func:`gimbal_loop.closed_loop.simulate`
   with the Pinocchio plant, with the split between plant, law and outer loop from a profile;
 * Monte Carlo (``--monte-carlo N``): N runs per law with perturbed inertia (+-20 %), Coulomb
   friction (0.02-0.06 N m), imbalance (CoM offsets +-3 mm) and IMU noise (x0.5-2), seeded;
@@ -24,9 +24,9 @@ from multiprocessing import Pool
 import numba
 import numpy as np
 
-from gimbal_analysis.closed_loop import rms
+from gimbal_loop.closed_loop import rms
 from gimbal_model.jit import kernel_cache_dir
-from gimbal_analysis.experiments import shake_scenario
+from gimbal_loop.experiments import shake_scenario
 from gimbal_control.laws import LAW_NAMES
 from gimbal_model.params import GimbalParams
 from gimbal_sim.imu import ImuConfig

@@ -5,7 +5,7 @@ export GIMBAL_ROOT
 # DDS never leaves this machine.
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export PYTHONUNBUFFERED=1
-# numba cache of the compiled offline loop (gimbal_analysis.compiled_loop), inside the checkout.
+# numba cache of the compiled offline loop (gimbal_loop.compiled_loop), inside the checkout.
 export GIMBAL_NUMBA_CACHE=${GIMBAL_NUMBA_CACHE:-$GIMBAL_ROOT/.cache/numba}
 
 gimbal_activate() {

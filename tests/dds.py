@@ -57,7 +57,8 @@ class NodeProcess:
         return self.proc.poll() is None
 
     def output(self) -> str:
-        self.log.flush()
+        if not self.log.closed:
+            self.log.flush()
         with open(self.log_path) as fh:
             return fh.read()
 

@@ -1,4 +1,4 @@
-"""The compiled offline loop (gimbal_analysis.compiled_loop) against its oracles.
+"""The compiled offline loop (gimbal_loop.compiled_loop) against its oracles.
 
 * the closed-form moving-base dynamics against Pinocchio (the truth model) on random states and
   random base motions;
@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from gimbal_analysis.compiled_loop import CompiledLoopError, simulate_los_hold
-from gimbal_analysis.experiments import LOS_TARGET, STANDARD_SHAKE, shake_scenario
+from gimbal_loop.compiled_loop import CompiledLoopError, simulate_los_hold
+from gimbal_loop.experiments import LOS_TARGET, STANDARD_SHAKE, shake_scenario
 from gimbal_control.laws import LAW_NAMES, make_law
 from gimbal_control.laws.settings import load_gain_set
 from gimbal_model.base_state import BaseState

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from gimbal_analysis.closed_loop import rms, simulate, total_variation
+from gimbal_loop.closed_loop import rms, simulate, total_variation
 from gimbal_control.laws import (LAW_NAMES, AdaptiveConfig, ControllerConfigError, LawSettings,
                                  PidGains, RobustConfig, make_law)
 from gimbal_control.laws.robust import constant_mass_estimate, lyapunov_q
@@ -275,7 +275,7 @@ def test_encoder_in_the_loop_the_law_reads_counts_not_the_truth(law):
     """With a 16-bit encoder between plant and law (offline harness), every law still tracks
     the paper trapezoid (RMS < 20 mrad) and its torque carries the quantization: the
     high-frequency RMS rises above the ideal-sensor value."""
-    from gimbal_analysis.experiments import trapezoid_scenario
+    from gimbal_loop.experiments import trapezoid_scenario
     from gimbal_analysis.metrics import high_frequency_rms
     from gimbal_sim.encoder import EncoderConfig
     ideal = trapezoid_scenario(law, 'paper')

@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from gimbal_analysis.closed_loop import rms
-from gimbal_analysis.experiments import shake_scenario
+from gimbal_loop.closed_loop import rms
+from gimbal_loop.experiments import shake_scenario
 from gimbal_model.kinematics import inverse_kinematics, los_vector, rot_x, rot_z
 from los_stabilizer.stabilization import LosStabilizer, StabilizerConfig, world_target_derivatives
 from los_stabilizer.trajectories import MultiAxisTrapezoid, Slew, SlewLimits, TrapezoidProfile

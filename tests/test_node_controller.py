@@ -108,7 +108,7 @@ def test_runtime_switch_between_all_laws(stack):
 def test_unknown_law_and_bad_gains_are_rejected(stack):
     probe, plant, ctl, client = stack
     (res,) = set_params(client, controller='pid')
-    assert not res.successful and 'unknown controller' in res.reason
+    assert not res.successful and 'one of: inverse_dynamics, robust, adaptive' in res.reason
     (res,) = set_params(client, robust__ki=[300000.0, 27000.0])
     assert not res.successful and 'Hurwitz' in res.reason
     (res,) = set_params(client, robust__kp=[1.0, 2.0, 3.0])

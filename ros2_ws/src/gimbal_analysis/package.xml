@@ -3,7 +3,7 @@
 <package format="3">
   <name>gimbal_analysis</name>
   <version>0.1.0</version>
-  <description>Offline closed loop, metrics and bag analysis of the gimbal stack.</description>
+  <description>Bag recording, recovery and analysis of the gimbal stack: the recorder and scenario commander nodes, bag reading and reindexing, metrics, plots and reports.</description>
   <maintainer email="founding.engineer@gimbal-stack.dev">Founding Engineer</maintainer>
   <license>Apache-2.0</license>
 
@@ -15,10 +15,7 @@
   <exec_depend>gimbal_ros</exec_depend>
   <exec_depend>gimbal_model</exec_depend>
   <exec_depend>gimbal_control</exec_depend>
-  <exec_depend>los_stabilizer</exec_depend>
-  <exec_depend>gimbal_sim</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
-  <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-mcap-pip</exec_depend>

@@ -10,8 +10,6 @@ setup(
     packages=find_packages(exclude=['test']),
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
-        # Holds numba kernels: gimbal_model.jit keys the kernel cache by its sources.
-        ('share/ament_index/resource_index/gimbal_kernels', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
         ('share/' + package_name + '/config/scenarios', glob('config/scenarios/*.yaml')),
@@ -21,14 +19,12 @@ setup(
     zip_safe=True,
     maintainer='Founding Engineer',
     maintainer_email='founding.engineer@gimbal-stack.dev',
-    description='Offline closed loop, metrics and bag analysis of the gimbal stack.',
+    description='Bag recording, recovery and analysis of the gimbal stack (metrics, plots, reports).',
     license='Apache-2.0',
     entry_points={'console_scripts': [
         'bag_recorder = gimbal_analysis.recorder_node:main',
         'scenario_commander = gimbal_analysis.commander_node:main',
         'analyze_bag = gimbal_analysis.analyze:main',
         'reindex_bag = gimbal_analysis.bag_recovery:main',
-        'paper_experiments_offline = gimbal_analysis.experiments:main',
-        'warm_kernels = gimbal_analysis.warm_kernels:main',
     ]},
 )

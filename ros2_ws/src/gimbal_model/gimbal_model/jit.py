@@ -2,7 +2,7 @@
 
 ``jitable`` (``numba.extending.register_jitable``) leaves a function a normal Python function and
 lets ``numba.njit`` code call it, so the offline compiled closed loop
-(:mod:`gimbal_analysis.compiled_loop`) and the nodes run exactly the same functions. A kernel
+(:mod:`gimbal_loop.compiled_loop`) and the nodes run exactly the same functions. A kernel
 therefore sticks to what both run: scalars, ``math``, float64 arrays, no formatted exceptions
 (validation with messages stays in the Python wrappers).
 
@@ -13,7 +13,7 @@ kernels: numba's own cache check looks only at the decorated function's file, so
 kernel in another module would otherwise be served stale. A package says that it holds kernels
 by installing the ament index resource ``gimbal_kernels`` (its ``setup.py``), so this module
 names no package above it; without an ament index (sources run in place) nothing is cached. The first call of a kernel in a fresh cache
-compiles it (seconds); ``python -m gimbal_analysis.warm_kernels`` (run by the bootstrap) fills
+compiles it (seconds); ``python -m gimbal_loop.warm_kernels`` (run by the bootstrap) fills
 the cache.
 """
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """Per-step kernels of the inner-loop laws (plain Python from the law classes, compiled inside
-the offline loop :mod:`gimbal_analysis.compiled_loop`). The classes in this package hold the
+the offline loop :mod:`gimbal_loop.compiled_loop`). The classes in this package hold the
 state arrays and validated settings and call these; the equations live only here.
 
 Every kernel writes its result into ``out`` (float64, :data:`OUT_SIZE`) at the ``OUT_*``

@@ -1,4 +1,4 @@
-"""Fill the numba cache of every compiled kernel: ``ros2 run gimbal_analysis warm_kernels``.
+"""Fill the numba cache of every compiled kernel: ``ros2 run gimbal_loop warm_kernels``.
 
 The nodes call the compiled kernels (:func:`gimbal_model.jit.kernel`); in a fresh cache their
 first call compiles (seconds), which would stall a node's first control step. The bootstrap runs

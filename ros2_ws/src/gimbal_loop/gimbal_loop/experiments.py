@@ -1,6 +1,6 @@
 """The paper's section-6 experiments as offline closed-loop scenarios, and a summary table.
 
-``python -m gimbal_analysis.experiments [--out DIR]`` runs every scenario with every relevant law
+``python -m gimbal_loop.experiments [--out DIR]`` runs every scenario with every relevant law
 (truth model with Coulomb friction and mass imbalance; controller model 30 % off in inertia),
 prints the table and writes ``metrics.json``. This is the offline (no DDS) harness; the
 recorded DDS runs with bags are not part of it.
@@ -18,13 +18,14 @@ from gimbal_control.laws import LAW_NAMES, make_law
 from gimbal_control.laws.settings import load_gain_set
 from gimbal_model.params import GimbalParams
 from gimbal_sim.base_motion import BaseMotion, BaseMotionConfig
-from gimbal_sim.encoder import Encoder, EncoderConfig
+from gimbal_sim.encoder import EncoderConfig
 from gimbal_sim.imu import ImuConfig, ImuModel
+from los_stabilizer.outer_loop import OuterLoop
 from los_stabilizer.stabilization import LosStabilizer, StabilizerConfig, world_target_derivatives
 from los_stabilizer.trajectories import MultiAxisTrapezoid
 
 from .closed_loop import rms, simulate, total_variation
-from .metrics import high_frequency_rms
+from gimbal_analysis.metrics import high_frequency_rms
 
 STANDARD_SHAKE = BaseMotionConfig(profile='sinusoid', amplitude_rad=(0.05, 0.05, 0.05),
                                   frequency_hz=(1.0, 1.0, 1.0), phase_rad=(0.0, 1.0, 2.0))
@@ -45,8 +46,7 @@ def trapezoid_scenario(law_name: str, gains: str, duration_s: float = 4.0,
     truth, nominal = plant_and_model()
     traj = MultiAxisTrapezoid([0.0, 0.5], [1.0, 1.5], 0.5, 0.8)
     law = make_law(law_name, nominal, load_gain_set(gains))
-    return simulate(truth, law, lambda t, x: traj.sample(t - 0.2), duration_s,
-                    encoder=None if encoder is None else Encoder(encoder))
+    return simulate(truth, law, lambda t, x: traj.sample(t - 0.2), duration_s, encoder=encoder)
 
 
 def shake_scenario(law_name: str, gains: str, stabilize: bool, duration_s: float = 10.0,
@@ -58,7 +58,8 @@ def shake_scenario(law_name: str, gains: str, stabilize: bool, duration_s: float
     ``truth`` (default: the URDF) and ``imu_cfg`` (default: ``ImuConfig()``) let the Monte Carlo
     benchmark perturb the plant; the controller's model is always the URDF 30 % off.
     ``stabilizer_cfg`` (default ``StabilizerConfig()``) sets the outer loop. ``engine``:
-    ``'python'`` (:func:`.closed_loop.simulate`, Pinocchio plant) or ``'compiled'``
+    ``'python'`` (:func:`.closed_loop.simulate`: the nodes' cores on the one wiring, Pinocchio
+    plant) or ``'compiled'``
     (:func:`.compiled_loop.simulate_los_hold`, the same kernels compiled with numba).
     """
     if engine not in ('python', 'compiled'):
@@ -68,17 +69,7 @@ def shake_scenario(law_name: str, gains: str, stabilize: bool, duration_s: float
     truth = urdf_truth if truth is None else truth
     motion = BaseMotion(motion_cfg)
     u_w, ud, udd = world_target_derivatives(np.array(LOS_TARGET), np.zeros(2), np.zeros(2))
-    imu = ImuModel(imu_cfg or ImuConfig(), truth.gravity_m_s2)
-    st = LosStabilizer(stabilizer_cfg, LOS_TARGET[0])
-    previous = [None]
-
-    def reference(t, x):
-        sample = imu.measure(t, motion(t))
-        dt = 0.0 if previous[0] is None else t - previous[0]
-        previous[0] = t
-        return st.reference(u_w, ud, udd, sample.rotation_world_from_base,
-                            sample.angular_velocity_rad_s, dt, stabilize=stabilize)
-
+    # Start on the reference of t = 0 (the true base attitude), at its rate.
     base0 = motion(0.0)
     q0, qd0, _ = LosStabilizer(stabilizer_cfg, LOS_TARGET[0]).reference(
         u_w, ud, udd, base0.rotation_world_from_base, base0.angular_velocity_base_rad_s, 0.0)
@@ -86,11 +77,14 @@ def shake_scenario(law_name: str, gains: str, stabilize: bool, duration_s: float
     x0 = np.concatenate((q0, qd0))
     if engine == 'compiled':
         from .compiled_loop import simulate_los_hold  # numba compiles on first use
+        imu = ImuModel(imu_cfg or ImuConfig(), truth.gravity_m_s2)
         return simulate_los_hold(truth, law, motion, imu, stabilizer_cfg, u_w, ud, udd,
                                  duration_s, stabilize=stabilize, x0=x0,
                                  initial_azimuth_rad=LOS_TARGET[0])
-    return simulate(truth, law, reference, duration_s, x0=x0, base_motion=motion,
-                    los_target_world=lambda t: u_w)
+    # The outer loop of the stabilizer node, holding the LOS target from the start.
+    outer = OuterLoop(stabilizer_cfg, stabilize=stabilize)
+    outer.initialize(0.0, q0, base0.rotation_world_from_base)
+    return simulate(truth, law, outer, duration_s, x0=x0, base_motion=motion_cfg, imu=imu_cfg)
 
 
 def metrics(run) -> dict:

@@ -11,7 +11,7 @@ Newton-Euler dynamics (:func:`gimbal_model.dynamics.moving_base_forward_dynamics
 stays the oracle it is tested against (``tests/test_compiled_loop.py``: the same trajectories
 as the Python loop on Pinocchio to 1e-9).
 
-Scope: the LOS-hold scenario of :func:`gimbal_analysis.experiments.shake_scenario` (world LOS
+Scope: the LOS-hold scenario of :func:`gimbal_loop.experiments.shake_scenario` (world LOS
 target fixed, IMU-driven outer loop with or without stabilization, ideal joint sensors, no IMU
 latency). The first call in a fresh cache compiles (about 20 s); later processes load it from
 :func:`gimbal_model.jit.kernel_cache_dir`.
@@ -120,8 +120,8 @@ def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseM
                       substeps: int = 2, initial_azimuth_rad: float = 0.0) -> ClosedLoopRun:
     """Compiled LOS-hold run: the law holds the world LOS ``u_w`` from IMU samples.
 
-    Same timing and semantics as :func:`gimbal_analysis.closed_loop.simulate` driven by
-    :func:`gimbal_analysis.experiments.shake_scenario`: at step ``k`` the IMU samples the base at
+    Same timing and semantics as :func:`gimbal_loop.closed_loop.simulate` driven by
+    :func:`gimbal_loop.experiments.shake_scenario`: at step ``k`` the IMU samples the base at
     ``t_k``, the stabilizer turns it into ``(q_d, qd_d, qdd_d)``, the law sees the true state,
     and its torque is held over the step (``substeps`` RK4 steps). ``law`` and ``imu`` are
     advanced in place (integrals, ``pi_hat``, the IMU bias walk and random stream).

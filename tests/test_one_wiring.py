@@ -1,0 +1,119 @@
+"""The closed loop is wired once (gimbal_loop.wiring): the nodes over DDS in lockstep, the Python
+offline loop and the compiled loop compute the same trajectory on one scenario, to 1e-9.
+
+Scenario: the standard shake (1 Hz on every base axis), the stabilizer holding the LOS where
+the gimbal points at start (no command, so nothing depends on when a command lands), the robust
+law with the tuned gains on a controller model 30 % off in inertia, default IMU noise (seed 7),
+ideal encoder, 1 s at 1 kHz.
+"""
+import os
+import threading
+
+import numpy as np
+import pytest
+from sensor_msgs.msg import JointState
+
+from dds import RELIABLE, NodeProcess, Probe
+from gimbal_control.laws import make_law
+from gimbal_control.laws.settings import load_gain_set
+from gimbal_loop.closed_loop import simulate
+from gimbal_loop.compiled_loop import simulate_los_hold
+from gimbal_model.params import load_params
+from gimbal_sim.base_motion import BaseMotion, BaseMotionConfig
+from gimbal_sim.imu import ImuConfig, ImuModel
+from los_stabilizer.parameters import STABILIZER_SCHEMA, make_outer_loop
+
+pytestmark = [pytest.mark.dds, pytest.mark.slow]
+GAINS = os.path.join(os.path.dirname(__file__), '..', 'ros2_ws', 'src', 'gimbal_control',
+                     'config', 'gains_tuned.yaml')
+X0 = (0.3, 1.2, 0.0, 0.0)
+SHAKE = BaseMotionConfig(profile='sinusoid', amplitude_rad=(0.05, 0.05, 0.05),
+                         frequency_hz=(1.0, 1.0, 1.0), phase_rad=(0.0, 1.0, 2.0))
+DURATION_S = 1.0
+INERTIA_SCALE = 1.3
+
+
+def _outer_loop(truth):
+    """The stabilizer node's outer loop: its schema's defaults, the URDF's joint limits."""
+    limits = tuple(zip(truth.lower_limit_rad, truth.upper_limit_rad))
+    return make_outer_loop(STABILIZER_SCHEMA.defaults, limits)
+
+
+def _law(truth):
+    return make_law('robust', truth.scaled_inertia(INERTIA_SCALE), load_gain_set('tuned'))
+
+
+def node_path():
+    """Joint states ``{step: (q, q_dot, effort)}`` of the three nodes in lockstep."""
+    probe = Probe()
+    states = {}
+    done = threading.Event()
+    n = int(round(DURATION_S * 1000))
+
+    def on_state(m):
+        k = int(round((m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec) / 1e6))
+        states[k] = (np.array(m.position), np.array(m.velocity), np.array(m.effort))
+        if k >= n:
+            done.set()
+
+    probe.node.create_subscription(JointState, '/gimbal/joint_states', on_state, RELIABLE)
+    sim_time = {'use_sim_time': True}
+    nodes = [NodeProcess('gimbal_control', 'gimbal_controller_node',
+                         dict(sim_time, reference_sync=True, controller='robust',
+                              **{'model.inertia_scale': INERTIA_SCALE}), params_file=GAINS),
+             NodeProcess('los_stabilizer', 'los_stabilizer_node', sim_time)]
+    try:
+        nodes.append(NodeProcess('gimbal_sim', 'gimbal_sim_node', {
+            'mode': 'lockstep', 'duration_s': DURATION_S, 'start_delay_s': 1.0,
+            'min_subscribers': 3, 'min_imu_subscribers': 1,
+            'initial_position_rad': list(X0[:2]), 'initial_velocity_rad_s': list(X0[2:]),
+            'base_motion.profile': SHAKE.profile,
+            'base_motion.amplitude_rad': list(SHAKE.amplitude_rad),
+            'base_motion.frequency_hz': list(SHAKE.frequency_hz),
+            'base_motion.phase_rad': list(SHAKE.phase_rad)}))
+        assert done.wait(180), 'stack did not finish: ' + nodes[-1].output()[-1500:]
+        assert all(node.alive() for node in nodes[:2]), [node.output()[-800:] for node in nodes]
+    finally:
+        for node in nodes:
+            node.stop()
+        probe.close()
+    logs = nodes[-1].output()
+    assert ' 0 lockstep timeouts' in logs, logs[-1500:]  # no step went without its torque
+    return states
+
+
+def test_nodes_python_loop_and_compiled_loop_give_one_trajectory():
+    truth = load_params(None)
+    # Python loop: the nodes' cores on the one wiring, the simulator node's default plant.
+    outer = _outer_loop(truth)
+    python = simulate(truth, _law(truth), outer, DURATION_S, x0=X0, base_motion=SHAKE,
+                      imu=ImuConfig(), plant_backend='closed_form')
+    # Compiled loop: the LOS the outer loop held (set at its first IMU sample).
+    first = ImuModel(ImuConfig(), truth.gravity_m_s2).measure(0.0, BaseMotion(SHAKE)(0.0))
+    probe_loop = _outer_loop(truth)
+    probe_loop.initialize(0.0, np.array(X0[:2]), first.rotation_world_from_base)
+    u_w = probe_loop.los_target_world(0.0)
+    np.testing.assert_allclose(u_w, outer.los_target_world(0.0), rtol=0, atol=0)
+    compiled = simulate_los_hold(truth, _law(truth), BaseMotion(SHAKE),
+                                 ImuModel(ImuConfig(), truth.gravity_m_s2),
+                                 outer.stabilizer.cfg, u_w, np.zeros(3), np.zeros(3),
+                                 DURATION_S, x0=np.array(X0), initial_azimuth_rad=X0[0])
+    for name in ('q_rad', 'qd_rad_s', 'q_ref_rad', 'qd_ref_rad_s', 'torque_nm'):
+        np.testing.assert_allclose(getattr(compiled, name), getattr(python, name), rtol=0,
+                                   atol=1e-9, err_msg=f'compiled vs python: {name}')
+    # The nodes over DDS.
+    states = node_path()
+    n = len(python.t_s)
+    assert sorted(states)[:n + 1] == list(range(n + 1)), 'a joint state is missing'
+    q = np.array([states[k][0] for k in range(n)])
+    qd = np.array([states[k][1] for k in range(n)])
+    effort = np.array([states[k + 1][2] for k in range(n)])  # applied over step k
+    np.testing.assert_allclose(q, python.q_rad, rtol=0, atol=1e-9, err_msg='nodes vs python: q')
+    np.testing.assert_allclose(qd, python.qd_rad_s, rtol=0, atol=1e-9,
+                               err_msg='nodes vs python: q_dot')
+    np.testing.assert_allclose(effort, python.torque_nm, rtol=0, atol=1e-9,
+                               err_msg='nodes vs python: torque')
+    # Not a comparison of three motionless runs: the base shakes the joints.
+    assert np.ptp(python.q_rad[:, 0]) > 0.01 and np.abs(python.torque_nm).max() > 0.01
+    print(f'\nmax |q| difference: nodes {np.abs(q - python.q_rad).max():.2e} rad, compiled '
+          f'{np.abs(compiled.q_rad - python.q_rad).max():.2e} rad over {n} steps')
