@@ -24,7 +24,8 @@ from gimbal_control.laws import (LAW_CODE_ADAPTIVE, LAW_CODE_ROBUST, LAWS, Adapt
                                  ControlLaw)
 from gimbal_control.laws.base import ComputedTorqueLaw
 from gimbal_control.laws.kernels import (OUT_NORM, OUT_SAT, OUT_SIZE, OUT_TAU, OUT_W,
-                                         adaptive_kernel, computed_torque_kernel)
+                                         AdaptiveArgs, ComputedTorqueArgs, adaptive_kernel,
+                                         computed_torque_kernel)
 from gimbal_model.jit import compiled
 from gimbal_model.kinematics import los_vector
 from gimbal_model.params import GimbalParams
@@ -51,10 +52,7 @@ def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, u_w, u_w_
      gravity) = imu_args
     (tau_filter, omega_f, filter_state, previous_azimuth, el_lo, el_hi, max_rate, max_acc,
      damping0, region) = stab_args
-    (kp, kd, ki, e_max, ct_limit, ct_smoothing, ct_gravity, integral, last_sat, last_tau,
-     robust, gtq, rho, eps, use_const, d_const) = ct_args
-    (lam, ad_kd, ad_e_max, ad_limit, ad_smoothing, ad_gravity, gamma, pi_hat, lower, upper,
-     y_buf) = ad_args
+    integral, pi_hat = ct_args.integral, ad_args.pi_hat
     out = np.zeros(OUT_SIZE)
     zero3 = np.zeros(3)
     x = x0.copy()
@@ -76,15 +74,11 @@ def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, u_w, u_w_
         # Inner loop on the true state (ideal joint sensors).
         law_dt = dt if k > 0 else 0.0
         if law_code == LAW_CODE_ADAPTIVE:
-            adaptive_kernel(x[:2], x[2:], q_d, qd_d, qdd_d, law_dt, lam, ad_kd, ad_e_max,
-                            ad_limit, ad_smoothing, ad_gravity, gamma, pi_hat, lower, upper,
-                            y_buf, out)
+            adaptive_kernel(x[:2], x[2:], q_d, qd_d, qdd_d, law_dt, ad_args, out)
             rec_extra[k, :] = pi_hat
         else:
-            computed_torque_kernel(law_model, x[:2], x[2:], q_d, qd_d, qdd_d,
-                                   law_dt, kp, kd, ki, e_max, ct_limit, ct_smoothing, ct_gravity,
-                                   integral, last_sat, last_tau, robust, gtq, rho, eps,
-                                   use_const, d_const, out)
+            computed_torque_kernel(law_model, x[:2], x[2:], q_d, qd_d, qdd_d, law_dt, ct_args,
+                                   out)
             if law_code == LAW_CODE_ROBUST:  # RobustLaw.extra_names: w, |G^T Q zeta|, integral
                 rec_extra[k, 0] = out[OUT_W]
                 rec_extra[k, 1] = out[OUT_W + 1]
@@ -190,18 +184,18 @@ def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseM
                          rec['tau'], sat, extra, los)
 
 
-def _writable(args: tuple) -> tuple:
+def _writable(args):
     """Read-only settings arrays (frozen configs) copied, so that every law compiles to one
     signature; the writable state arrays are passed as they are (updated in place)."""
-    return tuple(np.array(a, dtype=float) if isinstance(a, np.ndarray) and not a.flags.writeable
-                 else a for a in args)
+    return type(args)(*(np.array(a, dtype=float) if isinstance(a, np.ndarray) and
+                        not a.flags.writeable else a for a in args))
 
 
 def _dummy_args():
     """Typed placeholders for the law kernel not in use (numba needs both argument tuples)."""
     z2, z16 = np.zeros(2), np.zeros(16)
-    ct = (z2, z2, z2, 1.0, np.ones(2), 1.0, np.zeros(3), z2.copy(), z2.copy(), z2.copy(), False,
-          np.zeros((2, 6)), 1.0, 1.0, False, np.eye(2))
-    ad = (z2, z2, 1.0, np.ones(2), 1.0, np.zeros(3), z16, z16.copy(), z16.copy(), z16.copy(),
-          np.zeros((2, 16)))
+    ct = ComputedTorqueArgs(z2, z2, z2, 1.0, np.ones(2), 1.0, np.zeros(3), z2.copy(), z2.copy(),
+                            z2.copy(), False, np.zeros((2, 6)), 1.0, 1.0, False, np.eye(2))
+    ad = AdaptiveArgs(z2, z2, 1.0, np.ones(2), 1.0, np.zeros(3), z16, z16.copy(), z16.copy(),
+                      z16.copy(), np.zeros((2, 16)))
     return ct, ad

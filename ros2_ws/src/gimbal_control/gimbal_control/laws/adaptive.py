@@ -9,7 +9,7 @@ from gimbal_model.jit import kernel
 
 from .base import ControlLaw, ControlOutput, as_vector
 from .config import AdaptiveConfig, CommonConfig
-from .kernels import OUT_SIZE, adaptive_kernel
+from .kernels import OUT_SIZE, AdaptiveArgs, adaptive_kernel
 
 #: Smallest value the inertia-like parameters may take under projection (kg m^2).
 MIN_INERTIA_KGM2 = 1e-4
@@ -63,16 +63,16 @@ class AdaptiveLaw(ControlLaw):
     def reset(self) -> None:
         self.pi_hat[:] = self.pi_initial
 
-    def kernel_args(self) -> tuple:
-        """Settings and state arrays in :func:`adaptive_kernel`'s order after ``dt``."""
+    def kernel_args(self) -> AdaptiveArgs:
+        """Settings and state arrays of :func:`adaptive_kernel`."""
         a, c = self.adaptive, self.common
-        return (a.lambda_, a.kd, float(c.max_position_error_rad), c.torque_limit_nm,
-                float(c.friction_smoothing_rad_s), self._gravity_base, self.gamma, self.pi_hat,
-                self._lower, self._upper, self._y)
+        return AdaptiveArgs(a.lambda_, a.kd, float(c.max_position_error_rad), c.torque_limit_nm,
+                            float(c.friction_smoothing_rad_s), self._gravity_base, self.gamma,
+                            self.pi_hat, self._lower, self._upper, self._y)
 
     def compute(self, state, reference, dt) -> ControlOutput:
         q_d, qd_d, qdd_d = reference
         out = self._out
         self._kernel(as_vector(state[0]), as_vector(state[1]), as_vector(q_d), as_vector(qd_d),
-                     as_vector(qdd_d), float(dt), *self.kernel_args(), out)
+                     as_vector(qdd_d), float(dt), self.kernel_args(), out)
         return self._output(out, self.pi_hat.copy())

@@ -11,7 +11,8 @@ from gimbal_model.jit import kernel
 from gimbal_model.params import GimbalParams
 
 from .config import CommonConfig
-from .kernels import OUT_E, OUT_EDOT, OUT_SAT, OUT_SIZE, OUT_TAU, computed_torque_kernel
+from .kernels import (OUT_E, OUT_EDOT, OUT_SAT, OUT_SIZE, OUT_TAU, ComputedTorqueArgs,
+                      computed_torque_kernel)
 
 
 @dataclass
@@ -108,12 +109,13 @@ class ComputedTorqueLaw(ControlLaw):
         self._last_saturated[:] = 0.0
         self._last_tau[:] = 0.0
 
-    def kernel_args(self) -> tuple:
-        """Settings and state arrays in :func:`computed_torque_kernel`'s order after ``dt``."""
+    def kernel_args(self) -> ComputedTorqueArgs:
+        """Settings and state arrays of :func:`computed_torque_kernel`."""
         g, c = self.gains, self.common
-        return (g.kp, g.kd, g.ki, float(c.max_position_error_rad), c.torque_limit_nm,
-                float(c.friction_smoothing_rad_s), self.model.gravity_base, self.integral,
-                self._last_saturated, self._last_tau, *self.robust_kernel_args())
+        return ComputedTorqueArgs(g.kp, g.kd, g.ki, float(c.max_position_error_rad),
+                                  c.torque_limit_nm, float(c.friction_smoothing_rad_s),
+                                  self.model.gravity_base, self.integral, self._last_saturated,
+                                  self._last_tau, *self.robust_kernel_args())
 
     def robust_kernel_args(self) -> tuple:
         """The kernel's robust-term arguments ``(enabled, G^T Q, rho, epsilon, constant D_hat?,
@@ -125,6 +127,6 @@ class ComputedTorqueLaw(ControlLaw):
         q_d, qd_d, qdd_d = reference
         self._kernel(self.model.packed, as_vector(state[0]), as_vector(state[1]),
                      as_vector(q_d), as_vector(qd_d), as_vector(qdd_d), float(dt),
-                     *self.kernel_args(), self._out)
+                     self.kernel_args(), self._out)
         return self._out
 

@@ -9,6 +9,7 @@ and its rate, and the robust term ``w`` with ``|G^T Q zeta|`` (zero for the othe
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -17,6 +18,53 @@ from gimbal_model.jit import jitable
 
 OUT_TAU, OUT_SAT, OUT_E, OUT_EDOT, OUT_W, OUT_NORM = 0, 2, 4, 6, 8, 10
 OUT_SIZE = 11
+
+
+class ComputedTorqueArgs(NamedTuple):
+    """Settings and state of :func:`computed_torque_kernel` (numba takes named tuples).
+
+    Gains ``kp``, ``kd``, ``ki`` (2,) (1/s^2, 1/s, 1/s^3); ``max_error_rad``; ``torque_limit_nm``
+    (2,); ``friction_smoothing_rad_s``; ``gravity_base`` (3,) (m/s^2, base frame); state
+    ``integral``, ``last_saturated``, ``last_tau`` (2,), updated in place; the robust term:
+    ``robust`` (on/off), ``gtq`` (2, 6) ``G^T Q``, ``rho``, ``epsilon``, and
+    ``use_constant_mass`` with ``d_const`` (2, 2).
+    """
+
+    kp: np.ndarray
+    kd: np.ndarray
+    ki: np.ndarray
+    max_error_rad: float
+    torque_limit_nm: np.ndarray
+    friction_smoothing_rad_s: float
+    gravity_base: np.ndarray
+    integral: np.ndarray
+    last_saturated: np.ndarray
+    last_tau: np.ndarray
+    robust: bool
+    gtq: np.ndarray
+    rho: float
+    epsilon: float
+    use_constant_mass: bool
+    d_const: np.ndarray
+
+
+class AdaptiveArgs(NamedTuple):
+    """Settings and state of :func:`adaptive_kernel`: ``lam`` and ``kd`` (2,) (1/s, N m s/rad),
+    ``max_error_rad``, ``torque_limit_nm`` (2,), ``friction_smoothing_rad_s``, ``gravity_base``
+    (3,), ``gamma`` (16,) = 1/K_m, the adapted ``pi_hat`` (16,) and its box ``lower``/``upper``,
+    and the regressor buffer ``y`` (2, 16); ``pi_hat`` and ``y`` are updated in place."""
+
+    lam: np.ndarray
+    kd: np.ndarray
+    max_error_rad: float
+    torque_limit_nm: np.ndarray
+    friction_smoothing_rad_s: float
+    gravity_base: np.ndarray
+    gamma: np.ndarray
+    pi_hat: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    y: np.ndarray
 
 
 @jitable
@@ -33,10 +81,7 @@ def _saturate_into(tau_raw, torque_limit, out) -> None:
 
 
 @jitable
-def computed_torque_kernel(m, q, qd, q_d, qd_d, qdd_d, dt: float, kp, kd, ki, e_max: float,
-                           torque_limit, smoothing_rad_s: float, gravity_base, integral,
-                           last_saturated, last_tau, robust: bool, gtq, rho: float, eps: float,
-                           use_constant_mass: bool, d_const, out) -> None:
+def computed_torque_kernel(m, q, qd, q_d, qd_d, qdd_d, dt: float, args, out) -> None:
     """Computed torque with PID (eq. (6)-(10)) and, if ``robust``, the Lyapunov term (eq. (25)).
 
     ``e = clip(q_d - q, +-e_max)``, ``e_dot = qd_d - q_dot``; the integral advances by ``e dt``
@@ -47,8 +92,12 @@ def computed_torque_kernel(m, q, qd, q_d, qd_d, qdd_d, dt: float, kp, kd, ki, e_
 
     ``w = rho z / max(|z|, epsilon)``, ``z = G^T Q zeta``, ``zeta = [e, e_dot, int e]``
     (eq. (33a)/(33b)); ``D_hat`` is the nominal ``D(q)`` or ``d_const`` (eq. (14)).
-    ``integral``, ``last_saturated`` and ``last_tau`` (2,) are updated in place.
+    ``args`` is a :class:`ComputedTorqueArgs`; its ``integral``, ``last_saturated`` and
+    ``last_tau`` (2,) are updated in place.
     """
+    kp, kd, ki, e_max = args.kp, args.kd, args.ki, args.max_error_rad
+    integral, last_saturated, last_tau = args.integral, args.last_saturated, args.last_tau
+    gtq, rho, eps = args.gtq, args.rho, args.epsilon
     e = np.empty(2)
     e_dot = np.empty(2)
     for i in range(2):
@@ -63,7 +112,7 @@ def computed_torque_kernel(m, q, qd, q_d, qd_d, qdd_d, dt: float, kp, kd, ki, e_
     for i in range(2):
         y[i] = qdd_d[i] + kd[i] * e_dot[i] + kp[i] * e[i] + ki[i] * integral[i]
     w0, w1, norm = 0.0, 0.0, 0.0
-    if robust:
+    if args.robust:
         z0 = (gtq[0, 0] * e[0] + gtq[0, 1] * e[1] + gtq[0, 2] * e_dot[0] + gtq[0, 3] * e_dot[1]
               + gtq[0, 4] * integral[0] + gtq[0, 5] * integral[1])
         z1 = (gtq[1, 0] * e[0] + gtq[1, 1] * e[1] + gtq[1, 2] * e_dot[0] + gtq[1, 3] * e_dot[1]
@@ -73,13 +122,14 @@ def computed_torque_kernel(m, q, qd, q_d, qd_d, qdd_d, dt: float, kp, kd, ki, e_
         w0, w1 = z0 * gain, z1 * gain
         y[0] += w0
         y[1] += w1
-    if use_constant_mass:
+    if args.use_constant_mass:
+        d_const = args.d_const
         d11, d12, d22 = d_const[0, 0], d_const[0, 1], d_const[1, 1]
     else:
         d11, d12, d22 = mass_matrix_entries(m, q[1])
-    bias = nonlinear_kernel(m, q, qd, smoothing_rad_s, gravity_base)
+    bias = nonlinear_kernel(m, q, qd, args.friction_smoothing_rad_s, args.gravity_base)
     tau_raw = np.array([d11 * y[0] + d12 * y[1] + bias[0], d12 * y[0] + d22 * y[1] + bias[1]])
-    _saturate_into(tau_raw, torque_limit, out)
+    _saturate_into(tau_raw, args.torque_limit_nm, out)
     for i in range(2):
         last_saturated[i] = out[OUT_SAT + i]
         last_tau[i] = tau_raw[i]
@@ -89,17 +139,16 @@ def computed_torque_kernel(m, q, qd, q_d, qd_d, qdd_d, dt: float, kp, kd, ki, e_
 
 
 @jitable
-def adaptive_kernel(q, qd, q_d, qd_d, qdd_d, dt: float, lam, kd, e_max: float, torque_limit,
-                    smoothing_rad_s: float, gravity_base, gamma, pi_hat, lower, upper, y,
-                    out) -> None:
+def adaptive_kernel(q, qd, q_d, qd_d, qdd_d, dt: float, args, out) -> None:
     """Slotine-Li adaptive torque and one adaptation step (eq. (34)-(43), sign-consistent form).
 
     ``e = clip(q - q_d, +-e_max)``, ``q_dot_r = qd_d - Lambda e``, ``q_ddot_r = qdd_d - Lambda
     e_dot``, ``s = q_dot - q_dot_r``; ``tau = Y(q, q_dot, q_dot_r, q_ddot_r) pi_hat - K_D s``;
     for ``dt > 0``: ``pi_hat -= dt Gamma Y^T s`` then projection on ``[lower, upper]``.
     ``pi_hat`` (16,) and the regressor buffer ``y`` (2, 16) are updated in place; the reported
-    error is ``q_d - q`` (the sign the other laws use).
+    error is ``q_d - q`` (the sign the other laws use). ``args``: an :class:`AdaptiveArgs`.
     """
+    lam, kd, e_max, pi_hat, y = args.lam, args.kd, args.max_error_rad, args.pi_hat, args.y
     e = np.empty(2)
     e_dot = np.empty(2)
     qd_r = np.empty(2)
@@ -111,12 +160,12 @@ def adaptive_kernel(q, qd, q_d, qd_d, qdd_d, dt: float, lam, kd, e_max: float, t
         qd_r[i] = qd_d[i] - lam[i] * e[i]
         qdd_r[i] = qdd_d[i] - lam[i] * e_dot[i]
         s[i] = qd[i] - qd_r[i]
-    regressor_into(q, qd, qd_r, qdd_r, gravity_base, smoothing_rad_s, y)
+    regressor_into(q, qd, qd_r, qdd_r, args.gravity_base, args.friction_smoothing_rad_s, y)
     tau_raw = y @ pi_hat - kd * s
-    _saturate_into(tau_raw, torque_limit, out)
+    _saturate_into(tau_raw, args.torque_limit_nm, out)
     if dt > 0.0:
-        pi_hat -= dt * gamma * (y.T @ s)
-        pi_hat[:] = np.minimum(np.maximum(pi_hat, lower), upper)
+        pi_hat -= dt * args.gamma * (y.T @ s)
+        pi_hat[:] = np.minimum(np.maximum(pi_hat, args.lower), args.upper)
     for i in range(2):
         out[OUT_E + i] = -e[i]
         out[OUT_EDOT + i] = -e_dot[i]
