@@ -16,7 +16,8 @@ from gimbal_loop.experiments import LOS_TARGET, STANDARD_SHAKE, shake_scenario
 from gimbal_control.laws import LAW_NAMES, make_law
 from gimbal_control.laws.settings import load_gain_set
 from gimbal_model.base_state import BaseState
-from gimbal_model.dynamics import model_array, moving_base_bias, moving_base_forward_dynamics
+from gimbal_model.dynamics import model_array
+from gimbal_model.moving_base import moving_base_bias, moving_base_forward_dynamics
 from gimbal_model.params import GimbalParams
 from gimbal_model.truth import TruthModel
 from gimbal_sim.base_motion import BaseMotion, BaseMotionConfig

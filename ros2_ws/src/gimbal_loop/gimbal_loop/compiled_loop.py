@@ -7,7 +7,7 @@ motion (:func:`gimbal_sim.base_motion.base_state_kernel`), the IMU error model
 (:mod:`los_stabilizer.stabilization` kernels), the laws (:mod:`gimbal_control.laws.kernels`,
 state arrays shared with the law object) and the plant step of :mod:`gimbal_sim.compiled_plant`
 (the simulator's ``plant_backend: closed_form``). The plant is the closed-form moving-base
-Newton-Euler dynamics (:func:`gimbal_model.dynamics.moving_base_forward_dynamics`); Pinocchio
+Newton-Euler dynamics (:func:`gimbal_model.moving_base.moving_base_forward_dynamics`); Pinocchio
 stays the oracle it is tested against (``tests/test_compiled_loop.py``: the same trajectories
 as the Python loop on Pinocchio to 1e-9).
 

@@ -1,4 +1,6 @@
-"""Closed-form Lagrangian dynamics of the gimbal on a static base, and its regressor (section 4).
+"""Closed-form Lagrangian dynamics of the gimbal on a base at rest, upright or tilted (gravity in
+the base frame), and its regressor (section 4). The moving base (an aircraft: rotating and
+accelerating) is :mod:`gimbal_model.moving_base`.
 
 Equation of motion (paper section 4.3, eq. (5)):
 
@@ -13,15 +15,16 @@ gives (``s = sin q2``, ``c = cos q2``, ``J`` = ``J_2`` entries unless marked):
     D11 = J1_yy + J_xx s^2 + J_zz c^2 - 2 J_xz s c,   D12 = -J_xy s + J_yz c,   D22 = J_yy
 
 For diagonal inertias and no imbalance this is the paper's ``D(q)``. ``C`` follows from the
-Christoffel symbols ``c_ijk = 1/2 (dD_ij/dq_k + dD_ik/dq_j - dD_jk/dq_i)`` (the paper prints
-``dD_ij/dq_k - 1/2 dD_jk/dq_i`` and mixes indices in its ``C`` matrix). With ``D11' = dD11/dq2`` and
-``D12' = dD12/dq2``:
+Christoffel symbols ``c_ijk = 1/2 (dD_ij/dq_k + dD_ik/dq_j - dD_jk/dq_i)``. With
+``D11' = dD11/dq2`` and ``D12' = dD12/dq2``:
 
     C = [[ D11'/2 q2_dot,  D11'/2 q1_dot + D12' q2_dot ],
          [ -D11'/2 q1_dot, 0                           ]]
 
 so that ``D_dot - 2 C`` is skew-symmetric. For the paper's diagonal inertias
-``D11' = (I2_xx - I2_zz) sin(2 q2)``, which is the paper's ``C`` with its typos corrected.
+``D11' = (I2_xx - I2_zz) sin(2 q2)``: the paper's printed ``C`` with its garbled subscripts read
+as ``I2_11``, ``I2_33``. The paper's printed symbol formula ``dD_ij/dq_k - 1/2 dD_jk/dq_i`` gives
+the same ``C q_dot`` but not a skew ``D_dot - 2 C`` (``tests/test_paper_claims.py``).
 
 Friction is Coulomb with a smooth sign plus viscous: ``F_i = F_c,i tanh(q_i_dot / v_s) + b_i
 q_i_dot``. Gravity enters through the first moments ``h_i = m_i c_i`` (mass imbalance):
@@ -36,8 +39,7 @@ import numpy as np
 from .jit import jitable
 from .kinematics import link_rotations, link_transforms
 from .params import GimbalParams
-from .vec3 import (cross3, cross_tuple, mat3_vec, mat3_vec_tuple, mat3t_vec,
-                   mat3t_vec_tuple)
+from .vec3 import cross3, mat3_vec, mat3t_vec
 
 #: Names of the entries of the base-parameter vector ``pi`` (eq. (34)); see :func:`parameter_vector`.
 PARAMETER_NAMES = (
@@ -72,7 +74,9 @@ def parameter_vector(params: GimbalParams) -> np.ndarray:
     Inertias are about the gimbal centre in the D-H link frames (kg m^2), first moments in kg m,
     Coulomb levels in N m, viscous coefficients in N m s/rad, ordered as :data:`PARAMETER_NAMES`.
     ``J1_yy`` and ``J2_zz`` (and ``J2_xx``) enter the dynamics only through the two sums kept
-    here, so ``pi`` is identifiable.
+    here. Identifiability still needs a tilted base, and even then ``h1_y`` never enters and
+    ``h1_z``, ``h2_y`` enter only as their sum (rank 14; upright: 12, the ``h1`` and ``h2_y``
+    columns are zero; ``tests/test_paper_claims.py``).
     """
     j1 = params.links[0].inertia_origin_kgm2
     j2 = params.links[1].inertia_origin_kgm2
@@ -173,80 +177,6 @@ def nonlinear_kernel(m, q, qd, smoothing_rad_s: float, gb) -> np.ndarray:
     """``N(q, q_dot) = C(q, q_dot) q_dot + F(q_dot) + g(q)`` (N m) on a static base, eq. (10)."""
     return coriolis_product(m, q[1], qd, qd) + friction_kernel(m, qd, smoothing_rad_s) + \
         gravity_kernel(m, q, gb)
-
-
-@jitable
-def _link_torque(m, j_off: int, h_off: int, r, w, a, lin) -> tuple:
-    """Torque about the centre that link ``i`` needs, in its own frame ``i``:
-    ``n = J a + w x J w + h x lin`` with ``w``, ``a``, ``lin`` (tuples, base coordinates)
-    rotated into the link frame by ``r = R_0^i`` (``J``, ``h`` at offsets of the model array)."""
-    w0, w1, w2 = mat3t_vec_tuple(r, w[0], w[1], w[2])
-    a0, a1, a2 = mat3t_vec_tuple(r, a[0], a[1], a[2])
-    l0, l1, l2 = mat3t_vec_tuple(r, lin[0], lin[1], lin[2])
-    j = j_off
-    jw0 = m[j] * w0 + m[j + 1] * w1 + m[j + 2] * w2
-    jw1 = m[j + 3] * w0 + m[j + 4] * w1 + m[j + 5] * w2
-    jw2 = m[j + 6] * w0 + m[j + 7] * w1 + m[j + 8] * w2
-    c0, c1, c2 = cross_tuple(w0, w1, w2, jw0, jw1, jw2)
-    g0, g1, g2 = cross_tuple(m[h_off], m[h_off + 1], m[h_off + 2], l0, l1, l2)
-    return (m[j] * a0 + m[j + 1] * a1 + m[j + 2] * a2 + c0 + g0,
-            m[j + 3] * a0 + m[j + 4] * a1 + m[j + 5] * a2 + c1 + g1,
-            m[j + 6] * a0 + m[j + 7] * a1 + m[j + 8] * a2 + c2 + g2)
-
-
-@jitable
-def moving_base_bias(m, q, qd, rotation_world_from_base, omega_b, alpha_b, accel_world) -> np.ndarray:
-    """Joint torques (N m) that hold ``q_ddot = 0`` on a moving base, friction excluded.
-
-    Newton-Euler about the gimbal centre ``O`` (fixed in the base), vectors in base coordinates:
-    ``w1 = w_B + q1_dot z0``, ``a1 = alpha_B + q1_dot (w_B x z0)``, ``w2 = w1 + q2_dot z1``,
-    ``a2 = a1 + q2_dot (w1 x z1)``; per link ``n_i = J_i a_i + w_i x J_i w_i + h_i x (a_O - g)``
-    (Euler's equation about an accelerating point), ``tau_2 = z1 . n_2``,
-    ``tau_1 = z0 . (n_1 + n_2)``. With ``w_B = alpha_B = 0`` this is ``C(q, q_dot) q_dot + g(q)``
-    of eq. (5). The truth model (:mod:`gimbal_model.truth`, Pinocchio) is the test oracle.
-
-    Parameters
-    ----------
-    m : ndarray
-        :func:`model_array`.
-    q, qd : array (2,)
-        Joint angles (rad) and relative rates (rad/s).
-    rotation_world_from_base : array (3, 3)
-        ``R_WB``.
-    omega_b, alpha_b : array (3,)
-        Base angular velocity (rad/s) and its derivative (rad/s^2), base frame.
-    accel_world : array (3,)
-        Acceleration of the gimbal centre (m/s^2), world frame, gravity excluded.
-    """
-    r01, r02 = link_rotations(q)
-    z1 = (r01[0, 2], r01[1, 2], r01[2, 2])
-    lin = mat3t_vec_tuple(rotation_world_from_base, accel_world[0], accel_world[1],
-               accel_world[2] + m[MODEL_G])
-    q1d, q2d = qd[0], qd[1]
-    w1 = (omega_b[0], omega_b[1], omega_b[2] + q1d)
-    a1 = (alpha_b[0] + q1d * omega_b[1], alpha_b[1] - q1d * omega_b[0], alpha_b[2])  # w_B x z0
-    w2 = (w1[0] + q2d * z1[0], w1[1] + q2d * z1[1], w1[2] + q2d * z1[2])
-    c = cross_tuple(w1[0], w1[1], w1[2], z1[0], z1[1], z1[2])
-    a2 = (a1[0] + q2d * c[0], a1[1] + q2d * c[1], a1[2] + q2d * c[2])
-    n2l = _link_torque(m, MODEL_J2, MODEL_H2, r02, w2, a2, lin)   # frame 2
-    n1l = _link_torque(m, MODEL_J1, MODEL_H1, r01, w1, a1, lin)   # frame 1
-    n2 = mat3_vec_tuple(r02, n2l[0], n2l[1], n2l[2])
-    n1z = r01[2, 0] * n1l[0] + r01[2, 1] * n1l[1] + r01[2, 2] * n1l[2]
-    return np.array([n1z + n2[2], z1[0] * n2[0] + z1[1] * n2[1] + z1[2] * n2[2]])
-
-
-@jitable
-def moving_base_forward_dynamics(m, q, qd, tau, rotation_world_from_base, omega_b, alpha_b,
-                                 accel_world) -> np.ndarray:
-    """``q_ddot = D(q)^-1 (tau - F(q_dot) - bias)`` (rad/s^2) on a moving base, eq. (5).
-
-    ``bias`` is :func:`moving_base_bias`; ``D`` does not depend on the base motion (both axes
-    pass through the centre). Friction uses the model's own smooth-sign scale.
-    """
-    bias = moving_base_bias(m, q, qd, rotation_world_from_base, omega_b, alpha_b, accel_world)
-    fr = friction_kernel(m, qd, m[MODEL_VS])
-    return solve_mass_matrix(m, q[1], np.array([tau[0] - fr[0] - bias[0],
-                                                tau[1] - fr[1] - bias[1]]))
 
 
 class ClosedFormDynamics:

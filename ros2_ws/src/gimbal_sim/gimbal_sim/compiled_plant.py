@@ -1,6 +1,6 @@
 """The gimbal on its prescribed moving base as kernels: ``f(t, x, u, params)`` and one step.
 
-The truth dynamics in closed form (:func:`gimbal_model.dynamics.moving_base_forward_dynamics`,
+The truth dynamics in closed form (:func:`gimbal_model.moving_base.moving_base_forward_dynamics`,
 Newton-Euler about the gimbal centre, tested against Pinocchio to 1e-10) on the base motion of
 :func:`gimbal_sim.base_motion.base_state_kernel`, integrated by :mod:`gimbal_model.integrators`.
 The simulator node steps with :class:`CompiledPlant` (``plant_backend: closed_form``) and the
@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from gimbal_model.dynamics import model_array, moving_base_forward_dynamics
+from gimbal_model.dynamics import model_array
+from gimbal_model.moving_base import moving_base_forward_dynamics
 from gimbal_model.integrators import integrate_zoh_unchecked
 from gimbal_model.jit import jitable, kernel
 from gimbal_model.params import GimbalParams

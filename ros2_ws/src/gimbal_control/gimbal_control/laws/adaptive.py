@@ -1,4 +1,4 @@
-"""Slotine-Li adaptive control, paper eq. (34)-(43), in sign-consistent form."""
+"""Slotine-Li adaptive control, paper eq. (34)-(43)."""
 from __future__ import annotations
 
 import numpy as np
@@ -31,7 +31,8 @@ def parameter_box(nominal: np.ndarray, ratio: float) -> tuple[np.ndarray, np.nda
 class AdaptiveLaw(ControlLaw):
     """Slotine-Li adaptive computed torque.
 
-    With ``e = q - q_d`` (the paper's signs are inconsistent; this is the stable form):
+    Written with ``e = q - q_d = -q~`` and ``s = -sigma`` (the paper's ``q~ = q_d - q``,
+    ``sigma = q_dot_r - q_dot``; the same law, ``tests/test_paper_claims.py``):
 
     - reference rates ``q_dot_r = qd_d - Lambda e``, ``q_ddot_r = qdd_d - Lambda e_dot``;
     - sliding variable ``s = q_dot - q_dot_r = e_dot + Lambda e``;
