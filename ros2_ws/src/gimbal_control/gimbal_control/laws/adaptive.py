@@ -59,6 +59,7 @@ class AdaptiveLaw(ControlLaw):
         self._y = np.zeros((2, len(PARAMETER_NAMES)))
         self._out = np.zeros(OUT_SIZE)
         self._kernel = kernel(adaptive_kernel)
+        self._args = None  # kernel_args(), built once: frozen settings, state arrays in place
         self._lower, self._upper = parameter_box(self.pi_initial, adaptive.bound_ratio)
 
     def reset(self) -> None:
@@ -71,9 +72,13 @@ class AdaptiveLaw(ControlLaw):
                             float(c.friction_smoothing_rad_s), self._gravity_base, self.gamma,
                             self.pi_hat, self._lower, self._upper, self._y)
 
+    def _build_args(self) -> AdaptiveArgs:
+        self._args = self.kernel_args()
+        return self._args
+
     def compute(self, state, reference, dt) -> ControlOutput:
         q_d, qd_d, qdd_d = reference
         out = self._out
         self._kernel(as_vector(state[0]), as_vector(state[1]), as_vector(q_d), as_vector(qd_d),
-                     as_vector(qdd_d), float(dt), self.kernel_args(), out)
+                     as_vector(qdd_d), float(dt), self._args or self._build_args(), out)
         return self._output(out, self.pi_hat.copy())

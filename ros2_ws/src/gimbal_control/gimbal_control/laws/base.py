@@ -103,6 +103,7 @@ class ComputedTorqueLaw(ControlLaw):
         self._last_tau = np.zeros(2)
         self._out = np.zeros(OUT_SIZE)
         self._kernel = kernel(computed_torque_kernel)
+        self._args = None  # kernel_args(), built once: frozen settings, state arrays in place
 
     def reset(self) -> None:
         self.integral[:] = 0.0
@@ -117,6 +118,10 @@ class ComputedTorqueLaw(ControlLaw):
                                   self.model.gravity_base, self.integral, self._last_saturated,
                                   self._last_tau, *self.robust_kernel_args())
 
+    def _build_args(self) -> ComputedTorqueArgs:
+        self._args = self.kernel_args()
+        return self._args
+
     def robust_kernel_args(self) -> tuple:
         """The kernel's robust-term arguments ``(enabled, G^T Q, rho, epsilon, constant D_hat?,
         D_hat)``: inert here (plain computed-torque PID); :class:`RobustLaw` gives its own."""
@@ -127,6 +132,6 @@ class ComputedTorqueLaw(ControlLaw):
         q_d, qd_d, qdd_d = reference
         self._kernel(self.model.packed, as_vector(state[0]), as_vector(state[1]),
                      as_vector(q_d), as_vector(qd_d), as_vector(qdd_d), float(dt),
-                     self.kernel_args(), self._out)
+                     self._args or self._build_args(), self._out)
         return self._out
 
