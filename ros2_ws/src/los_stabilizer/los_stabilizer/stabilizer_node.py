@@ -8,6 +8,7 @@ from __future__ import annotations
 
 
 import numpy as np
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
@@ -89,6 +90,10 @@ class LosStabilizerNode(Node):
         self.recent_imu: dict[int, tuple] = {}
         self.t_imu = None
         self.pending_imu = None
+        # The first reference waits until the reference publisher is matched (a controller
+        # subscribed): a reference 0 published before that is lost, and in lockstep the
+        # controller would wait for it until the simulator's lockstep timeout.
+        self.create_timer(0.01, self._flush_pending, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.backwards = 0
         self.get_logger().info('los_stabilizer ready: waiting for joint states and IMU')
 
@@ -110,9 +115,7 @@ class LosStabilizerNode(Node):
         except MessageError as exc:
             self.throttle.warn('state', f'rejected joint state: {exc}')
             return
-        if self.pending_imu is not None:  # the first IMU sample came before the first state
-            pending, self.pending_imu = self.pending_imu, None
-            self._process(*pending)
+        self._flush_pending()  # the first IMU sample came before the first state
         if self.pub_err.get_subscription_count() == 0:
             return  # /los/error is for monitoring: not paired or computed while unsubscribed
         key = stamp_to_ns(msg.header.stamp)
@@ -161,10 +164,21 @@ class LosStabilizerNode(Node):
         except MessageError as exc:
             self.throttle.warn('imu', f'rejected IMU sample: {exc}')
             return
-        if not self.loop.initialized and self.q is None:
-            self.pending_imu = (t, rot, omega, key)  # processed at the first joint state
+        if not self.loop.initialized and not self._ready_to_start():
+            self.pending_imu = (t, rot, omega, key)  # processed by _flush_pending
             return
         self._process(t, rot, omega, key)
+
+    def _ready_to_start(self) -> bool:
+        """The loop starts on an IMU sample once a joint state is in and the reference has a
+        subscriber."""
+        return self.q is not None and self.pub_ref.get_subscription_count() > 0
+
+    def _flush_pending(self) -> None:
+        """Process the IMU sample held back before the start, once ready."""
+        if self.pending_imu is not None and self._ready_to_start():
+            pending, self.pending_imu = self.pending_imu, None
+            self._process(*pending)
 
     def _process(self, t: float, rot: np.ndarray, omega: np.ndarray, key: int) -> None:
         """Reference for the IMU sample at ``t`` (s; ``key``: its stamp in ns), then the
