@@ -21,7 +21,6 @@ import tempfile
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
-from std_msgs.msg import Float64MultiArray
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..', 'tests'))
 from dds import NodeProcess, Probe, cpu_seconds  # noqa: E402

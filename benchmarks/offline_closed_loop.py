@@ -24,7 +24,7 @@ from multiprocessing import Pool
 import numba
 import numpy as np
 
-from gimbal_loop.closed_loop import rms
+from gimbal_analysis.metrics import rms
 from gimbal_model.jit import kernel_cache_dir
 from gimbal_loop.experiments import shake_scenario
 from gimbal_control.laws import LAW_NAMES

@@ -2,7 +2,8 @@
 import numpy as np
 import pytest
 
-from gimbal_loop.closed_loop import rms, simulate, total_variation
+from gimbal_analysis.metrics import rms, total_variation
+from gimbal_loop.closed_loop import simulate
 from gimbal_control.laws import (LAW_NAMES, AdaptiveConfig, ControllerConfigError, LawSettings,
                                  PidGains, RobustConfig, make_law)
 from gimbal_control.laws.robust import constant_mass_estimate, lyapunov_q

@@ -3,7 +3,6 @@ import math
 import os
 import signal
 import subprocess
-import threading
 import time
 
 import numpy as np

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from gimbal_loop.closed_loop import rms
+from gimbal_analysis.metrics import rms
 from gimbal_loop.experiments import shake_scenario
 from gimbal_model.kinematics import inverse_kinematics, los_vector, rot_x, rot_z
 from los_stabilizer.stabilization import LosStabilizer, StabilizerConfig, world_target_derivatives

@@ -13,6 +13,7 @@ from gimbal_ros.messages import TARGET_LAYOUT, float_array
 from gimbal_ros.parameters import declare_all
 from gimbal_ros.schema import Schema
 from gimbal_ros.qos import STREAM_QOS
+from gimbal_ros.runtime import steady_clock
 
 TOPICS = ('/gimbal/joint_target', '/los/target')
 PARAMETERS = Schema('scenario_commander', {
@@ -50,8 +51,7 @@ class ScenarioCommander(Node):
         self.published = {t: 0 for t in TOPICS}
         # A steady 1 ms timer that reads the node's clock (sim time with use_sim_time): a timer
         # on sim time stalls whenever /clock does.
-        from rclpy.clock import Clock, ClockType
-        self.create_timer(0.001, self._tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.create_timer(0.001, self._tick, clock=steady_clock())
 
     def _tick(self) -> None:
         now = self.get_clock().now().nanoseconds * 1e-9

@@ -29,7 +29,6 @@ import threading
 import time
 from collections import deque
 
-from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
@@ -40,6 +39,7 @@ from gimbal_ros.accounting import (ACCOUNTING_KEY, PROGRESS_TOPIC, StampGapCount
                                    last_double_stamp_ns)
 from gimbal_ros.parameters import declare_all
 from gimbal_ros.schema import Schema
+from gimbal_ros.runtime import steady_clock
 from gimbal_ros.qos import CONTROL_QOS, RECORDER_QOS
 
 #: Topic -> ROS 2 type of everything the stack publishes.
@@ -149,10 +149,8 @@ class BagRecorder(Node):
         self.wait_deadline = time.monotonic() + v['wait_for_publishers_timeout_s']
         self.gate_timer = None
         if GATE_TOPIC in self.connections:
-            self.create_timer(0.05, self._progress_tick,
-                              clock=Clock(clock_type=ClockType.STEADY_TIME))
-            self.gate_timer = self.create_timer(0.05, self._open_gate,
-                                                clock=Clock(clock_type=ClockType.STEADY_TIME))
+            self.create_timer(0.05, self._progress_tick, clock=steady_clock())
+            self.gate_timer = self.create_timer(0.05, self._open_gate, clock=steady_clock())
             self._open_gate()
 
     def _subscribe(self, topic: str) -> None:

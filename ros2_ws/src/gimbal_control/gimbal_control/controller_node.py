@@ -10,7 +10,6 @@ import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -22,8 +21,7 @@ from gimbal_ros.messages import (MAX_ACCELERATION_RAD_S2, MAX_ANGLE_RAD, MAX_RAT
                                  TORQUE_LAYOUT, MessageError, Throttle, bounded, finite_array,
                                  float_array, labelled_array, parse_joint_state, stamp_to_s)
 from gimbal_ros.parameters import declare_all, guarded
-from gimbal_ros.runtime import apply_realtime_priority
-from gimbal_ros.schema import Schema
+from gimbal_ros.runtime import apply_realtime_priority, steady_clock
 from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
 
 from .laws import LAWS, ControllerConfigError
@@ -52,8 +50,7 @@ class GimbalControllerNode(Node):
         nominal = nominal.scaled_inertia(node_values['model.inertia_scale']) \
             if node_values['model.inertia_scale'] != 1.0 else nominal
         self.schema = controller_schema(nominal)
-        self.law_values = declare_all(self, Schema('gimbal_controller', [
-            p for p in self.schema if p.name in LAW_SCHEMA]))
+        self.law_values = declare_all(self, self.schema.subset(LAW_SCHEMA))
         self.node_values = node_values
         try:
             settings = settings_from_flat(self.law_values)
@@ -95,7 +92,7 @@ class GimbalControllerNode(Node):
         self._diag_wall, self._diag_states = None, 0
         # Steady-clock timers that read the node's clock (sim time with use_sim_time): timers on
         # sim time stall when /clock stops and were seen to block shutdown on SIGTERM.
-        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        steady = steady_clock()
         self.create_timer(0.01, self._watchdog, clock=steady)
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         self.get_logger().info(f'controller {self.selector.active_name!r} ready')

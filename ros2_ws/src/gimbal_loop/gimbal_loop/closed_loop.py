@@ -14,13 +14,13 @@ from typing import Callable
 
 import numpy as np
 
-from gimbal_analysis.metrics import rms, total_variation  # noqa: F401  (re-exported)
 from gimbal_model.kinematics import los_vector
 from gimbal_model.vec3 import angle_between
 from gimbal_sim.base_motion import BaseMotionConfig
 from gimbal_sim.encoder import EncoderConfig
 from gimbal_sim.imu import ImuConfig
 from gimbal_sim.simulator import Simulator, SimulatorConfig
+from los_stabilizer.outer_loop import OuterLoop
 
 from .wiring import ClosedLoop, FunctionReference, OuterLoopReference
 
@@ -77,7 +77,6 @@ def simulate(truth_params, law, reference, duration_s: float, *, dt_s: float = 1
     step_hook : callable, optional
         ``step_hook(k, t, x, output)`` after each control step (for Lyapunov checks etc.).
     """
-    from los_stabilizer.outer_loop import OuterLoop
     outer = reference if isinstance(reference, OuterLoop) else None
     if outer is not None:
         source = OuterLoopReference(outer)

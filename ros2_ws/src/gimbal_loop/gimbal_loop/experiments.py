@@ -24,8 +24,8 @@ from los_stabilizer.outer_loop import OuterLoop
 from los_stabilizer.stabilization import LosStabilizer, StabilizerConfig, world_target_derivatives
 from los_stabilizer.trajectories import MultiAxisTrapezoid
 
-from .closed_loop import rms, simulate, total_variation
-from gimbal_analysis.metrics import high_frequency_rms
+from .closed_loop import simulate
+from gimbal_analysis.metrics import high_frequency_rms, rms, total_variation
 
 STANDARD_SHAKE = BaseMotionConfig(profile='sinusoid', amplitude_rad=(0.05, 0.05, 0.05),
                                   frequency_hz=(1.0, 1.0, 1.0), phase_rad=(0.0, 1.0, 2.0))

@@ -9,6 +9,7 @@ import threading
 import time
 
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
@@ -18,6 +19,12 @@ from gimbal_ros.accounting import format_published
 EXECUTORS = ('events', 'single_threaded')
 #: Seconds of a stuck ``destroy_node()`` after which every thread's stack goes to stderr.
 DESTROY_DIAGNOSE_AFTER_S = 5.0
+
+def steady_clock() -> Clock:
+    """A steady (monotonic wall) clock for a node's supervision timers: timers on sim time
+    stall whenever ``/clock`` does, and were seen to block shutdown on SIGTERM."""
+    return Clock(clock_type=ClockType.STEADY_TIME)
+
 
 def apply_realtime_priority(node, priority: int, realtime: bool) -> bool:
     """Put every thread of this process under SCHED_FIFO ``priority`` (threads started later

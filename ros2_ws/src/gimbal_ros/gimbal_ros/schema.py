@@ -138,6 +138,10 @@ class Schema:
             raise ValueError(f'{self.node_name}: parameters declared twice: {sorted(clash)}')
         return Schema(self.node_name, [*self, *other])
 
+    def subset(self, names) -> 'Schema':
+        """The parameters of this schema named in ``names`` (a schema or names), in order."""
+        return Schema(self.node_name, [p for p in self if p.name in names])
+
     def string_choices(self) -> dict[str, tuple[str, ...]]:
         """``{name: choices}`` of every string parameter with choices."""
         return {p.name: p.choices for p in self if p.choices is not None}

@@ -30,7 +30,7 @@ from gimbal_ros.diagnostics import ERROR, RollingStats, diagnostic_array
 from gimbal_ros.messages import MessageError, Throttle, finite_array, s_to_ns
 from gimbal_ros.parameters import declare_all, guarded
 from gimbal_ros.qos import CONTROL_QOS
-from gimbal_ros.runtime import apply_realtime_priority
+from gimbal_ros.runtime import apply_realtime_priority, steady_clock
 
 from .parameters import LIVE_PARAMETERS, SIM_SCHEMA, simulator_config
 from .recorder_window import RecorderWindow
@@ -38,7 +38,7 @@ from .sim_diagnostics import plant_status, summary
 from .sim_outputs import SimOutputs
 from .simulator import Simulator
 from .step_accounting import StepAccounting
-from .stepping import LockstepStepping, RealtimeStepping, steady_clock
+from .stepping import LockstepStepping, RealtimeStepping
 
 
 class GimbalSimNode(LockstepStepping, RealtimeStepping, Node):

@@ -18,11 +18,7 @@ from rosgraph_msgs.msg import Clock
 
 from gimbal_ros.accounting import PROGRESS_TOPIC
 from gimbal_ros.qos import CONTROL_QOS
-
-
-def steady_clock():
-    from rclpy.clock import Clock as RclClock, ClockType
-    return RclClock(clock_type=ClockType.STEADY_TIME)
+from gimbal_ros.runtime import steady_clock
 
 
 class LockstepStepping:

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 
 import numpy as np
-from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
@@ -21,7 +20,7 @@ from gimbal_ros.messages import (MAX_RATE_RAD_S, REFERENCE_LAYOUT, MessageError,
                                  bounded, finite_array, labelled_array,
                                  parse_joint_state, stamp_to_ns, stamp_to_s)
 from gimbal_ros.parameters import declare_all, guarded
-from gimbal_ros.runtime import apply_realtime_priority
+from gimbal_ros.runtime import apply_realtime_priority, steady_clock
 from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
 
 from .outer_loop import OuterLoop, TargetError, los_error
@@ -93,7 +92,7 @@ class LosStabilizerNode(Node):
         # The first reference waits until the reference publisher is matched (a controller
         # subscribed): a reference 0 published before that is lost, and in lockstep the
         # controller would wait for it until the simulator's lockstep timeout.
-        self.create_timer(0.01, self._flush_pending, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.start_timer = self.create_timer(0.01, self._flush_pending, clock=steady_clock())
         self.backwards = 0
         self.get_logger().info('los_stabilizer ready: waiting for joint states and IMU')
 
@@ -179,6 +178,9 @@ class LosStabilizerNode(Node):
         if self.pending_imu is not None and self._ready_to_start():
             pending, self.pending_imu = self.pending_imu, None
             self._process(*pending)
+        if self.loop.initialized and self.start_timer is not None:
+            self.destroy_timer(self.start_timer)  # its work is done: no timer for the run
+            self.start_timer = None
 
     def _process(self, t: float, rot: np.ndarray, omega: np.ndarray, key: int) -> None:
         """Reference for the IMU sample at ``t`` (s; ``key``: its stamp in ns), then the
