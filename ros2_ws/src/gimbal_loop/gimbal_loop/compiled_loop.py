@@ -47,21 +47,20 @@ def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, u_w, u_w_
                    rec_q, rec_qd, rec_qr, rec_qdr, rec_tau, rec_sat, rec_extra, rec_los):
     """The loop of :func:`simulate_los_hold` (compiled by it); fills the ``rec_*`` arrays and
     returns the number of steps done (``< n`` if the state became non-finite)."""
-    memo, code, amp, om, aw, aww, phase, window = plant_params[2:]
+    memo, base_args = plant_params[2], plant_params[5]
     (gyro_bias, bias_walk, walk_sigma, gyro_sigma, accel_sigma, orient_sigma,
      gravity) = imu_args
     (tau_filter, omega_f, filter_state, previous_azimuth, el_lo, el_hi, max_rate, max_acc,
      damping0, region) = stab_args
     integral, pi_hat = ct_args.integral, ad_args.pi_hat
     out = np.zeros(OUT_SIZE)
-    zero3 = np.zeros(3)
     x = x0.copy()
     t_prev = -1.0
     for k in range(n):
         t = k * dt
         # IMU sample of the base truth at t, then the outer loop.
-        rot, omega, _ = memoized_base_state(t, memo, code, amp, om, aw, aww, phase, window)
-        rot_hat, gyro, _ = imu_measure_kernel(rot, omega, zero3, gyro_bias, bias_walk, imu_z[k],
+        rot, omega, _, accel = memoized_base_state(t, memo, base_args)
+        rot_hat, gyro, _ = imu_measure_kernel(rot, omega, accel, gyro_bias, bias_walk, imu_z[k],
                                               walk_sigma, gyro_sigma, accel_sigma, orient_sigma,
                                               gravity)
         h = 0.0 if t_prev < 0.0 else t - t_prev

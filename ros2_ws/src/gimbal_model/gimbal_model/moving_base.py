@@ -79,14 +79,24 @@ def moving_base_bias(m, q, qd, rotation_world_from_base, omega_b, alpha_b, accel
 
 
 @jitable
-def moving_base_forward_dynamics(m, q, qd, tau, rotation_world_from_base, omega_b, alpha_b,
-                                 accel_world) -> np.ndarray:
-    """``q_ddot = D(q)^-1 (tau - F(q_dot) - bias)`` (rad/s^2) on a moving base, eq. (5).
+def moving_base_joint_dynamics(m, q, qd, tau_joint, rotation_world_from_base, omega_b, alpha_b,
+                               accel_world) -> np.ndarray:
+    """``q_ddot = D(q)^-1 (tau_joint - bias)`` (rad/s^2) on a moving base, eq. (5), for the net
+    joint torque ``tau_joint`` (N m: motor torque minus friction and any other joint load).
 
     ``bias`` is :func:`moving_base_bias`; ``D`` does not depend on the base motion (both axes
-    pass through the centre). Friction uses the model's own smooth-sign scale.
+    pass through the centre).
     """
     bias = moving_base_bias(m, q, qd, rotation_world_from_base, omega_b, alpha_b, accel_world)
+    return solve_mass_matrix(m, q[1], np.array([tau_joint[0] - bias[0],
+                                                tau_joint[1] - bias[1]]))
+
+
+@jitable
+def moving_base_forward_dynamics(m, q, qd, tau, rotation_world_from_base, omega_b, alpha_b,
+                                 accel_world) -> np.ndarray:
+    """:func:`moving_base_joint_dynamics` with the model's own friction
+    ``F = F_c tanh(q_dot / v_s) + b q_dot``: ``q_ddot = D(q)^-1 (tau - F(q_dot) - bias)``."""
     fr = friction_kernel(m, qd, m[MODEL_VS])
-    return solve_mass_matrix(m, q[1], np.array([tau[0] - fr[0] - bias[0],
-                                                tau[1] - fr[1] - bias[1]]))
+    return moving_base_joint_dynamics(m, q, qd, np.array([tau[0] - fr[0], tau[1] - fr[1]]),
+                                      rotation_world_from_base, omega_b, alpha_b, accel_world)

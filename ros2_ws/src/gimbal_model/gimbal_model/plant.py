@@ -27,11 +27,17 @@ class PlantParams:
         ``base_motion(t) -> BaseState``; ``None`` is a static upright base.
     torque_limit_nm : ndarray (2,)
         Actuator saturation applied to ``u`` (N m).
+    joint_torque : callable, optional
+        ``joint_torque(t, q, q_dot, tau) -> tau_joint``: the net joint torque (N m) for the
+        saturated motor command ``tau`` (drive, friction and any other joint load, e.g.
+        :func:`gimbal_sim.joint_world.joint_torque`); ``None``: ``tau`` minus the truth
+        model's own friction.
     """
 
     truth: TruthModel
     base_motion: BaseMotion | None
     torque_limit_nm: np.ndarray
+    joint_torque: Callable | None = None
 
 
 class GimbalPlant:
@@ -55,5 +61,9 @@ class GimbalPlant:
     def __call__(self, t: float, x: np.ndarray, u: np.ndarray, params=None) -> np.ndarray:
         p = self.params
         tau = np.clip(u, -p.torque_limit_nm, p.torque_limit_nm)
-        qdd = p.truth.forward_dynamics(x[:2], x[2:], tau, self.base_state(t))
+        if p.joint_torque is None:
+            qdd = p.truth.forward_dynamics(x[:2], x[2:], tau, self.base_state(t))
+        else:
+            qdd = p.truth.forward_dynamics(x[:2], x[2:], p.joint_torque(t, x[:2], x[2:], tau),
+                                           self.base_state(t), friction=False)
         return np.concatenate((x[2:], qdd))

@@ -59,7 +59,8 @@ class TruthModel:
         qd = np.asarray(qd, dtype=float)
         return self._fc * np.tanh(qd / self._vs) + self._b * qd
 
-    def forward_dynamics(self, q, qd, tau, base: BaseState | None = None) -> np.ndarray:
+    def forward_dynamics(self, q, qd, tau, base: BaseState | None = None,
+                         friction: bool = True) -> np.ndarray:
         """Joint accelerations (rad/s^2) for joint torques ``tau`` (N m) on a moving base.
 
         Parameters
@@ -70,13 +71,19 @@ class TruthModel:
             Motor torques (N m).
         base : BaseState, optional
             Prescribed base motion; default static and upright.
+        friction : bool
+            Subtract the model's friction from ``tau`` (default); ``False``: ``tau`` is the net
+            joint torque, friction already in it.
         """
         self._set_base(BaseState.static() if base is None else base)
         self._q[7:9] = q
         self._v[6:8] = qd
         bias = pin.rnea(self.model, self.data, self._q, self._v, self._a)[6:8]
         mass = pin.crba(self.model, self.data, self._q)[6:8, 6:8]
-        rhs = np.asarray(tau, dtype=float) - self.friction_torque(qd) - bias
+        rhs = np.asarray(tau, dtype=float)
+        if friction:
+            rhs = rhs - self.friction_torque(qd)
+        rhs = rhs - bias
         # 2x2 symmetric solve by hand (faster than np.linalg.solve for this size).
         m11, m12, m22 = mass[0, 0], mass[0, 1], mass[1, 1]
         det = m11 * m22 - m12 * m12

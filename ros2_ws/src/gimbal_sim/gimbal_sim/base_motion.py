@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -113,7 +114,8 @@ def sum_of_sines(t: float, amplitude, omega, amp_omega, amp_omega2, phase) -> tu
 
 
 #: Offsets in the ``window`` array of :func:`euler_kernel`.
-_W_START, _W_STOP, _W_RAMP, _W_BANK, _W_HEADING, _W_M_START, _W_M_DURATION = range(7)
+_W_START, _W_STOP, _W_RAMP, _W_BANK, _W_HEADING, _W_M_START, _W_M_DURATION, _W_GRAVITY = \
+    range(8)
 
 
 @jitable
@@ -145,14 +147,57 @@ def euler_kernel(t: float, profile_code: int, amplitude, omega, amp_omega, amp_o
     return e, ed, edd
 
 
+class BaseMotionArgs(NamedTuple):
+    """The arguments after ``t`` of :func:`base_state_kernel` (numba takes named tuples).
+
+    ``amplitude .. phase``: the attitude sines of :func:`sum_of_sines`, each (3, K); ``window``:
+    see :func:`euler_kernel`; ``vib_*``: the translational vibration sines (3, K_v) of
+    :func:`vibration_kernel` (m/s^2, rad/s, rad; base frame).
+    """
+
+    code: int
+    amplitude: np.ndarray
+    omega: np.ndarray
+    amp_omega: np.ndarray
+    amp_omega2: np.ndarray
+    phase: np.ndarray
+    window: np.ndarray
+    vib_amplitude: np.ndarray
+    vib_omega: np.ndarray
+    vib_phase: np.ndarray
+
+
 @jitable
-def base_state_kernel(t: float, profile_code: int, amplitude, omega, amp_omega, amp_omega2,
-                      phase, window) -> tuple:
-    """``(R_WB, omega_B, omega_dot_B)`` at ``t`` (s) for :func:`euler_kernel`'s profile."""
-    e, ed, edd = euler_kernel(t, profile_code, amplitude, omega, amp_omega, amp_omega2, phase,
-                              window)
+def vibration_kernel(t: float, amplitude, omega, phase) -> np.ndarray:
+    """Base vibration acceleration ``a_i = sum_k A_ik sin(w_ik t + phi_ik)`` (m/s^2, base frame)."""
+    return np.sum(amplitude * np.sin(omega * t + phase), axis=1)
+
+
+@jitable
+def base_state_kernel(t: float, args) -> tuple:
+    """``(R_WB, omega_B, omega_dot_B, a_world)`` at ``t`` (s) of :class:`BaseMotionArgs`.
+
+    ``a_world`` is the gimbal centre's acceleration, gravity excluded (m/s^2, world frame): the
+    vibration (base frame, rotated into the world) plus, for ``aircraft``, the coordinated turn
+    of the bank pulse, ``g tan(phi_m) R_z(psi) [0, -1, 0]`` (the lateral acceleration that
+    keeps the specific force in the body x-z plane; world z up, positive roll turns right).
+    """
+    e, ed, edd = euler_kernel(t, args.code, args.amplitude, args.omega, args.amp_omega,
+                              args.amp_omega2, args.phase, args.window)
     w, wd = body_rate_and_acceleration(e, ed, edd)
-    return euler_zyx_matrix(e[0], e[1], e[2]), w, wd
+    rot = euler_zyx_matrix(e[0], e[1], e[2])
+    a = np.zeros(3)
+    if args.vib_amplitude.shape[1] > 0:
+        ab = vibration_kernel(t, args.vib_amplitude, args.vib_omega, args.vib_phase)
+        for i in range(3):
+            a[i] = rot[i, 0] * ab[0] + rot[i, 1] * ab[1] + rot[i, 2] * ab[2]
+    if args.code == PROFILE_AIRCRAFT:
+        m_start, m_dur = args.window[_W_M_START], args.window[_W_M_DURATION]
+        m, _, _ = smooth_window(t, m_start, m_start + m_dur, 0.25 * m_dur)
+        lateral = args.window[_W_GRAVITY] * math.tan(args.window[_W_BANK] * m)
+        a[0] += lateral * math.sin(e[2])
+        a[1] -= lateral * math.cos(e[2])
+    return rot, w, wd, a
 
 
 @dataclass(frozen=True)
@@ -177,6 +222,10 @@ class BaseMotionConfig:
     maneuver_duration_s: float = 8.0
     seed: int = 1
     n_components: int = field(default=24)
+    vibration_rms_m_s2: tuple = (0.0, 0.0, 0.0)
+    vibration_band_hz: tuple = (10.0, 200.0)
+    vibration_seed: int = 11
+    vibration_components: int = 48
 
     def __post_init__(self):
         if self.profile not in PROFILES:
@@ -194,12 +243,25 @@ class BaseMotionConfig:
         if self.rms_rad < 0 or self.bandwidth_hz <= 0 or self.maneuver_duration_s <= 0:
             raise BaseMotionError('base_motion: rms_rad >= 0, bandwidth_hz > 0 and '
                                   'maneuver_duration_s > 0 required')
+        v = self.vibration_rms_m_s2
+        if len(v) != 3 or not all(math.isfinite(x) and x >= 0 for x in v):
+            raise BaseMotionError(f'base_motion.vibration_rms_m_s2 needs 3 finite values >= 0 '
+                                  f'[x, y, z] (base frame), got {list(v)}')
+        lo, hi = (tuple(self.vibration_band_hz) + (0.0, 0.0))[:2]
+        if len(self.vibration_band_hz) != 2 or not 0 < lo < hi or self.vibration_components < 1:
+            raise BaseMotionError(f'base_motion.vibration_band_hz needs [low, high] with 0 < low '
+                                  f'< high (Hz), got {list(self.vibration_band_hz)}')
+
+    @property
+    def vibrates(self) -> bool:
+        """The base translates (a vibration RMS is set)."""
+        return any(v > 0 for v in self.vibration_rms_m_s2)
 
 
 class BaseMotion:
     """Callable ``t -> BaseState`` for one :class:`BaseMotionConfig`."""
 
-    def __init__(self, cfg: BaseMotionConfig):
+    def __init__(self, cfg: BaseMotionConfig, gravity_m_s2: float = 9.80665):
         self.cfg = cfg
         self._memo: dict[int, BaseState] = {}
         self.sines = None
@@ -211,12 +273,27 @@ class BaseMotion:
             self.sines = self._random_sines(cfg)
         sines = self.sines or SumOfSines(np.zeros((3, 1)), np.zeros((3, 1)), np.zeros((3, 1)))
         window = np.array([cfg.start_s, cfg.stop_s, cfg.ramp_s, cfg.bank_rad,
-                           cfg.heading_change_rad, cfg.maneuver_start_s, cfg.maneuver_duration_s],
-                          dtype=float)
-        self._kernel_args = (PROFILE_CODES[cfg.profile], sines.amplitude_rad, sines._w,
-                             sines._aw, sines._aww, sines.phase_rad,
-                             window)
+                           cfg.heading_change_rad, cfg.maneuver_start_s, cfg.maneuver_duration_s,
+                           gravity_m_s2], dtype=float)
+        vib = self._vibration_sines(cfg) if cfg.vibrates else np.zeros((3, 3, 0))
+        self._kernel_args = BaseMotionArgs(PROFILE_CODES[cfg.profile], sines.amplitude_rad,
+                                           sines._w, sines._aw, sines._aww, sines.phase_rad,
+                                           window, *vib)
         self._state_kernel = kernel(base_state_kernel)
+
+    @staticmethod
+    def _vibration_sines(cfg) -> np.ndarray:
+        """Band-limited random vibration: ``vibration_components`` sines per axis, frequencies
+        log-uniform over ``vibration_band_hz`` (a flat spectrum in acceleration per octave is
+        closer to airframe vibration than flat per Hz), random phases, scaled to
+        ``vibration_rms_m_s2`` per axis; returns ``(amplitude, omega, phase)``, each (3, K)."""
+        rng = np.random.default_rng(cfg.vibration_seed)
+        k = cfg.vibration_components
+        lo, hi = cfg.vibration_band_hz
+        freq = np.exp(rng.uniform(math.log(lo), math.log(hi), size=(3, k)))
+        amp = np.ones((3, k)) * np.asarray(cfg.vibration_rms_m_s2, dtype=float)[:, None] / \
+            math.sqrt(0.5 * k)
+        return np.stack((amp, 2 * math.pi * freq, rng.uniform(0, 2 * math.pi, size=(3, k))))
 
     @staticmethod
     def _random_sines(cfg) -> SumOfSines:
@@ -237,8 +314,8 @@ class BaseMotion:
         return SumOfSines(amp, freq, rng.uniform(0, 2 * math.pi, size=(3, k)))
 
     @property
-    def kernel_args(self) -> tuple:
-        """Arguments after ``t`` of :func:`euler_kernel` / :func:`base_state_kernel`."""
+    def kernel_args(self) -> BaseMotionArgs:
+        """The arguments after ``t`` of :func:`base_state_kernel`."""
         return self._kernel_args
 
     def __call__(self, t: float) -> BaseState:
@@ -253,11 +330,11 @@ class BaseMotion:
         if base is None:
             if len(self._memo) >= 8:
                 del self._memo[next(iter(self._memo))]
-            rotation, omega, omega_dot = self._state_kernel(float(t), *self._kernel_args)
-            base = self._memo[key] = BaseState(rotation, omega, omega_dot, np.zeros(3))
+            rotation, omega, omega_dot, accel = self._state_kernel(float(t), self._kernel_args)
+            base = self._memo[key] = BaseState(rotation, omega, omega_dot, accel)
         return base
 
 
-def make_base_motion(cfg: BaseMotionConfig):
-    """``None`` for a static base, else a :class:`BaseMotion`."""
-    return None if cfg.profile == 'none' else BaseMotion(cfg)
+def make_base_motion(cfg: BaseMotionConfig, gravity_m_s2: float = 9.80665):
+    """``None`` for a static base (no profile, no vibration), else a :class:`BaseMotion`."""
+    return None if cfg.profile == 'none' and not cfg.vibrates else BaseMotion(cfg, gravity_m_s2)

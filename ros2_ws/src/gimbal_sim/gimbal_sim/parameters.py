@@ -10,6 +10,7 @@ from gimbal_ros.schema import REALTIME_PRIORITY_PARAMETER, Schema
 from .base_motion import PROFILES, BaseMotionConfig
 from .encoder import EncoderConfig
 from .imu import ImuConfig
+from .joint_world import FRICTION_MODELS, CableConfig, DriveConfig, FrictionConfig
 from .simulator import PLANT_BACKENDS, SimulatorConfig
 
 READ_ONLY = {'read_only': True}
@@ -83,6 +84,13 @@ SIM_SCHEMA = Schema('gimbal_sim', {
     'base_motion.bank_rad': ('aircraft: bank angle of the manoeuvre (rad)', 0.15, READ_ONLY),
     'base_motion.heading_change_rad': ('aircraft: heading change (rad)', 0.3, READ_ONLY),
     'base_motion.seed': ('random_swing/aircraft: seed', 1, READ_ONLY),
+    'base_motion.vibration_rms_m_s2': ('Translational vibration of the gimbal centre, RMS per '
+                                       'base axis [x, y, z] (m/s^2), with any profile; acts on '
+                                       'the mass imbalance and is measured by the accelerometer',
+                                       [0.0, 0.0, 0.0], {'read_only': True, 'minimum': 0.0}),
+    'base_motion.vibration_band_hz': ('Vibration band [low, high] (Hz): sines log-uniform in it',
+                                      [10.0, 200.0], {'read_only': True, 'minimum': 1e-3}),
+    'base_motion.vibration_seed': ('Vibration seed', 11, READ_ONLY),
     'imu.rate_hz': ('IMU sample rate (Hz); must divide rate_hz', 1000.0, READ_ONLY),
     'imu.gyro_noise_density': ('Gyro white-noise density (rad/s/sqrt(Hz))', 1e-4,
                                {'read_only': True, 'minimum': 0.0,
@@ -104,6 +112,48 @@ SIM_SCHEMA = Schema('gimbal_sim', {
     'encoder.velocity_filter_tau_s': ('Low-pass time constant of the rate differenced from the '
                                       'quantized angle (s); 0 = raw difference', 0.002,
                                       {'read_only': True, 'minimum': 0.0, 'maximum': 1.0}),
+    'friction.model': ('Truth joint friction: nominal (the URDF\'s Coulomb + viscous, what the '
+                       'controller assumes) | stribeck (breakaway above Coulomb) | lugre (bristle '
+                       'state: presliding, stick-slip; steady state the Stribeck curve)',
+                       'nominal', {'read_only': True, 'choices': FRICTION_MODELS}),
+    'friction.coulomb_nm': ('stribeck/lugre: Coulomb (sliding) level [az, el] (N m)',
+                            [0.04, 0.04], {'read_only': True, 'minimum': 0.0}),
+    'friction.static_nm': ('stribeck/lugre: breakaway (static) level [az, el] (N m), >= Coulomb',
+                           [0.04, 0.04], {'read_only': True, 'minimum': 0.0}),
+    'friction.stribeck_velocity_rad_s': ('stribeck/lugre: Stribeck velocity [az, el] (rad/s)',
+                                         [0.01, 0.01], {'read_only': True, 'minimum': 1e-6}),
+    'friction.viscous_nm_s_rad': ('stribeck/lugre: viscous coefficient [az, el] (N m s/rad)',
+                                  [0.01, 0.01], {'read_only': True, 'minimum': 0.0}),
+    'friction.bristle_stiffness_nm_rad': ('lugre: bristle stiffness sigma0 [az, el] (N m/rad)',
+                                          [2000.0, 2000.0], {'read_only': True, 'minimum': 1e-3}),
+    'friction.bristle_damping_nm_s_rad': ('lugre: bristle damping sigma1 [az, el] (N m s/rad)',
+                                          [2.0, 2.0], {'read_only': True, 'minimum': 0.0}),
+    'cable.stiffness_nm_rad': ('Cable harness across azimuth: torsional stiffness (N m/rad)', 0.0,
+                               {'read_only': True, 'minimum': 0.0}),
+    'cable.neutral_rad': ('Cable harness: azimuth angle of zero spring torque (rad)', 0.0,
+                          READ_ONLY),
+    'cable.hysteresis_nm': ('Cable harness: hysteresis torque level (N m)', 0.0,
+                            {'read_only': True, 'minimum': 0.0}),
+    'cable.hysteresis_angle_rad': ('Cable harness: travel over which the hysteresis torque '
+                                   'builds up (rad)', 0.02, {'read_only': True, 'minimum': 1e-6}),
+    'drive.current_loop_time_constant_s': ('Current loop: first-order lag from command to '
+                                           'torque (s); 0 = ideal', 0.0,
+                                           {'read_only': True, 'minimum': 0.0, 'maximum': 1.0}),
+    'drive.torque_constant_error': ('Torque-constant error [az, el] (fraction: 0.05 = 5 % more '
+                                    'torque than commanded)', [0.0, 0.0],
+                                    {'read_only': True, 'minimum': -0.9, 'maximum': 1.0}),
+    'drive.ripple_amplitude_nm': ('Cogging/torque ripple amplitude [az, el] (N m)', [0.0, 0.0],
+                                  {'read_only': True, 'minimum': 0.0}),
+    'drive.ripple_periods_per_rev': ('Cogging/torque ripple periods per motor revolution '
+                                     '[az, el] (direct drive: per joint revolution)', [0.0, 0.0],
+                                     {'read_only': True, 'minimum': 0.0}),
+    'drive.ripple_phase_rad': ('Cogging/torque ripple phase [az, el] (rad)', [0.0, 0.0],
+                               READ_ONLY),
+    'drive.dac_bits': ('Torque command DAC resolution over [-effort limit, effort limit] '
+                       '(bits); 0 = ideal', 0, {'read_only': True, 'minimum': 0, 'maximum': 32}),
+    'drive.current_limit_nm': ('Current limit of the amplifier [az, el] (N m of torque); 0 = '
+                               'none (the effort limit only)', [0.0, 0.0],
+                               {'read_only': True, 'minimum': 0.0}),
 })
 
 
@@ -117,4 +167,7 @@ def simulator_config(values) -> SimulatorConfig:
     return s.config(SimulatorConfig, values,
                     base_motion=s.config(BaseMotionConfig, values, 'base_motion.'),
                     imu=s.config(ImuConfig, values, 'imu.'),
-                    encoder=s.config(EncoderConfig, values, 'encoder.'))
+                    encoder=s.config(EncoderConfig, values, 'encoder.'),
+                    friction=s.config(FrictionConfig, values, 'friction.'),
+                    cable=s.config(CableConfig, values, 'cable.'),
+                    drive=s.config(DriveConfig, values, 'drive.'))

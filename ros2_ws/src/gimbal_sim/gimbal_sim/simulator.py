@@ -20,12 +20,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gimbal_model.base_state import BaseState
-from gimbal_model.integrators import integrate_zoh
 from gimbal_model.params import GimbalParams
 
 from .base_motion import BaseMotion, BaseMotionConfig, make_base_motion
 from .encoder import Encoder, EncoderConfig
 from .imu import ImuConfig, ImuModel, ImuSample
+from .joint_world import (CableConfig, DriveConfig, FrictionConfig, JointWorld,
+                          integrate_with_joint_world, joint_torque)
 
 #: ``plant_backend`` choices: closed-form Newton-Euler kernels, or Pinocchio.
 PLANT_BACKENDS = ('closed_form', 'pinocchio')
@@ -53,6 +54,9 @@ class SimulatorConfig:
         Initial joint state ``[azimuth, elevation]`` (rad, rad/s).
     base_motion, imu, encoder
         The base motion and the sensor models.
+    friction, cable, drive
+        The truth's joint elements (:mod:`gimbal_sim.joint_world`; defaults ideal: the URDF's
+        friction, no cable, an ideal drive).
     """
 
     rate_hz: float = 1000.0
@@ -64,6 +68,9 @@ class SimulatorConfig:
     base_motion: BaseMotionConfig = field(default_factory=BaseMotionConfig)
     imu: ImuConfig = field(default_factory=ImuConfig)
     encoder: EncoderConfig = field(default_factory=EncoderConfig)
+    friction: FrictionConfig = field(default_factory=FrictionConfig)
+    cable: CableConfig = field(default_factory=CableConfig)
+    drive: DriveConfig = field(default_factory=DriveConfig)
 
     def __post_init__(self):
         if self.plant_backend not in PLANT_BACKENDS:
@@ -93,24 +100,36 @@ class PinocchioPlant:
     """The plant step on Pinocchio's rigid-body dynamics (:class:`gimbal_model.plant.GimbalPlant`,
     the oracle the closed form is tested against; about 10x the CPU per step)."""
 
-    def __init__(self, params: GimbalParams, motion: BaseMotion | None):
+    def __init__(self, params: GimbalParams, motion: BaseMotion | None,
+                 world: JointWorld | None = None):
         from gimbal_model.plant import GimbalPlant, PlantParams
         from gimbal_model.truth import TruthModel
-        self._f = GimbalPlant(PlantParams(TruthModel(params), motion, params.effort_limit_nm))
+        self.world = world = world or JointWorld(params)
+        w, state = world.settings, world.state
+        self._f = GimbalPlant(PlantParams(
+            TruthModel(params), motion, params.effort_limit_nm,
+            lambda t, q, qd, tau: joint_torque(w, state, t, q, qd, tau)))
+        self._limit = params.effort_limit_nm
 
     def step(self, t: float, x, u, dt: float, substeps: int) -> np.ndarray:
         """State after one control period ``dt`` (s) from ``x`` at ``t`` with torque ``u``."""
-        return integrate_zoh(self._f, t, x, u, dt, substeps)
+        if substeps < 1:
+            raise SimulatorConfigError(f'substeps must be >= 1, got {substeps}')
+        u = np.clip(np.asarray(u, dtype=float), -self._limit, self._limit)
+        return integrate_with_joint_world(self._f, t, np.asarray(x, dtype=float), u, dt,
+                                          substeps, None, self.world.settings, self.world.state)
 
 
-def make_plant(backend: str, params: GimbalParams, motion: BaseMotion | None):
+def make_plant(backend: str, params: GimbalParams, motion: BaseMotion | None,
+               world: JointWorld | None = None):
     """The plant step of ``backend`` (one of :data:`PLANT_BACKENDS`): an object with
-    ``step(t, x, u, dt, substeps) -> x_next``. Only the plant asked for is built."""
+    ``step(t, x, u, dt, substeps) -> x_next``, on the joint elements ``world`` (default ideal).
+    Only the plant asked for is built."""
     if backend == 'closed_form':
         from .compiled_plant import CompiledPlant
-        return CompiledPlant(params, motion)
+        return CompiledPlant(params, motion, world)
     if backend == 'pinocchio':
-        return PinocchioPlant(params, motion)
+        return PinocchioPlant(params, motion, world)
     raise SimulatorConfigError(f'plant_backend must be one of {PLANT_BACKENDS}, got {backend!r}')
 
 
@@ -139,8 +158,9 @@ class Simulator:
     def __init__(self, cfg: SimulatorConfig, params: GimbalParams):
         self.cfg, self.params = cfg, params
         self.dt = cfg.dt_s
-        self.motion = make_base_motion(cfg.base_motion)
-        self.plant = make_plant(cfg.plant_backend, params, self.motion)
+        self.motion = make_base_motion(cfg.base_motion, params.gravity_m_s2)
+        self.joint_world = JointWorld(params, cfg.friction, cfg.cable, cfg.drive)
+        self.plant = make_plant(cfg.plant_backend, params, self.motion, self.joint_world)
         self.imu = ImuModel(cfg.imu, params.gravity_m_s2)
         self.encoder = Encoder(cfg.encoder)
         self._static = BaseState.static()
