@@ -32,7 +32,7 @@ from gimbal_model.params import GimbalParams
 from gimbal_model.vec3 import angle_between
 from gimbal_sim.base_motion import BaseMotion
 from gimbal_sim.compiled_plant import CompiledPlant, memoized_base_state, plant_step_kernel
-from gimbal_sim.imu import DRAWS_PER_SAMPLE, ImuModel, imu_measure_kernel
+from gimbal_sim.imu import ImuModel, imu_measure_kernel
 from los_stabilizer.stabilization import StabilizerConfig, los_reference_kernel
 
 from .closed_loop import ClosedLoopRun
@@ -48,8 +48,6 @@ def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, u_w, u_w_
     """The loop of :func:`simulate_los_hold` (compiled by it); fills the ``rec_*`` arrays and
     returns the number of steps done (``< n`` if the state became non-finite)."""
     memo, base_args = plant_params[2], plant_params[5]
-    (gyro_bias, bias_walk, walk_sigma, gyro_sigma, accel_sigma, orient_sigma,
-     gravity) = imu_args
     (tau_filter, omega_f, filter_state, previous_azimuth, el_lo, el_hi, max_rate, max_acc,
      damping0, region) = stab_args
     integral, pi_hat = ct_args.integral, ad_args.pi_hat
@@ -60,9 +58,7 @@ def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, u_w, u_w_
         t = k * dt
         # IMU sample of the base truth at t, then the outer loop.
         rot, omega, _, accel = memoized_base_state(t, memo, base_args)
-        rot_hat, gyro, _ = imu_measure_kernel(rot, omega, accel, gyro_bias, bias_walk, imu_z[k],
-                                              walk_sigma, gyro_sigma, accel_sigma, orient_sigma,
-                                              gravity)
+        rot_hat, gyro, _ = imu_measure_kernel(rot, omega, accel, imu_z[k], imu_args)
         h = 0.0 if t_prev < 0.0 else t - t_prev
         t_prev = t
         q_d, qd_d, qdd_d = los_reference_kernel(u_w, u_w_dot, u_w_ddot, rot_hat, gyro, h,
@@ -156,7 +152,7 @@ def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseM
     n = int(round(duration_s / dt_s))
     law.reset()
     plant_params = CompiledPlant(truth_params, motion).params
-    imu_z = imu.rng.standard_normal((n, DRAWS_PER_SAMPLE))
+    imu_z = imu.rng.standard_normal((n, imu.cfg.draws_per_sample))
     imu_args = imu.kernel_args
     lo, hi = stabilizer_cfg.elevation_limits_rad
     stab_args = (float(stabilizer_cfg.accel_filter_time_constant_s), np.zeros(3), np.zeros(1),

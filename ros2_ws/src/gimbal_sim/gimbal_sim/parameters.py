@@ -9,7 +9,7 @@ from gimbal_ros.schema import REALTIME_PRIORITY_PARAMETER, Schema
 
 from .base_motion import PROFILES, BaseMotionConfig
 from .encoder import EncoderConfig
-from .imu import ImuConfig
+from .imu import ATTITUDE_OUTPUTS, IMU_GRADES, ImuConfig
 from .joint_world import FRICTION_MODELS, CableConfig, DriveConfig, FrictionConfig
 from .simulator import PLANT_BACKENDS, SimulatorConfig
 
@@ -92,6 +92,10 @@ SIM_SCHEMA = Schema('gimbal_sim', {
                                       [10.0, 200.0], {'read_only': True, 'minimum': 1e-3}),
     'base_motion.vibration_seed': ('Vibration seed', 11, READ_ONLY),
     'imu.rate_hz': ('IMU sample rate (Hz); must divide rate_hz', 1000.0, READ_ONLY),
+    'imu.grade': ('IMU grade preset: custom (the imu.* error parameters below) | ideal (their '
+                  'defaults) | tactical | industrial | consumer (datasheet-class error models '
+                  'with the estimated attitude; they replace the error parameters, not rate, '
+                  'latency or seed)', 'custom', {'read_only': True, 'choices': IMU_GRADES}),
     'imu.gyro_noise_density': ('Gyro white-noise density (rad/s/sqrt(Hz))', 1e-4,
                                {'read_only': True, 'minimum': 0.0,
                                 'field': 'gyro_noise_density_rad_s_sqrt_hz'}),
@@ -100,10 +104,37 @@ SIM_SCHEMA = Schema('gimbal_sim', {
     'imu.gyro_bias_random_walk': ('Gyro bias random-walk density (rad/s^2/sqrt(Hz))', 0.0,
                                   {'read_only': True, 'minimum': 0.0,
                                    'field': 'gyro_bias_random_walk_rad_s2_sqrt_hz'}),
+    'imu.gyro_bias_instability': ('Gyro bias instability: floor of the Allan deviation (rad/s)',
+                                  0.0, {'read_only': True, 'minimum': 0.0,
+                                        'field': 'gyro_bias_instability_rad_s'}),
+    'imu.gyro_turn_on_bias': ('Std of the gyro turn-on bias drawn per run, per axis (rad/s)',
+                              0.0, {'read_only': True, 'minimum': 0.0,
+                                    'field': 'gyro_turn_on_bias_rad_s'}),
+    'imu.gyro_scale_factor_error': ('Std of the gyro scale-factor error drawn per run, per axis '
+                                    '(fraction)', 0.0, {'read_only': True, 'minimum': 0.0}),
+    'imu.gyro_misalignment_rad': ('Std of each gyro cross-axis term drawn per run (rad)', 0.0,
+                                  {'read_only': True, 'minimum': 0.0}),
+    'imu.bandwidth_hz': ('First-order bandwidth of gyro and accelerometer (Hz); 0 = none', 0.0,
+                         {'read_only': True, 'minimum': 0.0}),
     'imu.accel_noise_density': ('Accelerometer noise density (m/s^2/sqrt(Hz))', 1e-3,
                                 {'read_only': True, 'minimum': 0.0,
                                  'field': 'accel_noise_density_m_s2_sqrt_hz'}),
-    'imu.orientation_noise_rad': ('Attitude output error std per axis (rad)', 1e-5, READ_ONLY),
+    'imu.accel_bias': ('Std of the accelerometer bias drawn per run, per axis (m/s^2)', 0.0,
+                       {'read_only': True, 'minimum': 0.0, 'field': 'accel_bias_m_s2'}),
+    'imu.attitude': ('Attitude on /gimbal/base_imu: noisy_truth (truth plus '
+                     'imu.orientation_noise_rad) | estimated (complementary filter on the '
+                     'measured gyro and accelerometer, heading aid)', 'noisy_truth',
+                     {'read_only': True, 'choices': ATTITUDE_OUTPUTS}),
+    'imu.orientation_noise_rad': ('noisy_truth: attitude output error std per axis (rad)', 1e-5,
+                                  {'read_only': True, 'minimum': 0.0}),
+    'imu.estimator_kp_rad_s': ('estimated: proportional gain of the attitude filter (1/s)', 0.05,
+                               {'read_only': True, 'minimum': 0.0}),
+    'imu.estimator_ki_rad_s2': ('estimated: integral (gyro bias) gain of the filter (1/s^2)',
+                                0.001, {'read_only': True, 'minimum': 0.0}),
+    'imu.heading_gain_rad_s': ('estimated: gain of the heading aid (1/s)', 0.1,
+                               {'read_only': True, 'minimum': 0.0}),
+    'imu.heading_noise_rad': ('estimated: white noise of the heading aid (rad)', 1e-3,
+                              {'read_only': True, 'minimum': 0.0}),
     'imu.latency_s': ('IMU sample latency (s)', 0.0, READ_ONLY),
     'imu.seed': ('IMU noise seed', 7, READ_ONLY),
     'encoder.resolution_bits': ('Joint encoder counts per revolution 2^bits; 0 = ideal (true '

@@ -16,10 +16,17 @@ from gimbal_ros.qos import STREAM_QOS
 STREAMS = ('/gimbal/joint_states', '/gimbal/base_imu', '/sim/base_truth')
 
 
-def _imu_codec(imu_cfg, truth: bool) -> ImuCodec:
-    var = [0.0] * 3 if truth else [imu_cfg.orientation_noise_rad ** 2,
-                                   imu_cfg.gyro_sigma_rad_s ** 2, imu_cfg.accel_sigma_m_s2 ** 2]
-    return ImuCodec('base_link', *([v, 0.0, 0.0, 0.0, v, 0.0, 0.0, 0.0, v] for v in var))
+def _imu_codec(imu, truth: bool) -> ImuCodec:
+    """Codec with the covariances of ``imu`` (an :class:`ImuModel`; zero for the truth): the
+    attitude output's per-axis variance (:meth:`ImuModel.orientation_variance_rad2`) and the
+    gyro and accelerometer white noise per sample."""
+    if truth:
+        return ImuCodec('base_link', *([0.0] * 9 for _ in range(3)))
+    cfg = imu.cfg
+    o = imu.orientation_variance_rad2()
+    diag = lambda a, b, c: [a, 0.0, 0.0, 0.0, b, 0.0, 0.0, 0.0, c]  # noqa: E731
+    return ImuCodec('base_link', diag(*o), diag(*[cfg.gyro_sigma_rad_s ** 2] * 3),
+                    diag(*[cfg.accel_sigma_m_s2 ** 2] * 3))
 
 
 def _encode_imu(codec: ImuCodec, sample) -> bytes:
@@ -32,14 +39,14 @@ def _encode_imu(codec: ImuCodec, sample) -> bytes:
 class SimOutputs:
     """Publishers of the simulator node and what each has published."""
 
-    def __init__(self, node, imu_cfg, with_clock: bool):
+    def __init__(self, node, imu, with_clock: bool):
         self.js = node.create_publisher(JointState, STREAMS[0], STREAM_QOS)
         self.imu = node.create_publisher(Imu, STREAMS[1], STREAM_QOS)
         self.truth = node.create_publisher(Imu, STREAMS[2], STREAM_QOS)
         self.clock = node.create_publisher(Clock, '/clock', STREAM_QOS) if with_clock else None
         self.published = dict.fromkeys(STREAMS + (('/clock',) if with_clock else ()), 0)
         self.js_codec, self.clock_codec = JointStateCodec(JOINT_NAMES), ClockCodec()
-        self.imu_codec, self.truth_codec = _imu_codec(imu_cfg, False), _imu_codec(imu_cfg, True)
+        self.imu_codec, self.truth_codec = _imu_codec(imu, False), _imu_codec(imu, True)
 
     def exogenous(self, sim, k: int) -> None:
         """IMU sample(s) due at step ``k`` and the base truth: functions of the base motion only."""
