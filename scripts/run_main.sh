@@ -1,9 +1,14 @@
 #!/usr/bin/env bash
 # The main job: bootstrap, run every scenario of the paper's section 6 with every relevant law
 # on the whole stack over DDS in lockstep, record each run to an MCAP bag, analyse all bags and
-# print the comparison table.
+# print the comparison table; then the LOS error budget of the world (offline, compiled loop).
 #
-#   bash scripts/run_main.sh [--out DIR] [--separate] [--under-load N]
+#   bash scripts/run_main.sh [--out DIR] [--world NAME] [--separate] [--under-load N]
+#
+# --world NAME (default realistic: friction, cable and drive the controller does not know, base
+# vibration, an industrial IMU with an estimated attitude, an 18-bit encoder; run_stack.sh
+# --world) is the world of every run; the paper's core comparison (both trapezoids and the
+# LOS hold, every law) also runs in the ideal world, for reference (the table's world column).
 #
 # Each run is lockstep and lossless: run_stack.sh prints, per stream, stored/published (equal,
 # or the run fails). By default simulator, controller and stabilizer run composed in one
@@ -19,11 +24,12 @@ set -euo pipefail
 out="$GIMBAL_ROOT/runs/$(date +%Y%m%d-%H%M%S)"
 load_parse_args "$@"
 set -- ${GIMBAL_ARGS[@]+"${GIMBAL_ARGS[@]}"}
-composed=(--composed)
+composed=(--composed); world=realistic
 while [ $# -gt 0 ]; do
   case "$1" in
     --out) out=$2; shift 2;;
     --separate) composed=(); shift;;
+    --world) world=$2; shift 2;;
     *) echo "run_main.sh: unknown option $1" >&2; exit 2;;
   esac
 done
@@ -34,42 +40,59 @@ gimbal_activate
 mkdir -p "$out"
 export ROS_DOMAIN_ID=${ROS_DOMAIN_ID:-$(( ( $$ % 90 ) + 10 ))}
 
-# scenario[+overlay]  law  gains  stabilization  label
-runs=(
-  "trapezoid_azimuth inverse_dynamics paper false inverse_dynamics"
-  "trapezoid_azimuth robust paper false robust"
-  "trapezoid_azimuth adaptive paper false adaptive"
-  "trapezoid_azimuth+encoder_16bit inverse_dynamics paper false inverse_dynamics"
-  "trapezoid_azimuth+encoder_16bit robust paper false robust"
-  "trapezoid_azimuth+encoder_16bit adaptive paper false adaptive"
-  "trapezoid_azimuth+encoder_19bit inverse_dynamics paper false inverse_dynamics"
-  "trapezoid_azimuth+encoder_19bit robust paper false robust"
-  "trapezoid_azimuth+encoder_19bit adaptive paper false adaptive"
-  "trapezoid_elevation inverse_dynamics paper false inverse_dynamics"
-  "trapezoid_elevation robust paper false robust"
-  "trapezoid_elevation adaptive paper false adaptive"
-  "shake_hold inverse_dynamics tuned true inverse_dynamics"
-  "shake_hold robust tuned true robust"
-  "shake_hold adaptive tuned true adaptive"
-  "shake_hold robust tuned false robust_unstabilized"
-  "shake_slew robust tuned true robust"
-  "shake_slew adaptive tuned true adaptive"
-  "sine_swing robust tuned true robust"
+# world  scenario[+overlay]  law  gains  stabilization  label
+runs=()
+add_runs() {  # add_runs WORLD "scenario law gains stab label"...
+  local w=$1 r; shift
+  for r in "$@"; do runs+=("$w $r"); done
+}
+add_runs "$world" \
+  "trapezoid_azimuth inverse_dynamics paper false inverse_dynamics" \
+  "trapezoid_azimuth robust paper false robust" \
+  "trapezoid_azimuth adaptive paper false adaptive" \
+  "trapezoid_azimuth+encoder_16bit inverse_dynamics paper false inverse_dynamics" \
+  "trapezoid_azimuth+encoder_16bit robust paper false robust" \
+  "trapezoid_azimuth+encoder_16bit adaptive paper false adaptive" \
+  "trapezoid_azimuth+encoder_19bit inverse_dynamics paper false inverse_dynamics" \
+  "trapezoid_azimuth+encoder_19bit robust paper false robust" \
+  "trapezoid_azimuth+encoder_19bit adaptive paper false adaptive" \
+  "trapezoid_elevation inverse_dynamics paper false inverse_dynamics" \
+  "trapezoid_elevation robust paper false robust" \
+  "trapezoid_elevation adaptive paper false adaptive" \
+  "shake_hold inverse_dynamics tuned true inverse_dynamics" \
+  "shake_hold robust tuned true robust" \
+  "shake_hold adaptive tuned true adaptive" \
+  "shake_hold robust tuned false robust_unstabilized" \
+  "shake_slew robust tuned true robust" \
+  "shake_slew adaptive tuned true adaptive" \
+  "sine_swing robust tuned true robust" \
   "sine_swing adaptive tuned true adaptive"
-)
+[ "$world" = ideal ] || add_runs ideal \
+  "trapezoid_azimuth inverse_dynamics paper false inverse_dynamics" \
+  "trapezoid_azimuth robust paper false robust" \
+  "trapezoid_azimuth adaptive paper false adaptive" \
+  "trapezoid_elevation inverse_dynamics paper false inverse_dynamics" \
+  "trapezoid_elevation robust paper false robust" \
+  "trapezoid_elevation adaptive paper false adaptive" \
+  "shake_hold inverse_dynamics tuned true inverse_dynamics" \
+  "shake_hold robust tuned true robust" \
+  "shake_hold adaptive tuned true adaptive"
 t0=$(date +%s)
 bags=(); laws=()
 for r in "${runs[@]}"; do
-  read -r scenario law gains stab label <<<"$r"
+  read -r w scenario law gains stab label <<<"$r"
   overlay_args=()
   case "$scenario" in *+*) overlay_args=(--overlay "${scenario#*+}");; esac
-  dir="$out/${scenario/+/_}__${label}"
+  dir="$out/${w}__${scenario/+/_}__${label}"
   bash "$GIMBAL_ROOT/scripts/run_stack.sh" --scenario "${scenario%%+*}" --law "$law" \
-    --gains "$gains" --stabilization "$stab" --mode lockstep --out "$dir" \
+    --gains "$gains" --stabilization "$stab" --mode lockstep --out "$dir" --world "$w" \
     ${overlay_args[@]+"${overlay_args[@]}"} ${composed[@]+"${composed[@]}"}
   bags+=("$dir/bag"); laws+=("$law")
 done
 echo "[main] ${#runs[@]} runs recorded in $(( $(date +%s) - t0 )) s; analysing"
 python -m gimbal_analysis.analyze "${bags[@]}" --out "$out/analysis" --quiet \
   --expect-laws "${laws[@]}" --strict
-echo "[main] report: $out/analysis/comparison.md ($(( $(date +%s) - t0 )) s in all)"
+echo "[main] LOS error budget of the $world world (offline, compiled loop)"
+python -m gimbal_loop.error_budget --world "$world" --out "$out/analysis" | tail -n 22
+echo "[main] report: $out/analysis/comparison.md, error budget: $out/analysis/error_budget.md" \
+  "($(( $(date +%s) - t0 )) s in all)"

@@ -3,7 +3,7 @@
 #
 #   scripts/run_stack.sh --scenario shake_hold [--law robust] [--gains tuned]
 #                        [--mode lockstep|realtime] [--duration S] [--stabilization true|false]
-#                        [--out DIR] [--rt-priority N] [--overlay NAME]
+#                        [--out DIR] [--rt-priority N] [--overlay NAME] [--world NAME|FILE]
 #                        [--recorder-param NAME:=VALUE ...] [--composed]
 #
 # Starts gimbal_controller, los_stabilizer, bag_recorder, scenario_commander and gimbal_sim
@@ -16,8 +16,11 @@
 # Every node runs in a process group of its own and is stopped through it (SIGINT to the group,
 # as Ctrl-C in a terminal would): Jazzy's `ros2 run` does not forward SIGTERM to its child
 # (ros2/ros2cli#895), so stopping only the wrapper would leave the node running.
-# --overlay NAME adds gimbal_analysis/config/overlays/NAME.yaml after the scenario file (its
-# values win), e.g. encoder_16bit.
+# --world NAME (default ideal) gives the simulator the truth side of a world preset,
+# gimbal_sim/config/worlds/NAME.yaml (ideal, realistic, harsh; or a file of that form): friction,
+# cable and drive the controller does not know, base vibration, the IMU grade and the encoder.
+# --overlay NAME adds gimbal_analysis/config/overlays/NAME.yaml after the scenario and world files
+# (its values win), e.g. encoder_16bit.
 # --rt-priority N (realtime mode; N in 2..98) runs gimbal_sim at SCHED_FIFO N+1, the controller
 # at N and the stabilizer at N-1 (`chrt -f`; needs CAP_SYS_NICE or an rtprio limit).
 # --composed runs simulator, controller and stabilizer as one process and one executor
@@ -28,7 +31,7 @@ set -euo pipefail
 set -m
 . "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 scenario=""; law=robust; gains=tuned; mode=lockstep; duration=""; stabilization=""; out=""
-rt_priority=0; overlay=""; rec_args=(); composed=false
+rt_priority=0; overlay=""; rec_args=(); composed=false; world=ideal
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario=$2; shift 2;;
@@ -40,9 +43,10 @@ while [ $# -gt 0 ]; do
     --out) out=$2; shift 2;;
     --rt-priority) rt_priority=$2; shift 2;;
     --overlay) overlay=$2; shift 2;;
+    --world) world=$2; shift 2;;
     --recorder-param) rec_args+=(-p "$2"); shift 2;;
     --composed) composed=true; shift;;
-    -h|--help) sed -n '2,24p' "$0"; exit 0;;
+    -h|--help) sed -n '2,27p' "$0"; exit 0;;
     *) echo "run_stack.sh: unknown option $1" >&2; exit 2;;
   esac
 done
@@ -61,7 +65,13 @@ scen=$share/gimbal_analysis/share/gimbal_analysis/config/scenarios/$scenario.yam
 gain_file=$share/gimbal_control/share/gimbal_control/config/gains_$gains.yaml
 [ -f "$scen" ] || { echo "run_stack.sh: no scenario $scenario ($scen)" >&2; exit 2; }
 [ -f "$gain_file" ] || { echo "run_stack.sh: no gain set $gains" >&2; exit 2; }
-scen_files=(--params-file "$scen")
+case "$world" in
+  */*|*.yaml) world_file=$world;;
+  *) world_file=$share/gimbal_sim/share/gimbal_sim/config/worlds/$world.yaml;;
+esac
+[ -f "$world_file" ] || { echo "run_stack.sh: no world $world ($world_file; worlds:" \
+  "$(ls "$share/gimbal_sim/share/gimbal_sim/config/worlds" | sed 's/\.yaml//' | tr '\n' ' '))" >&2; exit 2; }
+scen_files=(--params-file "$scen" --params-file "$world_file")
 if [ -n "$overlay" ]; then
   overlay_file=$share/gimbal_analysis/share/gimbal_analysis/config/overlays/$overlay.yaml
   [ -f "$overlay_file" ] || { echo "run_stack.sh: no overlay $overlay ($overlay_file)" >&2; exit 2; }
@@ -150,7 +160,7 @@ else
     ${stab_args[@]+"${stab_args[@]}"}
   start sim 1 gimbal_sim gimbal_sim_node --ros-args "${scen_files[@]}" "${sim_args[@]}"
 fi
-echo "[run_stack] $scenario${overlay:++$overlay} law=$law gains=$gains mode=$mode composed=$composed" \
+echo "[run_stack] $scenario${overlay:++$overlay} world=$world law=$law gains=$gains mode=$mode composed=$composed" \
   "rt_priority=$rt_priority domain=$ROS_DOMAIN_ID -> $out"
 
 status=0

@@ -3,8 +3,9 @@ offline loop and the compiled loop compute the same trajectory on one scenario, 
 
 Scenario: the standard shake (1 Hz on every base axis), the stabilizer holding the LOS where
 the gimbal points at start (no command, so nothing depends on when a command lands), the robust
-law with the tuned gains on a controller model 30 % off in inertia, default IMU noise (seed 7),
-ideal encoder, 1 s at 1 kHz.
+law with the tuned gains on a controller model 30 % off in inertia, 1 s at 1 kHz; in the ideal
+world (default IMU noise, seed 7, ideal encoder) and in the realistic one (LuGre friction,
+cable, drive, vibration, industrial IMU with the estimated attitude, 18-bit encoder).
 """
 import os
 import threading
@@ -20,7 +21,11 @@ from gimbal_loop.closed_loop import simulate
 from gimbal_loop.compiled_loop import simulate_los_hold
 from gimbal_model.params import load_params
 from gimbal_sim.base_motion import BaseMotion, BaseMotionConfig
-from gimbal_sim.imu import ImuConfig, ImuModel
+from gimbal_sim.encoder import Encoder
+from gimbal_sim.imu import ImuModel
+from gimbal_sim.joint_world import JointWorld
+from gimbal_sim.simulator import SimulatorConfig
+from gimbal_sim.worlds import world_config, world_file
 from los_stabilizer.parameters import STABILIZER_SCHEMA, make_outer_loop
 
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
@@ -43,8 +48,9 @@ def _law(truth):
     return make_law('robust', truth.scaled_inertia(INERTIA_SCALE), load_gain_set('tuned'))
 
 
-def node_path():
-    """Joint states ``{step: (q, q_dot, effort)}`` of the three nodes in lockstep."""
+def node_path(world: str):
+    """Joint states ``{step: (q, q_dot, effort)}`` of the three nodes in lockstep, the
+    simulator on the world's parameter file (as ``run_stack.sh --world``)."""
     probe = Probe()
     states = {}
     done = threading.Event()
@@ -70,7 +76,7 @@ def node_path():
             'base_motion.profile': SHAKE.profile,
             'base_motion.amplitude_rad': list(SHAKE.amplitude_rad),
             'base_motion.frequency_hz': list(SHAKE.frequency_hz),
-            'base_motion.phase_rad': list(SHAKE.phase_rad)}))
+            'base_motion.phase_rad': list(SHAKE.phase_rad)}, params_file=world_file(world)))
         assert done.wait(180), 'stack did not finish: ' + nodes[-1].output()[-1500:]
         assert all(node.alive() for node in nodes[:2]), [node.output()[-800:] for node in nodes]
     finally:
@@ -82,27 +88,34 @@ def node_path():
     return states
 
 
-def test_nodes_python_loop_and_compiled_loop_give_one_trajectory():
+@pytest.mark.parametrize('world', ['ideal', 'realistic'])
+def test_nodes_python_loop_and_compiled_loop_give_one_trajectory(world):
     truth = load_params(None)
+    cfg = world_config(world, SimulatorConfig(base_motion=SHAKE))
     # Python loop: the nodes' cores on the one wiring, the simulator node's default plant.
     outer = _outer_loop(truth)
     python = simulate(truth, _law(truth), outer, DURATION_S, x0=X0, base_motion=SHAKE,
-                      imu=ImuConfig(), plant_backend='closed_form')
-    # Compiled loop: the LOS the outer loop held (set at its first IMU sample).
-    first = ImuModel(ImuConfig(), truth.gravity_m_s2).measure(0.0, BaseMotion(SHAKE)(0.0))
+                      plant_backend='closed_form', world=world)
+    # Compiled loop: the LOS the outer loop held (set at its first IMU sample, from the first
+    # measured joint angles).
+    motion = BaseMotion(cfg.base_motion, truth.gravity_m_s2)
+    first = ImuModel(cfg.imu, truth.gravity_m_s2).measure(0.0, motion(0.0))
+    q_first = Encoder(cfg.encoder).measure(X0[:2], X0[2:], 1e-3)[0]
     probe_loop = _outer_loop(truth)
-    probe_loop.initialize(0.0, np.array(X0[:2]), first.rotation_world_from_base)
+    probe_loop.initialize(0.0, q_first, first.rotation_world_from_base)
     u_w = probe_loop.los_target_world(0.0)
     np.testing.assert_allclose(u_w, outer.los_target_world(0.0), rtol=0, atol=0)
-    compiled = simulate_los_hold(truth, _law(truth), BaseMotion(SHAKE),
-                                 ImuModel(ImuConfig(), truth.gravity_m_s2),
+    compiled = simulate_los_hold(truth, _law(truth), motion,
+                                 ImuModel(cfg.imu, truth.gravity_m_s2),
                                  outer.stabilizer.cfg, u_w, np.zeros(3), np.zeros(3),
-                                 DURATION_S, x0=np.array(X0), initial_azimuth_rad=X0[0])
+                                 DURATION_S, x0=np.array(X0), initial_azimuth_rad=X0[0],
+                                 encoder=cfg.encoder,
+                                 joint_world=JointWorld(truth, cfg.friction, cfg.cable, cfg.drive))
     for name in ('q_rad', 'qd_rad_s', 'q_ref_rad', 'qd_ref_rad_s', 'torque_nm'):
         np.testing.assert_allclose(getattr(compiled, name), getattr(python, name), rtol=0,
                                    atol=1e-9, err_msg=f'compiled vs python: {name}')
     # The nodes over DDS.
-    states = node_path()
+    states = node_path(world)
     n = len(python.t_s)
     assert sorted(states)[:n + 1] == list(range(n + 1)), 'a joint state is missing'
     q = np.array([states[k][0] for k in range(n)])

@@ -14,6 +14,7 @@ setup(
         ('share/ament_index/resource_index/gimbal_kernels', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/config/worlds', glob('config/worlds/*.yaml')),
     ],
     install_requires=['setuptools'],
     zip_safe=True,

@@ -104,7 +104,8 @@ def run_validity(d: BagData) -> dict:
     st = d.sim_status
     missing = {t: a['missing'] for t, a in d.recording.items() if a.get('missing')}
     valid_rt = st.get('valid_realtime', 'unknown')
-    return {'mode': st.get('mode', 'unknown'), 'valid_realtime': valid_rt,
+    return {'mode': st.get('mode', 'unknown'), 'world': st.get('world', 'ideal'),
+            'valid_realtime': valid_rt,
             'late_steps': int(st['overruns']) if 'overruns' in st else None,
             'stale_steps': int(st['stale_steps']) if 'stale_steps' in st else None,
             'invalid_fraction': float(st['invalid_fraction']) if 'invalid_fraction' in st
@@ -192,7 +193,8 @@ def _fmt_pair(v, f='{:.4f}'):
 
 def summary_row(name: str, m: dict) -> dict:
     los = m.get('los_error_true_mrad', {})
-    return {'run': name, 'law': m.get('law', '?'),
+    return {'run': name, 'world': m['run_validity'].get('world', '?'),
+            'law': m.get('law', '?'),
             'track_rms_mrad': m['tracking_error_mrad']['rms'],
             'track_max_mrad': m['tracking_error_mrad']['max'],
             'los_rms_mrad': los.get('rms'), 'los_max_mrad': los.get('max'),
@@ -204,16 +206,17 @@ def summary_row(name: str, m: dict) -> dict:
 
 
 def markdown_table(rows: list[dict]) -> str:
-    head = ('| run | law | track RMS az/el (mrad) | track max az/el (mrad) | LOS RMS (mrad) | '
+    head = ('| run | world | law | track RMS az/el (mrad) | track max az/el (mrad) | LOS RMS (mrad) | '
             'LOS max (mrad) | settle (s) | torque RMS az/el (N m) | torque HF RMS az/el (N m) '
             '| torque TV az/el (N m) | sat | rate (Hz) | missing |')
-    lines = [head, '|' + '---|' * 13]
+    lines = [head, '|' + '---|' * 14]
     for r in rows:
         los = '-' if r['los_rms_mrad'] is None else f"{r['los_rms_mrad']:.3f}"
         los_max = '-' if r['los_max_mrad'] is None else f"{r['los_max_mrad']:.3f}"
         settle = '-' if r['settling_s'] is None or r['settling_s'] != r['settling_s'] else \
             f"{r['settling_s']:.3f}"
-        lines.append(f"| {r['run']} | {r['law']} | {_fmt_pair(r['track_rms_mrad'])} | "
+        lines.append(f"| {r['run']} | {r['world']} | {r['law']} | "
+                     f"{_fmt_pair(r['track_rms_mrad'])} | "
                      f"{_fmt_pair(r['track_max_mrad'], '{:.3f}')} | {los} | {los_max} | {settle} | "
                      f"{_fmt_pair(r['torque_rms_nm'])} | {_fmt_pair(r['torque_hf_rms_nm'], '{:.5f}')}"
                      f" | {_fmt_pair(r['torque_tv_nm'], '{:.2f}')}"
@@ -223,12 +226,14 @@ def markdown_table(rows: list[dict]) -> str:
 
 def plain_table(rows: list[dict]) -> str:
     w = max([3] + [len(r['run']) for r in rows])
-    head = (f"{'run':{w}s} {'law':17s} {'trk rms az/el mrad':>20s} {'LOS rms mrad':>12s} "
+    head = (f"{'run':{w}s} {'world':10s} {'law':17s} {'trk rms az/el mrad':>20s} "
+            f"{'LOS rms mrad':>12s} "
             f"{'tau HF rms az/el N m':>22s} {'tau TV az/el N m':>18s} {'sat':>6s}")
     out = [head, '-' * len(head)]
     for r in rows:
         los = '-' if r['los_rms_mrad'] is None else f"{r['los_rms_mrad']:.3f}"
-        out.append(f"{r['run']:{w}s} {r['law']:17s} {_fmt_pair(r['track_rms_mrad']):>20s} "
+        out.append(f"{r['run']:{w}s} {r['world']:10s} {r['law']:17s} "
+                   f"{_fmt_pair(r['track_rms_mrad']):>20s} "
                    f"{los:>12s} {_fmt_pair(r['torque_hf_rms_nm'], '{:.5f}'):>22s} "
                    f"{_fmt_pair(r['torque_tv_nm'], '{:.2f}'):>18s} {r['sat']:6.3f}")
     return '\n'.join(out)

@@ -50,3 +50,12 @@ def error_stats(x) -> dict:
             'max': a.max(axis=0).tolist() if a.ndim > 1 else float(a.max()),
             'p95': np.percentile(a, 95, axis=0).tolist() if a.ndim > 1 else
             float(np.percentile(a, 95))}
+
+
+def los_jitter_rms(error_vectors) -> float:
+    """RMS of the LOS error vector about its mean (rad): the stabilization error without the
+    constant pointing offset (e.g. an attitude-estimate bias). ``error_vectors``: (n, 3), true
+    LOS minus target, unit vectors (small angles)."""
+    e = np.asarray(error_vectors, dtype=float)
+    d = e - e.mean(axis=0)
+    return float(np.sqrt(np.mean(np.sum(d * d, axis=1))))

@@ -9,7 +9,7 @@ Monte Carlo runs on the compiled loop (:mod:`gimbal_loop.compiled_loop`).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable
 
 import numpy as np
@@ -20,6 +20,7 @@ from gimbal_sim.base_motion import BaseMotionConfig
 from gimbal_sim.encoder import EncoderConfig
 from gimbal_sim.imu import ImuConfig
 from gimbal_sim.simulator import Simulator, SimulatorConfig
+from gimbal_sim.worlds import apply_world, world_config
 from los_stabilizer.outer_loop import OuterLoop
 
 from .wiring import ClosedLoop, FunctionReference, OuterLoopReference
@@ -37,6 +38,7 @@ class ClosedLoopRun:
     saturated: np.ndarray
     extra: np.ndarray
     los_error_rad: np.ndarray | None = None
+    los_error_vector: np.ndarray | None = None   #: true LOS minus target, world frame (n, 3)
 
     @property
     def error_rad(self) -> np.ndarray:
@@ -46,7 +48,7 @@ class ClosedLoopRun:
 def simulate(truth_params, law, reference, duration_s: float, *, dt_s: float = 1e-3,
              substeps: int = 2, x0=None, base_motion: BaseMotionConfig | None = None,
              imu: ImuConfig | None = None, encoder: EncoderConfig | None = None,
-             plant_backend: str = 'pinocchio',
+             plant_backend: str = 'pinocchio', world: str | SimulatorConfig | None = None,
              los_target_world: Callable[[float], np.ndarray] | None = None,
              step_hook: Callable | None = None) -> ClosedLoopRun:
     """Run ``law`` on the truth model for ``duration_s``, wired as :mod:`gimbal_loop.wiring`.
@@ -71,6 +73,10 @@ def simulate(truth_params, law, reference, duration_s: float, *, dt_s: float = 1
         angle.
     plant_backend : str
         ``pinocchio`` (default: the oracle) or ``closed_form`` (the simulator node's default).
+    world : str or SimulatorConfig, optional
+        A world preset (:mod:`gimbal_sim.worlds`: ``ideal``, ``realistic``, ``harsh`` or a
+        file), or a config whose truth side is taken: the truth's friction, cable, drive, base vibration, IMU and encoder; an
+        ``imu`` or ``encoder`` given here wins over the world's.
     los_target_world : callable, optional
         ``t -> u_w`` desired LOS in the world frame; when given (or the reference is an
         ``OuterLoop``: its target), the true LOS error angle is recorded.
@@ -94,14 +100,23 @@ def simulate(truth_params, law, reference, duration_s: float, *, dt_s: float = 1
                           command_timeout_s=math.inf,
                           initial_position_rad=tuple(float(v) for v in x0[:2]),
                           initial_velocity_rad_s=tuple(float(v) for v in x0[2:]),
-                          base_motion=base_motion or BaseMotionConfig(), imu=imu or ImuConfig(),
-                          encoder=encoder or EncoderConfig(resolution_bits=0))
+                          base_motion=base_motion or BaseMotionConfig(), imu=ImuConfig(),
+                          encoder=EncoderConfig(resolution_bits=0))
+    if isinstance(world, SimulatorConfig):
+        cfg = apply_world(cfg, world)
+    elif world is not None:
+        cfg = world_config(world, cfg)
+    if imu is not None:
+        cfg = replace(cfg, imu=imu)
+    if encoder is not None:
+        cfg = replace(cfg, encoder=encoder)
     sim = Simulator(cfg, truth_params)
     loop = ClosedLoop(sim, source, law)
     rec = {k: np.zeros((n, 2)) for k in ('q', 'qd', 'qr', 'qdr', 'tau')}
     sat = np.zeros((n, 2), dtype=bool)
     extra = np.zeros((n, len(law.extra_names)))
     los_err = np.zeros(n) if los_target_world is not None else None
+    los_vec = np.zeros((n, 3)) if los_target_world is not None else None
     t_axis = np.arange(n) * dt_s
     law.reset()
     for k in range(n):
@@ -112,8 +127,10 @@ def simulate(truth_params, law, reference, duration_s: float, *, dt_s: float = 1
         rec['tau'][k], sat[k], extra[k] = out.torque_nm, out.saturated, out.extra
         if los_err is not None:
             u_true = sim.base_state(step.t_s).rotation_world_from_base @ los_vector(x[:2])
-            los_err[k] = angle_between(u_true, los_target_world(step.t_s))
+            target = los_target_world(step.t_s)
+            los_err[k] = angle_between(u_true, target)
+            los_vec[k] = u_true - target
         if step_hook is not None:
             step_hook(k, step.t_s, x, out)
     return ClosedLoopRun(t_axis, rec['q'], rec['qd'], rec['qr'], rec['qdr'], rec['tau'], sat,
-                         extra, los_err)
+                         extra, los_err, los_vec)

@@ -12,8 +12,8 @@ stays the oracle it is tested against (``tests/test_compiled_loop.py``: the same
 as the Python loop on Pinocchio to 1e-9).
 
 Scope: the LOS-hold scenario of :func:`gimbal_loop.experiments.shake_scenario` (world LOS
-target fixed, IMU-driven outer loop with or without stabilization, ideal joint sensors, no IMU
-latency). The first call in a fresh cache compiles (about 20 s); later processes load it from
+target fixed, IMU-driven outer loop with or without stabilization, the encoder model, the
+truth's joint elements and base vibration; no IMU latency). The first call in a fresh cache compiles (about 20 s); later processes load it from
 :func:`gimbal_model.jit.kernel_cache_dir`.
 """
 from __future__ import annotations
@@ -32,7 +32,9 @@ from gimbal_model.params import GimbalParams
 from gimbal_model.vec3 import angle_between
 from gimbal_sim.base_motion import BaseMotion
 from gimbal_sim.compiled_plant import CompiledPlant, memoized_base_state, plant_step_kernel
+from gimbal_sim.encoder import Encoder, EncoderConfig, encoder_kernel
 from gimbal_sim.imu import ImuModel, imu_measure_kernel
+from gimbal_sim.joint_world import JointWorld
 from los_stabilizer.stabilization import StabilizerConfig, los_reference_kernel
 
 from .closed_loop import ClosedLoopRun
@@ -42,9 +44,10 @@ class CompiledLoopError(ValueError):
     """A configuration the compiled loop does not cover (the message says which)."""
 
 
-def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, u_w, u_w_dot, u_w_ddot,
-                   stab_args, stabilize, law_code, law_model, ct_args, ad_args,
-                   rec_q, rec_qd, rec_qr, rec_qdr, rec_tau, rec_sat, rec_extra, rec_los):
+def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, enc_args, u_w, u_w_dot,
+                   u_w_ddot, stab_args, stabilize, law_code, law_model, ct_args, ad_args,
+                   rec_q, rec_qd, rec_qr, rec_qdr, rec_tau, rec_sat, rec_extra, rec_los,
+                   rec_los_err):
     """The loop of :func:`simulate_los_hold` (compiled by it); fills the ``rec_*`` arrays and
     returns the number of steps done (``< n`` if the state became non-finite)."""
     memo, base_args = plant_params[2], plant_params[5]
@@ -66,13 +69,14 @@ def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, u_w, u_w_
                                                 previous_azimuth, el_lo, el_hi, max_rate,
                                                 max_acc, damping0, region)
         previous_azimuth = q_d[0]
-        # Inner loop on the true state (ideal joint sensors).
+        # Inner loop on the joint state through the encoder model.
+        q_m, qd_m = encoder_kernel(x[:2], x[2:], dt, enc_args[0], enc_args[1], enc_args[2])
         law_dt = dt if k > 0 else 0.0
         if law_code == LAW_CODE_ADAPTIVE:
-            adaptive_kernel(x[:2], x[2:], q_d, qd_d, qdd_d, law_dt, ad_args, out)
+            adaptive_kernel(q_m, qd_m, q_d, qd_d, qdd_d, law_dt, ad_args, out)
             rec_extra[k, :] = pi_hat
         else:
-            computed_torque_kernel(law_model, x[:2], x[2:], q_d, qd_d, qdd_d, law_dt, ct_args,
+            computed_torque_kernel(law_model, q_m, qd_m, q_d, qd_d, qdd_d, law_dt, ct_args,
                                    out)
             if law_code == LAW_CODE_ROBUST:  # RobustLaw.extra_names: w, |G^T Q zeta|, integral
                 rec_extra[k, 0] = out[OUT_W]
@@ -97,6 +101,8 @@ def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, u_w, u_w_
         for i in range(3):
             u_true[i] = rot[i, 0] * lv[0] + rot[i, 1] * lv[1] + rot[i, 2] * lv[2]
         rec_los[k] = angle_between(u_true, u_w)
+        for i in range(3):
+            rec_los_err[k, i] = u_true[i] - u_w[i]
         x = plant_step_kernel(t, x, tau, dt, substeps, plant_params)
         if not np.all(np.isfinite(x)):
             return k
@@ -106,7 +112,9 @@ def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, u_w, u_w_
 def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseMotion,
                       imu: ImuModel, stabilizer_cfg: StabilizerConfig, u_w, u_w_dot, u_w_ddot,
                       duration_s: float, *, stabilize: bool = True, x0=None, dt_s: float = 1e-3,
-                      substeps: int = 2, initial_azimuth_rad: float = 0.0) -> ClosedLoopRun:
+                      substeps: int = 2, initial_azimuth_rad: float = 0.0,
+                      encoder: EncoderConfig | None = None,
+                      joint_world: JointWorld | None = None) -> ClosedLoopRun:
     """Compiled LOS-hold run: the law holds the world LOS ``u_w`` from IMU samples.
 
     Same timing and semantics as :func:`gimbal_loop.closed_loop.simulate` driven by
@@ -151,7 +159,8 @@ def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseM
         raise CompiledLoopError(f'unknown law {law.name!r}')
     n = int(round(duration_s / dt_s))
     law.reset()
-    plant_params = CompiledPlant(truth_params, motion).params
+    plant_params = CompiledPlant(truth_params, motion, joint_world).params
+    enc = Encoder(encoder or EncoderConfig())
     imu_z = imu.rng.standard_normal((n, imu.cfg.draws_per_sample))
     imu_args = imu.kernel_args
     lo, hi = stabilizer_cfg.elevation_limits_rad
@@ -168,15 +177,15 @@ def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseM
     rec = {k: np.zeros((n, 2)) for k in ('q', 'qd', 'qr', 'qdr', 'tau')}
     sat = np.zeros((n, 2), dtype=np.bool_)
     extra = np.zeros((n, len(law.extra_names)))
-    los = np.zeros(n)
-    done = compiled(_los_hold_loop)(n, float(dt_s), int(substeps), f(x0), plant_params, imu_z, imu_args,
-                          f(u_w), f(u_w_dot), f(u_w_ddot), stab_args, bool(stabilize),
+    los, los_err = np.zeros(n), np.zeros((n, 3))
+    done = compiled(_los_hold_loop)(n, float(dt_s), int(substeps), f(x0), plant_params, imu_z,
+                          imu_args, enc.kernel_args, f(u_w), f(u_w_dot), f(u_w_ddot), stab_args, bool(stabilize),
                           LAWS[law.name].code, law.model.packed, ct_args, ad_args, rec['q'],
-                          rec['qd'], rec['qr'], rec['qdr'], rec['tau'], sat, extra, los)
+                          rec['qd'], rec['qr'], rec['qdr'], rec['tau'], sat, extra, los, los_err)
     if done < n:
         raise FloatingPointError(f'plant state became non-finite at t = {done * dt_s:.4f} s')
     return ClosedLoopRun(np.arange(n) * dt_s, rec['q'], rec['qd'], rec['qr'], rec['qdr'],
-                         rec['tau'], sat, extra, los)
+                         rec['tau'], sat, extra, los, los_err)
 
 
 def _writable(args):

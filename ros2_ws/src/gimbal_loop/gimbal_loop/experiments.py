@@ -11,6 +11,7 @@ import argparse
 import json
 import os
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -20,12 +21,15 @@ from gimbal_model.params import GimbalParams
 from gimbal_sim.base_motion import BaseMotion, BaseMotionConfig
 from gimbal_sim.encoder import EncoderConfig
 from gimbal_sim.imu import ImuConfig, ImuModel
+from gimbal_sim.joint_world import JointWorld
+from gimbal_sim.simulator import SimulatorConfig
+from gimbal_sim.worlds import VIBRATION_FIELDS, world_config
 from los_stabilizer.outer_loop import OuterLoop
 from los_stabilizer.stabilization import LosStabilizer, StabilizerConfig, world_target_derivatives
 from los_stabilizer.trajectories import MultiAxisTrapezoid
 
 from .closed_loop import simulate
-from gimbal_analysis.metrics import high_frequency_rms, rms, total_variation
+from gimbal_analysis.metrics import high_frequency_rms, los_jitter_rms, rms, total_variation
 
 STANDARD_SHAKE = BaseMotionConfig(profile='sinusoid', amplitude_rad=(0.05, 0.05, 0.05),
                                   frequency_hz=(1.0, 1.0, 1.0), phase_rad=(0.0, 1.0, 2.0))
@@ -38,21 +42,24 @@ def plant_and_model(inertia_error: float = 1.3):
 
 
 def trapezoid_scenario(law_name: str, gains: str, duration_s: float = 4.0,
-                       encoder: EncoderConfig | None = None):
+                       encoder: EncoderConfig | None = None, world: str | None = None):
     """Fig. 9-12: 1 rad at 0.5 rad/s and 0.8 rad/s^2 on both axes (starts at 0.2 s).
 
-    ``encoder``: the joint encoder the law reads (default ideal: the true state).
+    ``encoder``: the joint encoder the law reads (default: the world's; ideal without a
+    world). ``world``: a world preset (:mod:`gimbal_sim.worlds`; default the ideal one).
     """
     truth, nominal = plant_and_model()
     traj = MultiAxisTrapezoid([0.0, 0.5], [1.0, 1.5], 0.5, 0.8)
     law = make_law(law_name, nominal, load_gain_set(gains))
-    return simulate(truth, law, lambda t, x: traj.sample(t - 0.2), duration_s, encoder=encoder)
+    return simulate(truth, law, lambda t, x: traj.sample(t - 0.2), duration_s, encoder=encoder,
+                    world=world, plant_backend='closed_form' if world else 'pinocchio')
 
 
 def shake_scenario(law_name: str, gains: str, stabilize: bool, duration_s: float = 10.0,
                    motion_cfg: BaseMotionConfig = STANDARD_SHAKE, truth=None,
                    imu_cfg: ImuConfig | None = None,
-                   stabilizer_cfg: StabilizerConfig | None = None, engine: str = 'python'):
+                   stabilizer_cfg: StabilizerConfig | None = None, engine: str = 'python',
+                   world: str | SimulatorConfig | None = None):
     """LOS held at ``LOS_TARGET`` (world frame) while the base moves; IMU-driven outer loop.
 
     ``truth`` (default: the URDF) and ``imu_cfg`` (default: ``ImuConfig()``) let the Monte Carlo
@@ -61,13 +68,22 @@ def shake_scenario(law_name: str, gains: str, stabilize: bool, duration_s: float
     ``'python'`` (:func:`.closed_loop.simulate`: the nodes' cores on the one wiring, Pinocchio
     plant) or ``'compiled'``
     (:func:`.compiled_loop.simulate_los_hold`, the same kernels compiled with numba).
+    ``world``: a world preset or a :class:`SimulatorConfig` whose truth side (friction, cable,
+    drive, vibration, IMU, encoder) is used (default: the ideal world, ``imu_cfg``).
     """
     if engine not in ('python', 'compiled'):
         raise ValueError(f"engine must be 'python' or 'compiled', got {engine!r}")
     stabilizer_cfg = stabilizer_cfg or StabilizerConfig()
     urdf_truth, nominal = plant_and_model()
     truth = urdf_truth if truth is None else truth
-    motion = BaseMotion(motion_cfg)
+    sim_cfg = None
+    if world is not None:
+        sim_cfg = world if isinstance(world, SimulatorConfig) else world_config(
+            world, SimulatorConfig(base_motion=motion_cfg))
+        motion_cfg = replace(motion_cfg, **{f: getattr(sim_cfg.base_motion, f)
+                                            for f in VIBRATION_FIELDS})
+        imu_cfg = imu_cfg or sim_cfg.imu
+    motion = BaseMotion(motion_cfg, truth.gravity_m_s2)
     u_w, ud, udd = world_target_derivatives(np.array(LOS_TARGET), np.zeros(2), np.zeros(2))
     # Start on the reference of t = 0 (the true base attitude), at its rate.
     base0 = motion(0.0)
@@ -78,13 +94,20 @@ def shake_scenario(law_name: str, gains: str, stabilize: bool, duration_s: float
     if engine == 'compiled':
         from .compiled_loop import simulate_los_hold  # numba compiles on first use
         imu = ImuModel(imu_cfg or ImuConfig(), truth.gravity_m_s2)
+        extra = {} if sim_cfg is None else dict(
+            encoder=sim_cfg.encoder,
+            joint_world=JointWorld(truth, sim_cfg.friction, sim_cfg.cable, sim_cfg.drive))
         return simulate_los_hold(truth, law, motion, imu, stabilizer_cfg, u_w, ud, udd,
                                  duration_s, stabilize=stabilize, x0=x0,
-                                 initial_azimuth_rad=LOS_TARGET[0])
+                                 initial_azimuth_rad=LOS_TARGET[0], **extra)
     # The outer loop of the stabilizer node, holding the LOS target from the start.
     outer = OuterLoop(stabilizer_cfg, stabilize=stabilize)
     outer.initialize(0.0, q0, base0.rotation_world_from_base)
-    return simulate(truth, law, outer, duration_s, x0=x0, base_motion=motion_cfg, imu=imu_cfg)
+    if sim_cfg is None:
+        return simulate(truth, law, outer, duration_s, x0=x0, base_motion=motion_cfg,
+                        imu=imu_cfg)
+    return simulate(truth, law, outer, duration_s, x0=x0, base_motion=motion_cfg, imu=imu_cfg,
+                    plant_backend='closed_form', world=sim_cfg)
 
 
 def metrics(run) -> dict:
@@ -101,6 +124,10 @@ def metrics(run) -> dict:
         los = run.los_error_rad
         out.update({'los_rms_mrad': float(rms(los) * 1e3), 'los_max_mrad': float(los.max() * 1e3),
                     'los_p95_mrad': float(np.percentile(los, 95) * 1e3)})
+        if run.los_error_vector is not None:
+            v = run.los_error_vector
+            out.update({'los_jitter_rms_mrad': los_jitter_rms(v) * 1e3,
+                        'los_offset_mrad': float(np.linalg.norm(v.mean(axis=0)) * 1e3)})
     return out
 
 

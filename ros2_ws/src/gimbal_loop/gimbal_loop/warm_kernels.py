@@ -21,6 +21,7 @@ from gimbal_model.jit import kernel_cache_dir, kernel_mode
 from gimbal_model.params import GimbalParams
 from gimbal_sim.base_motion import BaseMotion, BaseMotionConfig
 from gimbal_sim.compiled_plant import CompiledPlant
+from gimbal_sim.encoder import Encoder, EncoderConfig
 from gimbal_sim.imu import ImuConfig, ImuModel
 from los_stabilizer.stabilization import LosStabilizer, StabilizerConfig
 
@@ -52,11 +53,15 @@ def warm() -> list[tuple[str, float]]:
     imu = ImuModel(ImuConfig(), params.gravity_m_s2)
     timed('IMU', lambda: imu.measure(0.0, motion(0.0)))
     timed('IMU, static base', lambda: imu.measure(0.001, BaseState.static()))
+    encoder = Encoder(EncoderConfig(resolution_bits=18))
+    timed('encoder', lambda: encoder.measure(state[0], state[1], 1e-3))
     plant = CompiledPlant(params, motion)
     timed('plant step', lambda: plant.step(0.0, np.array([0.0, 1.0, 0.0, 0.0]), np.zeros(2),
                                            1e-3, 2))
     timed('offline compiled loop', lambda: shake_scenario('robust', 'tuned', True, 0.002,
                                                           engine='compiled'))
+    timed('offline compiled loop, realistic world', lambda: shake_scenario(
+        'adaptive', 'tuned', True, 0.002, engine='compiled', world='realistic'))
     return timings
 
 

@@ -19,6 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gimbal_model.jit import jitable, kernel
+
 
 class EncoderConfigError(ValueError):
     """Invalid encoder settings."""
@@ -53,16 +55,43 @@ class EncoderConfig:
         return 2.0 * math.pi / 2 ** self.resolution_bits if self.resolution_bits else 0.0
 
 
+@jitable
+def encoder_kernel(q, qd, dt_s: float, lsb_rad: float, tau_s: float, state) -> tuple:
+    """Measured ``(angles, rates)`` of the module docstring's model; ``state = [q_m,prev (2),
+    v (2), started]`` advanced in place. ``lsb_rad = 0``: the true angles and rates."""
+    if lsb_rad == 0.0:
+        return q.copy(), qd.copy()
+    qm = np.empty(2)
+    for i in range(2):
+        qm[i] = np.rint(q[i] / lsb_rad) * lsb_rad
+    if state[4] == 0.0:
+        state[2], state[3] = qd[0], qd[1]
+        state[4] = 1.0
+    else:
+        gain = dt_s / (tau_s + dt_s)
+        for i in range(2):
+            raw = (qm[i] - state[i]) / dt_s
+            state[2 + i] = state[2 + i] + gain * (raw - state[2 + i])
+    state[0], state[1] = qm[0], qm[1]
+    return qm, np.array([state[2], state[3]])
+
+
 class Encoder:
-    """Stateful encoder of both joints: :meth:`measure` once per sample, in time order."""
+    """Stateful encoder of both joints: :meth:`measure` once per sample, in time order
+    (:func:`encoder_kernel`)."""
 
     def __init__(self, cfg: EncoderConfig):
         self.cfg = cfg
-        self.reset()
+        self.state = np.zeros(5)
+        self._kernel = kernel(encoder_kernel)
 
     def reset(self) -> None:
-        self._q_prev = None
-        self._v = np.zeros(2)
+        self.state[:] = 0.0
+
+    @property
+    def kernel_args(self) -> tuple:
+        """``(lsb_rad, tau_s, state)``: the arguments of :func:`encoder_kernel` after ``dt``."""
+        return float(self.cfg.lsb_rad), float(self.cfg.velocity_filter_tau_s), self.state
 
     def measure(self, q_rad, qd_rad_s, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
         """Measured ``(angles rad, rates rad/s)`` for the true ones; ``dt_s`` since the last call.
@@ -72,17 +101,7 @@ class Encoder:
         ValueError
             For ``dt_s <= 0`` after the first sample (the estimator needs time to move forward).
         """
-        q, qd = np.asarray(q_rad, dtype=float), np.asarray(qd_rad_s, dtype=float)
-        lsb = self.cfg.lsb_rad
-        if not lsb:
-            return q.copy(), qd.copy()
-        qm = np.round(q / lsb) * lsb
-        if self._q_prev is None:
-            self._v = qd.copy()
-        else:
-            if not dt_s > 0:
-                raise ValueError(f'encoder: dt_s must be > 0, got {dt_s}')
-            raw = (qm - self._q_prev) / dt_s
-            self._v = self._v + dt_s / (self.cfg.velocity_filter_tau_s + dt_s) * (raw - self._v)
-        self._q_prev = qm
-        return qm, self._v.copy()
+        if self.cfg.lsb_rad and self.state[4] and not dt_s > 0:
+            raise ValueError(f'encoder: dt_s must be > 0, got {dt_s}')
+        return self._kernel(np.asarray(q_rad, dtype=float), np.asarray(qd_rad_s, dtype=float),
+                            float(dt_s), *self.kernel_args)

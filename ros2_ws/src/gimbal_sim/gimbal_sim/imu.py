@@ -15,7 +15,7 @@ bandwidth. The Allan deviation at 1 s is the angle random walk ``N`` (rad/s/sqrt
 ``sigma_A(tau) = N / sqrt(tau)`` (``tests/test_imu_grades.py`` checks both from a long record).
 
 Attitude output (``attitude``): ``noisy_truth`` (``R_WB Exp(sigma_o n)``, the ideal world) or
-``estimated``: the explicit complementary filter of Mahony, Hamel and Pflimlin (IEEE TAC 53(5),
+``estimated``: started aligned (:func:`attitude_filter_step`), then the explicit complementary filter of Mahony, Hamel and Pflimlin (IEEE TAC 53(5),
 2008) on the measured gyro and accelerometer, with a heading aid (an INS or magnetometer
 heading, white noise ``heading_noise_rad``) for the yaw that gravity cannot give:
 
@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, fields
 from typing import NamedTuple
 
 import numpy as np
@@ -280,16 +280,20 @@ def specific_force_kernel(rotation_world_from_base, accel_world, gravity_m_s2: f
 
 
 @jitable
-def attitude_filter_step(args, gyro, accel, heading_rad: float) -> np.ndarray:
+def attitude_filter_step(args, gyro, accel, heading_rad: float, align_accel) -> np.ndarray:
     """One step of the complementary filter of the module docstring; returns ``R_hat`` (a copy).
 
-    The first call aligns: tilt from the accelerometer (``R_hat^T e_3 = f / |f|``), yaw from
-    the heading aid, bias estimate zero.
+    The first call starts aligned, as after a ground alignment at rest: tilt from
+    ``align_accel`` (gravity plus the accelerometer bias, no vibration or noise:
+    ``R_hat^T e_3 = f / |f|``, so the tilt error is the bias's ``b_a / g``), yaw from the
+    heading aid, bias estimate zero.
     """
     r = args.est_rot
     norm = math.sqrt(accel[0] ** 2 + accel[1] ** 2 + accel[2] ** 2)
     if args.est_init[0] == 0.0:
-        vx, vy, vz = accel[0] / norm, accel[1] / norm, accel[2] / norm
+        a0, a1, a2 = align_accel[0], align_accel[1], align_accel[2]
+        n0 = math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
+        vx, vy, vz = a0 / n0, a1 / n0, a2 / n0
         r[:, :] = euler_zyx_matrix(math.atan2(vy, vz), math.atan2(-vx, math.sqrt(vy * vy + vz * vz)),
                                    heading_rad)
         args.est_init[0] = 1.0
@@ -345,7 +349,10 @@ def imu_measure_kernel(rotation_world_from_base, omega_b, accel_world, z, args) 
     if args.estimate:
         r = rotation_world_from_base
         heading = math.atan2(r[1, 0], r[0, 0]) + args.heading_sigma * z[12]
-        rot = attitude_filter_step(args, gyro, accel, heading)
+        align = specific_force_kernel(r, np.zeros(3), args.gravity)
+        for i in range(3):
+            align[i] += args.accel_bias[i]
+        rot = attitude_filter_step(args, gyro, accel, heading, align)
     else:
         rot = mat3_mat3(rotation_world_from_base, small_rotation(args.orientation_sigma * z[9:12]))
     return rot, gyro, accel

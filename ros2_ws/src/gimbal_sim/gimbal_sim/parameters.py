@@ -65,6 +65,9 @@ SIM_SCHEMA = Schema('gimbal_sim', {
                              READ_ONLY),
     'initial_velocity_rad_s': ('Initial joint rates [azimuth, elevation] (rad/s)', [0.0, 0.0],
                                READ_ONLY),
+    'world': ('Name of the world preset the truth-side parameters come from (set by the world '
+              'files, run_stack.sh --world; informational: reported in /diagnostics and by the '
+              'analysis)', 'ideal', READ_ONLY),
     'model.params_file': ('YAML overrides of the truth model on the URDF (empty: URDF as is)', '',
                           READ_ONLY),
     'base_motion.profile': ('Base motion: ' + ' | '.join(PROFILES), 'none',

@@ -18,7 +18,8 @@ def plant_status(node, elapsed_wall_s: float) -> tuple[int, str, dict]:
                    f'(limit {100 * acc.max_invalid_fraction:.3f} %)')
     if node.finished:
         message = 'done; ' + message
-    values = {'mode': node.values['mode'], 'sim_time_s': f'{sim.t_s:.3f}', 'steps': sim.k,
+    values = {'mode': node.values['mode'], 'world': node.values['world'],
+              'sim_time_s': f'{sim.t_s:.3f}', 'steps': sim.k,
               'sim_per_wall': f'{sim.t_s / max(elapsed_wall_s, 1e-9):.3f}',
               'step_period_p50_s': f'{p50:.6f}', 'step_period_p99_s': f'{p99:.6f}',
               'overruns': acc.overruns, 'lockstep_timeouts': acc.lockstep_timeouts,
