@@ -1,6 +1,7 @@
 """Benchmark: offline closed loop (plant + controller + stabilizer, one process, no DDS).
 
-Run: scripts/bench_offline.sh [--engine compiled|python|both] [--monte-carlo N ...]. Prints
+Run: scripts/bench_offline.sh [--engine compiled|python|both] [--world NAME]
+[--monte-carlo N ...]. Prints
 
 * throughput: simulated seconds per wall second at 1 kHz for the standard shake (median of
   repeats) per law and engine. ``compiled`` is :mod:`gimbal_loop.compiled_loop` (the same
@@ -32,9 +33,12 @@ from gimbal_model.params import GimbalParams
 from gimbal_sim.imu import ImuConfig
 
 
+WORLD = None  # --world: every model of a world preset on (gimbal_sim.worlds)
+
+
 def shake_run(law_name, truth, imu_cfg, duration_s=10.0, engine='python'):
-    return shake_scenario(law_name, 'tuned', True, duration_s, truth=truth, imu_cfg=imu_cfg,
-                          engine=engine)
+    return shake_scenario(law_name, 'tuned', True, duration_s, truth=truth,
+                          imu_cfg=None if WORLD else imu_cfg, engine=engine, world=WORLD)
 
 
 def perturbed(seed):
@@ -75,7 +79,7 @@ def bench_compiled(truth, repeat, duration_s):
         setup = timed(lambda: shake_run(law, truth, ImuConfig(), 0.001, 'compiled'), repeat)
         total = timed(lambda: shake_run(law, truth, ImuConfig(), duration_s, 'compiled'), repeat)
         loop = total - setup
-        print(f'throughput compiled {law:17s}: {duration_s / total:6.1f} x real time for the '
+        print(f'throughput compiled {law:17s} (world {WORLD or "ideal"}): {duration_s / total:6.1f} x real time for the '
               f'whole {duration_s:.0f} s scenario (median of {repeat}; goal >= 50 x); loop alone '
               f'{duration_s / loop:6.1f} x ({1e6 * loop / (1000 * duration_s):.1f} us per 1 kHz '
               f'step), set-up {1e3 * setup:.0f} ms')
@@ -114,7 +118,12 @@ def main():
                     help='Monte Carlo sizes N (e.g. 4 8 16)')
     ap.add_argument('--mc-duration', type=float, default=4.0)
     ap.add_argument('--mc-engine', choices=('compiled', 'python'), default='compiled')
+    ap.add_argument('--world', default=None,
+                    help='world preset (ideal, realistic, harsh): its friction, cable, drive, '
+                         'vibration, IMU grade and encoder on (default: the ideal models)')
     args = ap.parse_args()
+    global WORLD
+    WORLD = args.world
     truth = GimbalParams.from_urdf()
     print(f'machine: {os.cpu_count()} cores, python {sys.version.split()[0]}, '
           f'numba {numba.__version__}')

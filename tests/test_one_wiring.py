@@ -121,9 +121,15 @@ def test_nodes_python_loop_and_compiled_loop_give_one_trajectory(world):
     q = np.array([states[k][0] for k in range(n)])
     qd = np.array([states[k][1] for k in range(n)])
     effort = np.array([states[k + 1][2] for k in range(n)])  # applied over step k
-    np.testing.assert_allclose(q, python.q_rad, rtol=0, atol=1e-9, err_msg='nodes vs python: q')
-    np.testing.assert_allclose(qd, python.qd_rad_s, rtol=0, atol=1e-9,
-                               err_msg='nodes vs python: q_dot')
+    # The joint states carry what the encoder measured (the Python loop records the truth):
+    # the angles quantized, the rates the encoder's estimate (checked through the torque, which
+    # the law computed from them).
+    lsb = cfg.encoder.lsb_rad
+    q_true = np.rint(python.q_rad / lsb) * lsb if lsb else python.q_rad
+    np.testing.assert_allclose(q, q_true, rtol=0, atol=1e-9, err_msg='nodes vs python: q')
+    if not lsb:
+        np.testing.assert_allclose(qd, python.qd_rad_s, rtol=0, atol=1e-9,
+                                   err_msg='nodes vs python: q_dot')
     np.testing.assert_allclose(effort, python.torque_nm, rtol=0, atol=1e-9,
                                err_msg='nodes vs python: torque')
     # Not a comparison of three motionless runs: the base shakes the joints.
