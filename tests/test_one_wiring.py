@@ -48,7 +48,7 @@ def _law(truth):
     return make_law('robust', truth.scaled_inertia(INERTIA_SCALE), load_gain_set('tuned'))
 
 
-def node_path(world: str):
+def node_path(world: str, gravity: str = 'upright'):
     """Joint states ``{step: (q, q_dot, effort)}`` of the three nodes in lockstep, the
     simulator on the world's parameter file (as ``run_stack.sh --world``)."""
     probe = Probe()
@@ -66,6 +66,7 @@ def node_path(world: str):
     sim_time = {'use_sim_time': True}
     nodes = [NodeProcess('gimbal_control', 'gimbal_controller_node',
                          dict(sim_time, reference_sync=True, controller='robust',
+                              gravity_compensation=gravity,
                               **{'model.inertia_scale': INERTIA_SCALE}), params_file=GAINS),
              NodeProcess('los_stabilizer', 'los_stabilizer_node', sim_time)]
     try:
@@ -88,14 +89,15 @@ def node_path(world: str):
     return states
 
 
-@pytest.mark.parametrize('world', ['ideal', 'realistic'])
-def test_nodes_python_loop_and_compiled_loop_give_one_trajectory(world):
+@pytest.mark.parametrize('world,gravity', [('ideal', 'upright'), ('realistic', 'upright'),
+                                           ('realistic', 'specific_force')])
+def test_nodes_python_loop_and_compiled_loop_give_one_trajectory(world, gravity):
     truth = load_params(None)
     cfg = world_config(world, SimulatorConfig(base_motion=SHAKE))
     # Python loop: the nodes' cores on the one wiring, the simulator node's default plant.
     outer = _outer_loop(truth)
     python = simulate(truth, _law(truth), outer, DURATION_S, x0=X0, base_motion=SHAKE,
-                      plant_backend='closed_form', world=world)
+                      plant_backend='closed_form', world=world, gravity_compensation=gravity)
     # Compiled loop: the LOS the outer loop held (set at its first IMU sample, from the first
     # measured joint angles).
     motion = BaseMotion(cfg.base_motion, truth.gravity_m_s2)
@@ -109,13 +111,13 @@ def test_nodes_python_loop_and_compiled_loop_give_one_trajectory(world):
                                  ImuModel(cfg.imu, truth.gravity_m_s2),
                                  outer.stabilizer.cfg, u_w, np.zeros(3), np.zeros(3),
                                  DURATION_S, x0=np.array(X0), initial_azimuth_rad=X0[0],
-                                 encoder=cfg.encoder,
+                                 encoder=cfg.encoder, gravity_compensation=gravity,
                                  joint_world=JointWorld(truth, cfg.friction, cfg.cable, cfg.drive))
     for name in ('q_rad', 'qd_rad_s', 'q_ref_rad', 'qd_ref_rad_s', 'torque_nm'):
         np.testing.assert_allclose(getattr(compiled, name), getattr(python, name), rtol=0,
                                    atol=1e-9, err_msg=f'compiled vs python: {name}')
     # The nodes over DDS.
-    states = node_path(world)
+    states = node_path(world, gravity)
     n = len(python.t_s)
     assert sorted(states)[:n + 1] == list(range(n + 1)), 'a joint state is missing'
     q = np.array([states[k][0] for k in range(n)])

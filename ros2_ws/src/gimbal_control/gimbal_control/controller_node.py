@@ -1,8 +1,12 @@
 """ROS 2 adapter of the inner-loop laws: ``ros2 run gimbal_control gimbal_controller_node``.
 
-Subscribes ``/gimbal/joint_states`` and ``/gimbal/joint_reference``; publishes
-``/gimbal/torque_command`` as soon as each joint state arrives, ``/gimbal/controller_state`` and
-``/diagnostics`` (1 Hz). All algorithms live in :mod:`gimbal_control.laws` (no rclpy there).
+Subscribes ``/gimbal/joint_states`` and ``/gimbal/joint_reference`` (and ``/gimbal/base_imu``
+while ``gravity_compensation`` is not ``upright``); publishes ``/gimbal/torque_command`` as soon
+as each joint state arrives, ``/gimbal/controller_state`` and ``/diagnostics`` (1 Hz). All
+algorithms live in :mod:`gimbal_control.laws` and :mod:`gimbal_control.gravity` (no rclpy
+there). The gravity of a joint state's step comes from the IMU sample of the same stamp, else
+the newest earlier one (counted: ``imu_behind``); with ``reference_sync`` the controller waits
+for that sample as it waits for the reference, so lockstep runs are deterministic.
 """
 from __future__ import annotations
 
@@ -11,19 +15,22 @@ import time
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
 
 from gimbal_model.params import load_params
-from gimbal_ros.cdr import Float64ArrayCodec, decode_float64_array, decode_joint_state
+from gimbal_ros.cdr import (Float64ArrayCodec, decode_float64_array, decode_imu,
+                            decode_joint_state)
 from gimbal_ros.diagnostics import OK, STALE, WARN, RollingStats, diagnostic_array
 from gimbal_ros.messages import (MAX_ACCELERATION_RAD_S2, MAX_ANGLE_RAD, MAX_RATE_RAD_S,
                                  TORQUE_LAYOUT, MessageError, Throttle, bounded, finite_array,
-                                 float_array, labelled_array, parse_joint_state, stamp_to_s)
+                                 float_array, labelled_array, parse_joint_state,
+                                 quaternion_matrix, stamp_to_ns, stamp_to_s, vector3)
 from gimbal_ros.parameters import declare_all, guarded
 from gimbal_ros.runtime import apply_realtime_priority, steady_clock
 from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
 
+from .gravity import GravityCompensation
 from .laws import LAWS, ControllerConfigError
 from .laws.settings import LAW_SCHEMA, settings_from_flat
 from .parameters import NODE_SCHEMA, controller_schema
@@ -58,6 +65,11 @@ class GimbalControllerNode(Node):
                                         node_values['bumpless_time_constant_s'])
         except ControllerConfigError as exc:
             raise SystemExit(f'gimbal_controller: invalid start-up parameters: {exc}') from exc
+        self.gravity = GravityCompensation(node_values['gravity_compensation'],
+                                           nominal.gravity_m_s2)
+        self.imu_samples = {}   # stamp (ns) -> (R_hat, specific force), the newest few
+        self.imu_sub = None
+        self.imu_behind = 0
         self.add_on_set_parameters_callback(guarded(self.schema, self._apply_parameters))
         # controller_state layouts, built once per law (not in the 1 kHz path).
         self.state_layouts = {
@@ -80,6 +92,7 @@ class GimbalControllerNode(Node):
                                  raw=True)
         self.create_subscription(Float64MultiArray, '/gimbal/joint_reference', self._on_reference,
                                  CONTROL_QOS, raw=True)
+        self._gravity_source()
         self.reference = None           # (q_d, qd_d, qdd_d)
         self.reference_time = None      # node clock (s) at arrival
         self.reference_fresh = False
@@ -115,6 +128,43 @@ class GimbalControllerNode(Node):
         for k in ('state_timeout_s', 'reference_timeout_s', 'reference_sync'):
             if k in changes:
                 self.node_values[k] = changes[k]
+        if 'gravity_compensation' in changes:
+            self.gravity = GravityCompensation(changes['gravity_compensation'],
+                                               self.gravity.gravity)
+            self.selector.set_gravity_base(self.gravity.gravity_base)  # upright until a sample
+            self._gravity_source()
+
+    def _gravity_source(self) -> None:
+        """Subscribe to the IMU while the gravity comes from it (not before: 1 kHz of messages)."""
+        if self.gravity.active and self.imu_sub is None:
+            self.imu_sub = self.create_subscription(Imu, '/gimbal/base_imu', self._on_imu,
+                                                    CONTROL_QOS, raw=True)
+
+    def _on_imu(self, raw: bytes) -> None:
+        try:
+            msg = decode_imu(raw)
+            rot = quaternion_matrix(msg.orientation)
+            force = vector3(msg.linear_acceleration, 'base_imu linear acceleration', 1e3)
+        except MessageError as exc:
+            self.throttle.warn('imu', f'rejected IMU sample for the gravity term: {exc}')
+            return
+        self.imu_samples[stamp_to_ns(msg.header.stamp)] = (rot, force)
+        while len(self.imu_samples) > 50:
+            del self.imu_samples[next(iter(self.imu_samples))]
+        self._release_pending()
+
+    def _update_gravity(self, stamp_ns: int) -> None:
+        """The model's gravity from the IMU sample of ``stamp_ns``, else the newest earlier."""
+        if not self.gravity.active or not self.imu_samples:
+            return
+        sample = self.imu_samples.get(stamp_ns)
+        if sample is None:
+            earlier = [k for k in self.imu_samples if k <= stamp_ns]
+            if not earlier:
+                return
+            sample = self.imu_samples[max(earlier)]
+            self.imu_behind += 1
+        self.gravity.update(self.selector, *sample)
 
     # ------------------------------------------------------------------ callbacks
     def _on_reference(self, raw: bytes) -> None:
@@ -129,7 +179,16 @@ class GimbalControllerNode(Node):
         self.reference = (data[0:2].copy(), data[2:4].copy(), data[4:6].copy())
         self.reference_time = self._now_s()
         self.reference_fresh = True
-        if self.pending_state is not None:
+        self._release_pending()
+
+    def _inputs_ready(self, stamp: float) -> bool:
+        """reference_sync: the reference of the step is in, and so is its IMU sample while the
+        gravity comes from the IMU."""
+        return self.reference_fresh and (not self.gravity.active or
+                                         round(stamp * 1e9) in self.imu_samples)
+
+    def _release_pending(self) -> None:
+        if self.pending_state is not None and self._inputs_ready(self.pending_state[1]):
             state, stamp, t_rx = self.pending_state
             self.pending_state = None
             self._control(state, stamp, t_rx)
@@ -149,7 +208,7 @@ class GimbalControllerNode(Node):
                                         f'<= {self.last_state_stamp:.6f})')
             return
         self.last_state_clock = self._now_s()
-        if self.node_values['reference_sync'] and not self.reference_fresh:
+        if self.node_values['reference_sync'] and not self._inputs_ready(stamp):
             if self.pending_state is not None:  # reference never came: use the last one
                 self._control(*self.pending_state)
             self.pending_state = (state, stamp, t_rx)
@@ -164,6 +223,7 @@ class GimbalControllerNode(Node):
             self.selector.reset()
             self.stopped = False
         self.last_state_stamp = stamp
+        self._update_gravity(round(stamp * 1e9))
         reference = self._current_reference(state)
         out = self.selector.compute(state, reference, dt)
         tau = out.torque_nm
@@ -221,6 +281,7 @@ class GimbalControllerNode(Node):
         self.pub_diag.publish(diagnostic_array(
             self.get_clock().now().to_msg(), 'gimbal_controller: inner loop', 'gimbal', level,
             message, {'controller': self.selector.active_name, 'states_total': self.n_states,
+                      'gravity_compensation': self.gravity.mode, 'imu_behind': self.imu_behind,
                       'state_rate_hz_wall': f'{rate_hz:.1f}',
                       'compute_time_p50_s': f'{c50:.3g}', 'compute_time_p99_s': f'{c99:.3g}',
                       'state_to_torque_latency_p50_s': f'{l50:.3g}',

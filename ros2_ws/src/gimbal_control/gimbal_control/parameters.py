@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from gimbal_ros.schema import REALTIME_PRIORITY_PARAMETER, Schema
 
+from .gravity import GRAVITY_COMPENSATION
 from .laws import LAW_NAMES
 from .laws.settings import LAW_SCHEMA
 
@@ -17,8 +18,15 @@ NODE_SCHEMA = Schema('gimbal_controller', {
                         {'minimum': 1e-3, 'maximum': 10.0}),
     'reference_timeout_s': ('No reference for this long (s) -> hold the last reference position '
                             'with zero rate', 0.5, {'minimum': 1e-3, 'maximum': 60.0}),
-    'reference_sync': ('Lockstep: compute only once the reference of the same step has arrived '
-                       '(deterministic runs with the stabilizer)', False),
+    'reference_sync': ('Lockstep: compute only once the reference of the same step (and, with '
+                       'gravity from the IMU, its IMU sample) has arrived (deterministic runs '
+                       'with the stabilizer)', False),
+    'gravity_compensation': ('Gravity and imbalance term of the model: upright (base assumed '
+                             'level) | attitude (the measured base tilt: /gimbal/base_imu '
+                             'orientation) | specific_force (minus the accelerometer\'s specific '
+                             'force: tilt plus the base\'s vibration and manoeuvre '
+                             'accelerations on the imbalance)', 'upright',
+                             {'choices': GRAVITY_COMPENSATION}),
     'bumpless_time_constant_s': ('Decay time of the torque offset captured at a law switch (s)',
                                  0.2, {'minimum': 1e-3, 'maximum': 10.0}),
     'model.urdf_path': ('URDF of the controller model (empty: the shipped gimbal.urdf)', '',

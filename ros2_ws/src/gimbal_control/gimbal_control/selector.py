@@ -40,6 +40,7 @@ class LawSelector:
         self.settings = settings
         self.tau_b = bumpless_time_constant_s
         self.laws = {name: make_law(name, nominal, settings) for name in LAW_NAMES}
+        self._gravity_base = None   # set_gravity_base's vector, kept across update_settings
         self.active_name = active
         self.offset = np.zeros(2)
         self.last_torque = None
@@ -70,6 +71,8 @@ class LawSelector:
                 law.integral[:] = old.integral
             elif isinstance(law, AdaptiveLaw):
                 law.pi_hat[:] = old.pi_hat
+            if self._gravity_base is not None:
+                law.set_gravity_base(self._gravity_base)
         self.laws, self.settings, self._pending = new, settings, True
 
     def set_bumpless_time_constant(self, tau_s: float) -> None:
@@ -77,6 +80,12 @@ class LawSelector:
         if not tau_s > 0:
             raise ControllerConfigError('bumpless_time_constant_s must be > 0')
         self.tau_b = float(tau_s)
+
+    def set_gravity_base(self, gravity_base_m_s2) -> None:
+        """Every law's compensated gravity (:meth:`ControlLaw.set_gravity_base`)."""
+        self._gravity_base = np.array(gravity_base_m_s2, dtype=float)
+        for law in self.laws.values():
+            law.set_gravity_base(self._gravity_base)
 
     def reset(self) -> None:
         for law in self.laws.values():

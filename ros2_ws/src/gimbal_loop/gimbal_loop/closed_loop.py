@@ -14,6 +14,7 @@ from typing import Callable
 
 import numpy as np
 
+from gimbal_control.gravity import GravityCompensation
 from gimbal_model.kinematics import los_vector
 from gimbal_model.vec3 import angle_between
 from gimbal_sim.base_motion import BaseMotionConfig
@@ -49,6 +50,7 @@ def simulate(truth_params, law, reference, duration_s: float, *, dt_s: float = 1
              substeps: int = 2, x0=None, base_motion: BaseMotionConfig | None = None,
              imu: ImuConfig | None = None, encoder: EncoderConfig | None = None,
              plant_backend: str = 'pinocchio', world: str | SimulatorConfig | None = None,
+             gravity_compensation: str = 'upright',
              los_target_world: Callable[[float], np.ndarray] | None = None,
              step_hook: Callable | None = None) -> ClosedLoopRun:
     """Run ``law`` on the truth model for ``duration_s``, wired as :mod:`gimbal_loop.wiring`.
@@ -77,6 +79,9 @@ def simulate(truth_params, law, reference, duration_s: float, *, dt_s: float = 1
         A world preset (:mod:`gimbal_sim.worlds`: ``ideal``, ``realistic``, ``harsh`` or a
         file), or a config whose truth side is taken: the truth's friction, cable, drive, base vibration, IMU and encoder; an
         ``imu`` or ``encoder`` given here wins over the world's.
+    gravity_compensation : str
+        The controller's gravity: ``upright`` (default), ``attitude`` or ``specific_force``
+        (:mod:`gimbal_control.gravity`, from the IMU samples).
     los_target_world : callable, optional
         ``t -> u_w`` desired LOS in the world frame; when given (or the reference is an
         ``OuterLoop``: its target), the true LOS error angle is recorded.
@@ -111,7 +116,9 @@ def simulate(truth_params, law, reference, duration_s: float, *, dt_s: float = 1
     if encoder is not None:
         cfg = replace(cfg, encoder=encoder)
     sim = Simulator(cfg, truth_params)
-    loop = ClosedLoop(sim, source, law)
+    gravity = None if gravity_compensation == 'upright' else GravityCompensation(
+        gravity_compensation, law.nominal.gravity_m_s2)
+    loop = ClosedLoop(sim, source, law, gravity)
     rec = {k: np.zeros((n, 2)) for k in ('q', 'qd', 'qr', 'qdr', 'tau')}
     sat = np.zeros((n, 2), dtype=bool)
     extra = np.zeros((n, len(law.extra_names)))

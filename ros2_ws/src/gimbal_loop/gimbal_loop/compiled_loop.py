@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from gimbal_control.gravity import GRAVITY_COMPENSATION, GRAVITY_UPRIGHT, gravity_base_kernel
 from gimbal_control.laws import (LAW_CODE_ADAPTIVE, LAW_CODE_ROBUST, LAWS, AdaptiveLaw,
                                  ControlLaw)
 from gimbal_control.laws.base import ComputedTorqueLaw
@@ -45,7 +46,8 @@ class CompiledLoopError(ValueError):
 
 
 def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, enc_args, u_w, u_w_dot,
-                   u_w_ddot, stab_args, stabilize, law_code, law_model, ct_args, ad_args,
+                   u_w_ddot, stab_args, stabilize, gravity_mode, gravity, law_code, law_model,
+                   ct_args, ad_args,
                    rec_q, rec_qd, rec_qr, rec_qdr, rec_tau, rec_sat, rec_extra, rec_los,
                    rec_los_err):
     """The loop of :func:`simulate_los_hold` (compiled by it); fills the ``rec_*`` arrays and
@@ -61,7 +63,7 @@ def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, enc_args,
         t = k * dt
         # IMU sample of the base truth at t, then the outer loop.
         rot, omega, _, accel = memoized_base_state(t, memo, base_args)
-        rot_hat, gyro, _ = imu_measure_kernel(rot, omega, accel, imu_z[k], imu_args)
+        rot_hat, gyro, f_meas = imu_measure_kernel(rot, omega, accel, imu_z[k], imu_args)
         h = 0.0 if t_prev < 0.0 else t - t_prev
         t_prev = t
         q_d, qd_d, qdd_d = los_reference_kernel(u_w, u_w_dot, u_w_ddot, rot_hat, gyro, h,
@@ -69,7 +71,11 @@ def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, enc_args,
                                                 previous_azimuth, el_lo, el_hi, max_rate,
                                                 max_acc, damping0, region)
         previous_azimuth = q_d[0]
-        # Inner loop on the joint state through the encoder model.
+        # The model's gravity from this IMU sample, then the inner loop on the joint state
+        # through the encoder model.
+        if gravity_mode != GRAVITY_UPRIGHT:
+            gravity_base_kernel(gravity_mode, rot_hat, f_meas, gravity, ct_args.gravity_base)
+            gravity_base_kernel(gravity_mode, rot_hat, f_meas, gravity, ad_args.gravity_base)
         q_m, qd_m = encoder_kernel(x[:2], x[2:], dt, enc_args[0], enc_args[1], enc_args[2])
         law_dt = dt if k > 0 else 0.0
         if law_code == LAW_CODE_ADAPTIVE:
@@ -114,7 +120,8 @@ def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseM
                       duration_s: float, *, stabilize: bool = True, x0=None, dt_s: float = 1e-3,
                       substeps: int = 2, initial_azimuth_rad: float = 0.0,
                       encoder: EncoderConfig | None = None,
-                      joint_world: JointWorld | None = None) -> ClosedLoopRun:
+                      joint_world: JointWorld | None = None,
+                      gravity_compensation: str = 'upright') -> ClosedLoopRun:
     """Compiled LOS-hold run: the law holds the world LOS ``u_w`` from IMU samples.
 
     Same timing and semantics as :func:`gimbal_loop.closed_loop.simulate` driven by
@@ -157,6 +164,8 @@ def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseM
         raise CompiledLoopError('the compiled loop has no IMU latency queue; use latency_s = 0')
     if law.name not in LAWS:
         raise CompiledLoopError(f'unknown law {law.name!r}')
+    if gravity_compensation not in GRAVITY_COMPENSATION:
+        raise CompiledLoopError(f'gravity_compensation must be one of {GRAVITY_COMPENSATION}')
     n = int(round(duration_s / dt_s))
     law.reset()
     plant_params = CompiledPlant(truth_params, motion, joint_world).params
@@ -179,7 +188,9 @@ def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseM
     extra = np.zeros((n, len(law.extra_names)))
     los, los_err = np.zeros(n), np.zeros((n, 3))
     done = compiled(_los_hold_loop)(n, float(dt_s), int(substeps), f(x0), plant_params, imu_z,
-                          imu_args, enc.kernel_args, f(u_w), f(u_w_dot), f(u_w_ddot), stab_args, bool(stabilize),
+                          imu_args, enc.kernel_args, f(u_w), f(u_w_dot), f(u_w_ddot),
+                          stab_args, bool(stabilize), GRAVITY_COMPENSATION.index(gravity_compensation),
+                          float(law.nominal.gravity_m_s2),
                           LAWS[law.name].code, law.model.packed, ct_args, ad_args, rec['q'],
                           rec['qd'], rec['qr'], rec['qdr'], rec['tau'], sat, extra, los, los_err)
     if done < n:

@@ -59,7 +59,8 @@ def shake_scenario(law_name: str, gains: str, stabilize: bool, duration_s: float
                    motion_cfg: BaseMotionConfig = STANDARD_SHAKE, truth=None,
                    imu_cfg: ImuConfig | None = None,
                    stabilizer_cfg: StabilizerConfig | None = None, engine: str = 'python',
-                   world: str | SimulatorConfig | None = None):
+                   world: str | SimulatorConfig | None = None,
+                   gravity_compensation: str = 'upright'):
     """LOS held at ``LOS_TARGET`` (world frame) while the base moves; IMU-driven outer loop.
 
     ``truth`` (default: the URDF) and ``imu_cfg`` (default: ``ImuConfig()``) let the Monte Carlo
@@ -70,6 +71,7 @@ def shake_scenario(law_name: str, gains: str, stabilize: bool, duration_s: float
     (:func:`.compiled_loop.simulate_los_hold`, the same kernels compiled with numba).
     ``world``: a world preset or a :class:`SimulatorConfig` whose truth side (friction, cable,
     drive, vibration, IMU, encoder) is used (default: the ideal world, ``imu_cfg``).
+    ``gravity_compensation``: the controller's gravity from the IMU (:mod:`gimbal_control.gravity`).
     """
     if engine not in ('python', 'compiled'):
         raise ValueError(f"engine must be 'python' or 'compiled', got {engine!r}")
@@ -99,15 +101,17 @@ def shake_scenario(law_name: str, gains: str, stabilize: bool, duration_s: float
             joint_world=JointWorld(truth, sim_cfg.friction, sim_cfg.cable, sim_cfg.drive))
         return simulate_los_hold(truth, law, motion, imu, stabilizer_cfg, u_w, ud, udd,
                                  duration_s, stabilize=stabilize, x0=x0,
-                                 initial_azimuth_rad=LOS_TARGET[0], **extra)
+                                 initial_azimuth_rad=LOS_TARGET[0],
+                                 gravity_compensation=gravity_compensation, **extra)
     # The outer loop of the stabilizer node, holding the LOS target from the start.
     outer = OuterLoop(stabilizer_cfg, stabilize=stabilize)
     outer.initialize(0.0, q0, base0.rotation_world_from_base)
     if sim_cfg is None:
         return simulate(truth, law, outer, duration_s, x0=x0, base_motion=motion_cfg,
-                        imu=imu_cfg)
+                        imu=imu_cfg, gravity_compensation=gravity_compensation)
     return simulate(truth, law, outer, duration_s, x0=x0, base_motion=motion_cfg, imu=imu_cfg,
-                    plant_backend='closed_form', world=sim_cfg)
+                    plant_backend='closed_form', world=sim_cfg,
+                    gravity_compensation=gravity_compensation)
 
 
 def metrics(run) -> dict:

@@ -10,7 +10,9 @@ One control step ``k`` (``t_k = k dt``), the order every path follows:
    measured joint angles: it holds the LOS where the gimbal points); between samples the last
    reference holds;
 3. **controller**: the law's torque for the measured state and the reference, with ``dt`` the
-   time since the last state (0 at the first);
+   time since the last state (0 at the first); with ``gravity_compensation`` other than
+   ``upright``, the model's gravity from the step's newest IMU sample first
+   (:class:`gimbal_control.gravity.GravityCompensation`);
 4. **plant**: the torque is held over ``[t_k, t_k+1)`` and the plant integrated
    (:meth:`Simulator.command`, :meth:`Simulator.step`).
 
@@ -35,6 +37,7 @@ from typing import Callable, NamedTuple
 
 import numpy as np
 
+from gimbal_control.gravity import GravityCompensation
 from gimbal_sim.simulator import Simulator
 
 Reference = tuple  # (q_d, qd_d, qdd_d), each (2,): rad, rad/s, rad/s^2
@@ -91,10 +94,14 @@ class ClosedLoop:
         (:class:`OuterLoopReference` or :class:`FunctionReference`).
     controller : ControlLaw or LawSelector
         Stage 3: ``compute(state, reference, dt)``.
+    gravity : GravityCompensation, optional
+        The controller's gravity from the IMU (default: the upright base).
     """
 
-    def __init__(self, sim: Simulator, reference: Callable, controller):
+    def __init__(self, sim: Simulator, reference: Callable, controller,
+                 gravity: GravityCompensation | None = None):
         self.sim, self.reference, self.controller = sim, reference, controller
+        self.gravity = gravity
 
     def step(self) -> StepOutput:
         sim = self.sim
@@ -103,6 +110,10 @@ class ClosedLoop:
         samples = sim.imu_ready(k)
         measured = sim.joint_measurement()
         ref = self.reference(t, samples, measured)            # 2. outer loop
+        if samples and self.gravity is not None:
+            s = samples[-1]
+            self.gravity.update(self.controller, s.rotation_world_from_base,
+                                s.specific_force_m_s2)
         out = self.controller.compute(measured, ref, sim.dt if k > 0 else 0.0)  # 3. controller
         sim.command(out.torque_nm)                            # 4. plant
         events = sim.step()

@@ -86,6 +86,25 @@ def parse_joint_state(msg, *, need_velocity: bool = True) -> tuple[np.ndarray, n
     return q, qd
 
 
+def quaternion_matrix(o, what: str = 'base_imu') -> np.ndarray:
+    """Rotation matrix of a ``geometry_msgs/Quaternion``; :class:`MessageError` for a zero or
+    NaN one."""
+    from gimbal_model import rotations
+    try:
+        return rotations.quaternion_matrix(o.x, o.y, o.z, o.w)
+    except ValueError as exc:
+        raise MessageError(f'{what}: {exc}') from None
+
+
+def vector3(v, what: str, limit: float) -> np.ndarray:
+    """A finite ``geometry_msgs/Vector3`` within ``limit`` as an array; :class:`MessageError`
+    otherwise."""
+    out = np.array([v.x, v.y, v.z], dtype=float)
+    if not np.all(np.isfinite(out)):
+        raise MessageError(f'{what}: non-finite {out.tolist()}')
+    return bounded(out, limit, what)
+
+
 def stamp_to_s(stamp) -> float:
     return stamp.sec + 1e-9 * stamp.nanosec
 

@@ -12,11 +12,11 @@ from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
 
-from gimbal_model import rotations
 from gimbal_model.kinematics import inverse_kinematics, los_vector
 from gimbal_model.params import load_params
 from gimbal_ros.cdr import Float64ArrayCodec, decode_imu, decode_joint_state
 from gimbal_ros.messages import (MAX_RATE_RAD_S, REFERENCE_LAYOUT, MessageError, Throttle,
+                                 quaternion_matrix,
                                  bounded, finite_array, labelled_array,
                                  parse_joint_state, stamp_to_ns, stamp_to_s)
 from gimbal_ros.parameters import declare_all, guarded
@@ -35,14 +35,6 @@ RESYNC_AFTER = 50
 LOS_ERROR_FIELDS = ('total_rad', 'azimuth_rad', 'elevation_rad', 'target_azimuth_rad',
                     'target_polar_rad', 'stamp_s')
 LOS_ERROR_LAYOUT = labelled_array(LOS_ERROR_FIELDS, []).layout
-
-
-def quaternion_matrix(o) -> np.ndarray:
-    """Rotation matrix of a geometry_msgs/Quaternion; MessageError for a zero or NaN one."""
-    try:
-        return rotations.quaternion_matrix(o.x, o.y, o.z, o.w)
-    except ValueError as exc:
-        raise MessageError(f'base_imu: {exc}') from None
 
 
 def _remember(recent: dict, key: int, value, keep: int = 50) -> None:

@@ -62,6 +62,12 @@ class ControlLaw(abc.ABC):
     def reset(self) -> None:
         """Forget all internal state (integrals, adapted parameters return to the nominal)."""
 
+    def set_gravity_base(self, gravity_base_m_s2) -> None:
+        """The gravity vector the model compensates from now on (m/s^2, base frame; default
+        ``[0, 0, -g]``, the upright base): :mod:`gimbal_control.gravity`. Written in place into
+        the array the kernels read."""
+        self.model.gravity_base[:] = gravity_base_m_s2
+
     @abc.abstractmethod
     def compute(self, state, reference, dt: float) -> ControlOutput:
         """Torque for ``state`` tracking ``reference``; ``dt`` (s) >= 0 since the last call."""
