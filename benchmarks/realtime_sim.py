@@ -1,6 +1,7 @@
 """Benchmark: the stack in realtime mode at 1 kHz over DDS (sim + controller + stabilizer).
 
-Run: scripts/bench_realtime.sh [--duration 30] [--rt-priority N] [--no-probe]. Prints
+Run: scripts/bench_realtime.sh [--duration 30] [--rt-priority N] [--no-probe] [--world NAME].
+Prints
 
 * at a probe subscriber (raw bytes, arrival times only): the achieved joint-state rate, the
   inter-arrival jitter percentiles, the state-to-torque latency (each torque's arrival minus
@@ -41,7 +42,13 @@ def main():
     ap.add_argument('--no-probe', action='store_true',
                     help='no 1 kHz subscriptions here: figures from the nodes\' diagnostics only '
                          '(the probe itself costs the stack cycles)')
+    ap.add_argument('--world', default='ideal',
+                    help="the simulator's world preset (gimbal_sim.worlds: ideal, realistic, "
+                         'harsh): every truth-side model of it on')
     args = ap.parse_args()
+    from gimbal_sim.worlds import world_values
+    world = world_values(args.world)
+    print(f'world: {args.world}')
     if args.floor:
         import pingpong
         pingpong.measure(5.0)
@@ -68,14 +75,15 @@ def main():
         return ('chrt', '-f', str(args.rt_priority + offset)) if args.rt_priority else ()
     if args.composed:
         stack = NodeProcess('gimbal_bringup', 'gimbal_stack',
-                            {'mode': 'realtime', 'realtime_stepping': args.stepping},
+                            {'mode': 'realtime', 'realtime_stepping': args.stepping, **world},
                             params_file=gains, prefix=rt(0))
         nodes = {'gimbal_stack (sim + controller + stabilizer)': stack}
     else:
         ctl = NodeProcess('gimbal_control', 'gimbal_controller_node', params_file=gains,
                           prefix=rt(0))
         stab = NodeProcess('los_stabilizer', 'los_stabilizer_node', prefix=rt(-1))
-        sim = NodeProcess('gimbal_sim', 'gimbal_sim_node', {'mode': 'realtime'}, prefix=rt(1))
+        sim = NodeProcess('gimbal_sim', 'gimbal_sim_node', {'mode': 'realtime', **world},
+                          prefix=rt(1))
         nodes = {'gimbal_sim': sim, 'gimbal_controller': ctl, 'los_stabilizer': stab}
     try:
         if args.no_probe:

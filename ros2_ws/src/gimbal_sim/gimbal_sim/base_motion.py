@@ -169,13 +169,22 @@ class BaseMotionArgs(NamedTuple):
 
 @jitable
 def vibration_kernel(t: float, amplitude, omega, phase) -> np.ndarray:
-    """Base vibration acceleration ``a_i = sum_k A_ik sin(w_ik t + phi_ik)`` (m/s^2, base frame)."""
-    return np.sum(amplitude * np.sin(omega * t + phase), axis=1)
+    """Base vibration acceleration ``a_i = sum_k A_ik sin(w_ik t + phi_ik)`` (m/s^2, base frame).
+
+    Written as loops: no temporary arrays (called at every integrator stage)."""
+    out = np.zeros(3)
+    for i in range(3):
+        acc = 0.0
+        for k in range(amplitude.shape[1]):
+            acc += amplitude[i, k] * math.sin(omega[i, k] * t + phase[i, k])
+        out[i] = acc
+    return out
 
 
 @jitable
 def base_state_kernel(t: float, args) -> tuple:
-    """``(R_WB, omega_B, omega_dot_B, a_world)`` at ``t`` (s) of :class:`BaseMotionArgs`.
+    """``(R_WB, omega_B, omega_dot_B, a_world)`` at ``t`` (s) of :class:`BaseMotionArgs`
+    (``a_world`` a tuple: no allocation per integrator stage).
 
     ``a_world`` is the gimbal centre's acceleration, gravity excluded (m/s^2, world frame): the
     vibration (base frame, rotated into the world) plus, for ``aircraft``, the coordinated turn
@@ -186,18 +195,19 @@ def base_state_kernel(t: float, args) -> tuple:
                               args.amp_omega2, args.phase, args.window)
     w, wd = body_rate_and_acceleration(e, ed, edd)
     rot = euler_zyx_matrix(e[0], e[1], e[2])
-    a = np.zeros(3)
+    a0 = a1 = a2 = 0.0
     if args.vib_amplitude.shape[1] > 0:
         ab = vibration_kernel(t, args.vib_amplitude, args.vib_omega, args.vib_phase)
-        for i in range(3):
-            a[i] = rot[i, 0] * ab[0] + rot[i, 1] * ab[1] + rot[i, 2] * ab[2]
+        a0 = rot[0, 0] * ab[0] + rot[0, 1] * ab[1] + rot[0, 2] * ab[2]
+        a1 = rot[1, 0] * ab[0] + rot[1, 1] * ab[1] + rot[1, 2] * ab[2]
+        a2 = rot[2, 0] * ab[0] + rot[2, 1] * ab[1] + rot[2, 2] * ab[2]
     if args.code == PROFILE_AIRCRAFT:
         m_start, m_dur = args.window[_W_M_START], args.window[_W_M_DURATION]
         m, _, _ = smooth_window(t, m_start, m_start + m_dur, 0.25 * m_dur)
         lateral = args.window[_W_GRAVITY] * math.tan(args.window[_W_BANK] * m)
-        a[0] += lateral * math.sin(e[2])
-        a[1] -= lateral * math.cos(e[2])
-    return rot, w, wd, a
+        a0 += lateral * math.sin(e[2])
+        a1 -= lateral * math.cos(e[2])
+    return rot, w, wd, (a0, a1, a2)
 
 
 @dataclass(frozen=True)
@@ -225,7 +235,7 @@ class BaseMotionConfig:
     vibration_rms_m_s2: tuple = (0.0, 0.0, 0.0)
     vibration_band_hz: tuple = (10.0, 200.0)
     vibration_seed: int = 11
-    vibration_components: int = 48
+    vibration_components: int = 16
 
     def __post_init__(self):
         if self.profile not in PROFILES:
@@ -331,7 +341,7 @@ class BaseMotion:
             if len(self._memo) >= 8:
                 del self._memo[next(iter(self._memo))]
             rotation, omega, omega_dot, accel = self._state_kernel(float(t), self._kernel_args)
-            base = self._memo[key] = BaseState(rotation, omega, omega_dot, accel)
+            base = self._memo[key] = BaseState(rotation, omega, omega_dot, np.array(accel))
         return base
 
 

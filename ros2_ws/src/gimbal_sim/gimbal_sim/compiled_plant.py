@@ -37,7 +37,7 @@ def memoized_base_state(t, memo, args) -> tuple:
         mr[:, :] = rot
         mw[:] = omega
         mal[:] = alpha
-        ma[:] = accel
+        ma[0], ma[1], ma[2] = accel
     return mr, mw, mal, ma
 
 

@@ -58,9 +58,10 @@ class EncoderConfig:
 @jitable
 def encoder_kernel(q, qd, dt_s: float, lsb_rad: float, tau_s: float, state) -> tuple:
     """Measured ``(angles, rates)`` of the module docstring's model; ``state = [q_m,prev (2),
-    v (2), started]`` advanced in place. ``lsb_rad = 0``: the true angles and rates."""
+    v (2), started]`` advanced in place. ``lsb_rad = 0``: the true angles and rates (the
+    arrays given, not copies)."""
     if lsb_rad == 0.0:
-        return q.copy(), qd.copy()
+        return q, qd
     qm = np.empty(2)
     for i in range(2):
         qm[i] = np.rint(q[i] / lsb_rad) * lsb_rad
@@ -103,5 +104,5 @@ class Encoder:
         """
         if self.cfg.lsb_rad and self.state[4] and not dt_s > 0:
             raise ValueError(f'encoder: dt_s must be > 0, got {dt_s}')
-        return self._kernel(np.asarray(q_rad, dtype=float), np.asarray(qd_rad_s, dtype=float),
+        return self._kernel(np.array(q_rad, dtype=float), np.array(qd_rad_s, dtype=float),
                             float(dt_s), *self.kernel_args)

@@ -38,7 +38,7 @@ import numpy as np
 from gimbal_model.base_state import BaseState
 from gimbal_model.jit import jitable, kernel
 from gimbal_model.rotations import euler_zyx_matrix
-from gimbal_model.vec3 import cross3, mat3_mat3, mat3_vec, mat3t_vec
+from gimbal_model.vec3 import cross3, mat3_mat3, mat3_vec_tuple, mat3t_vec
 
 #: ``imu.attitude`` choices.
 ATTITUDE_OUTPUTS = ('noisy_truth', 'estimated')
@@ -324,7 +324,7 @@ def imu_measure_kernel(rotation_world_from_base, omega_b, accel_world, z, args) 
     for i in range(3):
         args.bias_walk[i] += args.walk_sigma * z[i]
     extended = z.shape[0] > DRAWS_PER_SAMPLE
-    rate = mat3_vec(args.gyro_matrix, omega_b)
+    rate = mat3_vec_tuple(args.gyro_matrix, omega_b[0], omega_b[1], omega_b[2])
     gyro = np.empty(3)
     for i in range(3):
         bi = 0.0

@@ -233,22 +233,23 @@ def bristle_deflection(w, i: int, z0: float, d: float, v: float) -> float:
 
 
 @jitable
+def joint_friction(w, state, i: int, q_i: float, v: float) -> float:
+    """Friction torque of joint ``i`` (N m) at angle ``q_i`` (rad) and rate ``v`` (rad/s)."""
+    model = w[W_MODEL]
+    if model == FRICTION_NOMINAL:
+        return w[W_FC + i] * math.tanh(v / w[W_VS]) + w[W_B + i] * v
+    if model == FRICTION_STRIBECK:
+        return stribeck_level(w, i, v) * math.tanh(v / w[W_VS]) + w[W_B + i] * v
+    sigma0 = w[W_SIGMA0 + i]
+    z = bristle_deflection(w, i, state[S_Z0 + i], q_i - state[S_Q0 + i], v)
+    z_dot = v - sigma0 * abs(v) * z / stribeck_level(w, i, v)
+    return sigma0 * z + w[W_SIGMA1 + i] * z_dot + w[W_B + i] * v
+
+
+@jitable
 def friction_torque(w, state, q, qd) -> tuple:
     """Friction torque ``(F_az, F_el)`` (N m) at joint angles ``q`` and rates ``qd``."""
-    model = w[W_MODEL]
-    out = [0.0, 0.0]
-    for i in range(2):
-        v = qd[i]
-        if model == FRICTION_NOMINAL:
-            out[i] = w[W_FC + i] * math.tanh(v / w[W_VS]) + w[W_B + i] * v
-        elif model == FRICTION_STRIBECK:
-            out[i] = stribeck_level(w, i, v) * math.tanh(v / w[W_VS]) + w[W_B + i] * v
-        else:
-            sigma0 = w[W_SIGMA0 + i]
-            z = bristle_deflection(w, i, state[S_Z0 + i], q[i] - state[S_Q0 + i], v)
-            z_dot = v - sigma0 * abs(v) * z / stribeck_level(w, i, v)
-            out[i] = sigma0 * z + w[W_SIGMA1 + i] * z_dot + w[W_B + i] * v
-    return out[0], out[1]
+    return (joint_friction(w, state, 0, q[0], qd[0]), joint_friction(w, state, 1, q[1], qd[1]))
 
 
 @jitable
@@ -279,19 +280,25 @@ def drive_current(w, state, i: int, t: float, u: float) -> float:
 
 
 @jitable
-def joint_torque(w, state, t: float, q, qd, u) -> np.ndarray:
+def joint_drive(w, state, i: int, t: float, q_i: float, u_i: float) -> float:
+    """Motor torque of joint ``i`` (N m) at ``t`` for the held command ``u_i``: the current loop,
+    the current limit, the torque constant and the ripple at angle ``q_i``."""
+    lim = w[W_I_LIMIT + i]
+    cur = min(max(drive_current(w, state, i, t, u_i), -lim), lim)
+    amp = w[W_RIPPLE_A + i]
+    if amp == 0.0:
+        return cur * w[W_KT + i]
+    return cur * w[W_KT + i] + amp * math.sin(w[W_RIPPLE_N + i] * q_i + w[W_RIPPLE_PHI + i])
+
+
+@jitable
+def joint_torque(w, state, t: float, q, qd, u) -> tuple:
     """Net joint torque ``tau_drive - F - tau_cable`` (N m) at one integrator stage, for the
     held command ``u`` (N m, clipped at the effort limit)."""
-    fa, fe = friction_torque(w, state, q, qd)
-    out = np.empty(2)
-    for i in range(2):
-        lim = w[W_I_LIMIT + i]
-        cur = min(max(drive_current(w, state, i, t, u[i]), -lim), lim)
-        drive = cur * w[W_KT + i] + w[W_RIPPLE_A + i] * math.sin(
-            w[W_RIPPLE_N + i] * q[i] + w[W_RIPPLE_PHI + i])
-        out[i] = drive - (fa if i == 0 else fe)
-    out[0] = out[0] - cable_torque(w, state, q[0])
-    return out
+    az = (joint_drive(w, state, 0, t, q[0], u[0]) - joint_friction(w, state, 0, q[0], qd[0])
+          - cable_torque(w, state, q[0]))
+    el = joint_drive(w, state, 1, t, q[1], u[1]) - joint_friction(w, state, 1, q[1], qd[1])
+    return az, el
 
 
 @jitable
