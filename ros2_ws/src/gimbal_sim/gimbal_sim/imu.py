@@ -178,27 +178,24 @@ class ImuConfig:
 _ESTIMATED = dict(gyro_bias_rad_s=(0.0, 0.0, 0.0), gyro_bias_random_walk_rad_s2_sqrt_hz=0.0,
                   attitude='estimated', orientation_noise_rad=0.0, estimator_kp_rad_s=0.05,
                   estimator_ki_rad_s2=0.001, heading_gain_rad_s=0.1)
+#: The grades' error models, one row per field: (tactical, industrial, consumer).
+_GRADE_TABLE = {
+    'gyro_noise_density_rad_s_sqrt_hz': (0.06 * DEG_PER_SQRT_H, 0.2 * DEG_PER_SQRT_H,
+                                         0.7 * DEG_PER_SQRT_H),
+    'gyro_bias_instability_rad_s': (0.8 * DEG_PER_H, 3.0 * DEG_PER_H, 20.0 * DEG_PER_H),
+    'gyro_turn_on_bias_rad_s': (5.0 * DEG_PER_H, 20.0 * DEG_PER_H, 100.0 * DEG_PER_H),
+    'gyro_scale_factor_error': (3e-4, 1e-3, 1e-2),
+    'gyro_misalignment_rad': (5e-4, 1.7e-3, 5e-3),
+    'bandwidth_hz': (400.0, 200.0, 100.0),
+    'accel_noise_density_m_s2_sqrt_hz': (25 * MICRO_G, 100 * MICRO_G, 300 * MICRO_G),
+    'accel_bias_m_s2': (1000 * MICRO_G, 5000 * MICRO_G, 40000 * MICRO_G),
+    'heading_noise_rad': (1e-3, 3e-3, 2e-2),
+}
 IMU_PRESETS = {
     'ideal': {f.name: f.default for f in fields(ImuConfig)
               if f.name not in ('rate_hz', 'grade', 'latency_s', 'seed')},
-    'tactical': {**_ESTIMATED, 'gyro_noise_density_rad_s_sqrt_hz': 0.06 * DEG_PER_SQRT_H,
-                 'gyro_bias_instability_rad_s': 0.8 * DEG_PER_H,
-                 'gyro_turn_on_bias_rad_s': 5.0 * DEG_PER_H, 'gyro_scale_factor_error': 3e-4,
-                 'gyro_misalignment_rad': 5e-4, 'bandwidth_hz': 400.0,
-                 'accel_noise_density_m_s2_sqrt_hz': 25 * MICRO_G,
-                 'accel_bias_m_s2': 1000 * MICRO_G, 'heading_noise_rad': 1e-3},
-    'industrial': {**_ESTIMATED, 'gyro_noise_density_rad_s_sqrt_hz': 0.2 * DEG_PER_SQRT_H,
-                   'gyro_bias_instability_rad_s': 3.0 * DEG_PER_H,
-                   'gyro_turn_on_bias_rad_s': 20.0 * DEG_PER_H, 'gyro_scale_factor_error': 1e-3,
-                   'gyro_misalignment_rad': 1.7e-3, 'bandwidth_hz': 200.0,
-                   'accel_noise_density_m_s2_sqrt_hz': 100 * MICRO_G,
-                   'accel_bias_m_s2': 5000 * MICRO_G, 'heading_noise_rad': 3e-3},
-    'consumer': {**_ESTIMATED, 'gyro_noise_density_rad_s_sqrt_hz': 0.7 * DEG_PER_SQRT_H,
-                 'gyro_bias_instability_rad_s': 20.0 * DEG_PER_H,
-                 'gyro_turn_on_bias_rad_s': 100.0 * DEG_PER_H, 'gyro_scale_factor_error': 1e-2,
-                 'gyro_misalignment_rad': 5e-3, 'bandwidth_hz': 100.0,
-                 'accel_noise_density_m_s2_sqrt_hz': 300 * MICRO_G,
-                 'accel_bias_m_s2': 40000 * MICRO_G, 'heading_noise_rad': 2e-2},
+    **{grade: {**_ESTIMATED, **{name: row[i] for name, row in _GRADE_TABLE.items()}}
+       for i, grade in enumerate(('tactical', 'industrial', 'consumer'))},
 }
 
 
