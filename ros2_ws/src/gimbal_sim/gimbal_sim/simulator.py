@@ -2,12 +2,13 @@
 
 ``Simulator.step()`` advances one control period ``dt = 1 / rate_hz`` with the held torque
 command (zero-order hold, ``substeps`` RK4 steps of the plant ``x_dot = f(t, x, u)``, paper eq.
-(5)), and the outputs of the step are read from it: the joint state through the encoder
+(5); the command reaches the joints through the truth's drive, friction and cable of
+:mod:`gimbal_sim.joint_world`, and the base may translate), and the outputs of the step are read from it: the joint state through the encoder
 model, the base IMU samples through the IMU error model, and the base truth (for analysis
 only). What the simulator node adds is transport: messages, the clock, the lockstep handshake
 and diagnostics (:mod:`gimbal_sim.sim_node`).
 
-Timing (the same in every path: the node, :mod:`gimbal_loop.offline`, the compiled loop):
+Timing (the same in every path: the node, :mod:`gimbal_loop.closed_loop`, the compiled loop):
 at step ``k`` the state is ``x(t_k)``, ``t_k = k dt``; a torque command received before the
 step is held over ``[t_k, t_k+1)``; a command older than ``command_timeout_s`` of sim time
 (or none yet) gives zero torque; a command beyond the effort limit is clipped to it.
