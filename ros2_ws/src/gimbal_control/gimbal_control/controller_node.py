@@ -65,6 +65,7 @@ class GimbalControllerNode(Node):
                                         node_values['bumpless_time_constant_s'])
         except ControllerConfigError as exc:
             raise SystemExit(f'gimbal_controller: invalid start-up parameters: {exc}') from exc
+        self._warm_up(nominal, settings)
         self.gravity = GravityCompensation(node_values['gravity_compensation'],
                                            nominal.gravity_m_s2)
         self.imu_samples = {}   # stamp (ns) -> (R_hat, specific force), the newest few
@@ -109,6 +110,15 @@ class GimbalControllerNode(Node):
         self.create_timer(0.01, self._watchdog, clock=steady)
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         self.get_logger().info(f'controller {self.selector.active_name!r} ready')
+
+    @staticmethod
+    def _warm_up(nominal, settings) -> None:
+        """One step of every law on a scratch selector: the kernels are loaded (numba cache or
+        compile) at start, not at the first joint state."""
+        scratch = LawSelector(nominal, settings, 'robust')
+        q, z = np.array([0.0, 1.0]), np.zeros(2)
+        for law in scratch.laws.values():
+            law.compute((q, z), (q, z, z), 1e-3)
 
     # ------------------------------------------------------------------ parameters
     def _apply_parameters(self, changes: dict) -> None:

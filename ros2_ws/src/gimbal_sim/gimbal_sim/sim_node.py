@@ -56,6 +56,7 @@ class GimbalSimNode(LockstepStepping, RealtimeStepping, Node):
             self.sim = Simulator(simulator_config(v), load_params(v['model.params_file'] or None))
         except ValueError as exc:
             raise SystemExit(f'gimbal_sim: invalid parameters: {exc}') from exc
+        self.sim.warm_up()  # the kernels loaded now, not at step 0
         self.lockstep = v['mode'] == 'lockstep'
         self.accounting = StepAccounting(v['realtime_max_invalid_fraction'], self.lockstep)
         self.window = RecorderWindow(v['lockstep_window_steps'], v['recorder_timeout_s'])

@@ -174,6 +174,18 @@ class Simulator:
         self.applied_nm = np.zeros(2)   # the torque held over the last step
         self.command_timeout_s = cfg.command_timeout_s
 
+    def warm_up(self) -> None:
+        """Run one step of a scratch copy of this simulator, so that every kernel it calls is
+        loaded (numba cache or compile) before the first real step: on a busy machine the
+        loading took over a second at step 0. This simulator's state is untouched."""
+        scratch = Simulator(self.cfg, self.params)
+        scratch.imu_due(0)
+        scratch.imu_ready(0)
+        scratch.joint_measurement()
+        scratch.command(np.zeros(2))
+        scratch.step()
+        scratch.joint_measurement()
+
     @property
     def t_s(self) -> float:
         """Sim time of the current state (s)."""

@@ -57,6 +57,10 @@ class LosStabilizerNode(Node):
         self.joint_limits = tuple(zip(params.lower_limit_rad, params.upper_limit_rad))
         try:
             self.loop = self._make_loop(self.values)
+            # One step of a scratch loop: the kernels are loaded now, not at the first sample.
+            scratch = self._make_loop(self.values)
+            scratch.initialize(0.0, np.array([0.3, 1.2]), np.eye(3))
+            scratch.step(1e-3, np.eye(3), np.zeros(3))
         except ValueError as exc:
             raise SystemExit(f'los_stabilizer: invalid parameters: {exc}') from exc
         self.add_on_set_parameters_callback(guarded(STABILIZER_SCHEMA, self._apply))
