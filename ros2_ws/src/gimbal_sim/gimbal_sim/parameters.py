@@ -28,6 +28,12 @@ SIM_SCHEMA = Schema('gimbal_sim', {
                           {'minimum': 1e-3, 'maximum': 10.0}),
     'lockstep_timeout_s': ('Lockstep: step anyway if no torque answers within this (s, wall)',
                            1.0, {'minimum': 1e-3, 'maximum': 60.0}),
+    'lockstep_first_timeout_s': ('Lockstep: the same for the torque of step 0 (s, wall): the '
+                                 'first torque needs every path of the loop matched, including '
+                                 'the stabilizer-to-controller reference the simulator cannot '
+                                 'see; a sample written before its reader matched arrives at '
+                                 'the next DDS heartbeat (seconds)', 10.0,
+                                 {'minimum': 1e-3, 'maximum': 600.0}),
     'start_delay_s': ('Wall time to wait, once /gimbal/joint_states has min_subscribers, before '
                       'the first step (s): lets every peer (recorder, stabilizer) be discovered',
                       0.5, {'minimum': 0.0, 'maximum': 60.0}),

@@ -67,7 +67,7 @@ class LockstepStepping:
                     self.lockstep_started = True
                     self._publish_initial()
             return
-        timeout = self.values['lockstep_timeout_s']
+        timeout = self.values['lockstep_timeout_s' if self.sim.k else 'lockstep_first_timeout_s']
         if self.awaiting and not self.finished and time.monotonic() - self.await_since > timeout:
             self.accounting.lockstep_timeouts += 1
             self.throttle.warn('lockstep', f'lockstep: no torque within {timeout} s at step '
