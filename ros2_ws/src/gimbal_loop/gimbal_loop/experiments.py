@@ -11,7 +11,6 @@ import argparse
 import json
 import os
 import time
-from dataclasses import replace
 
 import numpy as np
 
@@ -23,7 +22,7 @@ from gimbal_sim.encoder import EncoderConfig
 from gimbal_sim.imu import ImuConfig, ImuModel
 from gimbal_sim.joint_world import JointWorld
 from gimbal_sim.simulator import SimulatorConfig
-from gimbal_sim.worlds import VIBRATION_FIELDS, world_config
+from gimbal_sim.worlds import apply_world, world_config
 from los_stabilizer.outer_loop import OuterLoop
 from los_stabilizer.stabilization import LosStabilizer, StabilizerConfig, world_target_derivatives
 from los_stabilizer.trajectories import MultiAxisTrapezoid
@@ -80,10 +79,9 @@ def shake_scenario(law_name: str, gains: str, stabilize: bool, duration_s: float
     truth = urdf_truth if truth is None else truth
     sim_cfg = None
     if world is not None:
-        sim_cfg = world if isinstance(world, SimulatorConfig) else world_config(
-            world, SimulatorConfig(base_motion=motion_cfg))
-        motion_cfg = replace(motion_cfg, **{f: getattr(sim_cfg.base_motion, f)
-                                            for f in VIBRATION_FIELDS})
+        world_cfg = world if isinstance(world, SimulatorConfig) else world_config(world)
+        sim_cfg = apply_world(SimulatorConfig(base_motion=motion_cfg), world_cfg)
+        motion_cfg = sim_cfg.base_motion
         imu_cfg = imu_cfg or sim_cfg.imu
     motion = BaseMotion(motion_cfg, truth.gravity_m_s2)
     u_w, ud, udd = world_target_derivatives(np.array(LOS_TARGET), np.zeros(2), np.zeros(2))
