@@ -31,8 +31,8 @@ SIM_SCHEMA = Schema('gimbal_sim', {
     'lockstep_first_timeout_s': ('Lockstep: the same for the torque of step 0 (s, wall): the '
                                  'first torque needs every path of the loop matched, including '
                                  'the stabilizer-to-controller reference the simulator cannot '
-                                 'see; a sample written before its reader matched arrives at '
-                                 'the next DDS heartbeat (seconds)', 10.0,
+                                 'see (a start-up allowance; it does not recover a first '
+                                 'reference that is lost)', 10.0,
                                  {'minimum': 1e-3, 'maximum': 600.0}),
     'start_delay_s': ('Wall time to wait, once /gimbal/joint_states has min_subscribers, before '
                       'the first step (s): lets every peer (recorder, stabilizer) be discovered',
