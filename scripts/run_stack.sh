@@ -91,13 +91,18 @@ sim_time=false; sync=false
 # The first step waits for the controller, the stabilizer and the recorder on
 # /gimbal/joint_states (min_subscribers), so the bag starts with state 0.
 # The IMU likewise waits for the stabilizer and the recorder (min_imu_subscribers).
+# The controller and the stabilizer in turn take joint states only once their first torque
+# and reference reach the recorder as well as the simulator and the controller
+# (min_torque_subscribers, min_reference_subscribers): the loop is matched end to end before
+# state 0.
 sim_args=(-p "mode:=$mode" -p exit_when_done:=true -p min_subscribers:=3
           -p min_imu_subscribers:=2)
+ctrl_args=(-p min_torque_subscribers:=2)
+stab_args=(-p min_reference_subscribers:=2)
 if [ -n "$duration" ]; then
   case "$duration" in *.*|*e*) ;; *) duration="$duration.0";; esac  # a DOUBLE parameter
   sim_args+=(-p "duration_s:=$duration")
 fi
-stab_args=()
 [ -n "$stabilization" ] && stab_args+=(-p "stabilization:=$stabilization")
 
 declare -A pids
@@ -151,13 +156,12 @@ if [ "$composed" = true ]; then
   # by one node only, use_sim_time by all).
   start sim 0 gimbal_bringup gimbal_stack --ros-args --params-file "$gain_file" \
     "${scen_files[@]}" -p "use_sim_time:=$sim_time" -p "controller:=$law" \
-    -p "reference_sync:=$sync" ${stab_args[@]+"${stab_args[@]}"} "${sim_args[@]}"
+    -p "reference_sync:=$sync" "${ctrl_args[@]}" "${stab_args[@]}" "${sim_args[@]}"
 else
   start controller 0 gimbal_control gimbal_controller_node --ros-args --params-file "$gain_file" \
     "${scen_files[@]}" -p "use_sim_time:=$sim_time" -p "controller:=$law" \
-    -p "reference_sync:=$sync"
-  start stabilizer -1 los_stabilizer los_stabilizer_node "${common[@]}" \
-    ${stab_args[@]+"${stab_args[@]}"}
+    -p "reference_sync:=$sync" "${ctrl_args[@]}"
+  start stabilizer -1 los_stabilizer los_stabilizer_node "${common[@]}" "${stab_args[@]}"
   start sim 1 gimbal_sim gimbal_sim_node --ros-args "${scen_files[@]}" "${sim_args[@]}"
 fi
 echo "[run_stack] $scenario${overlay:++$overlay} world=$world law=$law gains=$gains mode=$mode composed=$composed" \

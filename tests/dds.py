@@ -14,7 +14,10 @@ from gimbal_ros.runtime import executor_from_env
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 INSTALL = os.path.join(ROOT, 'ros2_ws', 'install')
-RELIABLE = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+#: Test probes: reliable with a deep reader queue. A probe is not part of the loop, so in
+#: lockstep nothing waits for it; with depth 10 a probe whose thread was starved for 80 ms on a
+#: loaded machine lost 82 joint states (KEEP_LAST overwrites what it has not taken).
+RELIABLE = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
 
 
 def cpu_seconds(pid: int) -> float:

@@ -120,3 +120,30 @@ def test_rejected_targets_keep_the_current_one(rig, data, reason):
     np.testing.assert_allclose(gimbal.refs[-1][1][:2], [0.5, 1.2], atol=1e-9)
     assert node.alive()
     assert reason in node.output()
+
+
+def test_inputs_wait_until_the_reference_reaches_every_reader():
+    """min_reference_subscribers: the stabilizer takes no joint state or IMU sample (so
+    publishes no reference) until that many readers are matched, and then its first reference
+    reaches all of them (a reference 0 lost to a late-matched controller stalled lockstep)."""
+    probe = Probe()
+    gimbal = FakeGimbal(probe)
+    node = NodeProcess('los_stabilizer', 'los_stabilizer_node', {'min_reference_subscribers': 2})
+    second = []
+    try:
+        probe.wait_for(lambda: 'waiting for subscribers' in node.output(), timeout=20,
+                       what='the gate to say what it waits for')
+        assert gimbal.refs == [], 'a reference went out with one reader of the two'
+        assert '/gimbal/joint_reference (have 1 of 2)' in node.output()
+        deep = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
+        probe.node.create_subscription(Float64MultiArray, '/gimbal/joint_reference',
+                                       lambda m: second.append(np.array(m.data)), deep)
+        probe.wait_for(lambda: len(gimbal.refs) > 20 and len(second) > 20, timeout=20,
+                       what='references to both readers')
+        np.testing.assert_array_equal(second[0], gimbal.refs[0][1])
+        assert 'holding the current LOS' in node.output()
+    finally:
+        gimbal.stop()
+        rc = node.stop()
+        probe.close()
+    assert rc == 0, node.output()

@@ -72,7 +72,8 @@ def node_path(world: str, gravity: str = 'upright'):
     try:
         nodes.append(NodeProcess('gimbal_sim', 'gimbal_sim_node', {
             'mode': 'lockstep', 'duration_s': DURATION_S, 'start_delay_s': 1.0,
-            'min_subscribers': 3, 'min_imu_subscribers': 1,
+            # The controller reads the IMU too when its gravity term comes from it.
+            'min_subscribers': 3, 'min_imu_subscribers': 1 + (gravity != 'upright'),
             'initial_position_rad': list(X0[:2]), 'initial_velocity_rad_s': list(X0[2:]),
             'base_motion.profile': SHAKE.profile,
             'base_motion.amplitude_rad': list(SHAKE.amplitude_rad),

@@ -29,6 +29,7 @@ from gimbal_ros.messages import (MAX_ACCELERATION_RAD_S2, MAX_ANGLE_RAD, MAX_RAT
 from gimbal_ros.parameters import declare_all, guarded
 from gimbal_ros.runtime import apply_realtime_priority, steady_clock
 from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
+from gimbal_ros.start_gate import StartGate
 
 from .gravity import GravityCompensation
 from .laws import LAWS, ControllerConfigError
@@ -89,8 +90,6 @@ class GimbalControllerNode(Node):
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.published = {'/gimbal/torque_command': 0, '/gimbal/controller_state': 0}
         # Raw (serialized) subscriptions, read by gimbal_ros.cdr: no rclpy message objects.
-        self.create_subscription(JointState, '/gimbal/joint_states', self._on_state, CONTROL_QOS,
-                                 raw=True)
         self.create_subscription(Float64MultiArray, '/gimbal/joint_reference', self._on_reference,
                                  CONTROL_QOS, raw=True)
         self._gravity_source()
@@ -109,7 +108,15 @@ class GimbalControllerNode(Node):
         steady = steady_clock()
         self.create_timer(0.01, self._watchdog, clock=steady)
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
+        # Joint states are taken once the torque reaches its readers (the simulator, a
+        # recorder): the simulator's state 0 waits for this subscription (min_subscribers).
+        self.gate = StartGate(self, [(self.pub_torque, node_values['min_torque_subscribers'])],
+                              self._subscribe_states)
         self.get_logger().info(f'controller {self.selector.active_name!r} ready')
+
+    def _subscribe_states(self) -> None:
+        self.create_subscription(JointState, '/gimbal/joint_states', self._on_state, CONTROL_QOS,
+                                 raw=True)
 
     @staticmethod
     def _warm_up(nominal, settings) -> None:

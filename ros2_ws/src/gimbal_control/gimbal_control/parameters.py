@@ -5,7 +5,7 @@ whose torque limit and friction smoothing default to the controller model's URDF
 """
 from __future__ import annotations
 
-from gimbal_ros.schema import REALTIME_PRIORITY_PARAMETER, Schema
+from gimbal_ros.schema import REALTIME_PRIORITY_PARAMETER, Schema, min_subscribers_parameter
 
 from .gravity import GRAVITY_COMPENSATION
 from .laws import LAW_NAMES
@@ -35,6 +35,8 @@ NODE_SCHEMA = Schema('gimbal_controller', {
                           {'read_only': True}),
     'model.inertia_scale': ('Scale of the nominal model inertias vs the URDF (1.3 = 30 % off)',
                             1.0, {'read_only': True, 'minimum': 0.1, 'maximum': 10.0}),
+    'min_torque_subscribers': min_subscribers_parameter(
+        '/gimbal/torque_command', 'the simulator, plus e.g. a bag recorder'),
     **REALTIME_PRIORITY_PARAMETER,
 })
 

@@ -38,6 +38,14 @@ REALTIME_PRIORITY_PARAMETER = {
 }
 
 
+def min_subscribers_parameter(topic: str, readers: str) -> tuple:
+    """The :mod:`gimbal_ros.schema` entry ``(description, default, constraints)`` of a node's
+    ``min_*_subscribers`` parameter for ``topic``, read by ``readers``."""
+    return (f'Matched subscriptions {topic} must have before this node takes its inputs '
+            f'(joint states, IMU), so that its first message reaches them ({readers}); '
+            'read at start', 1, {'read_only': True, 'minimum': 0, 'maximum': 64})
+
+
 class ParameterValueError(ValueError):
     """A parameter value outside its schema (the message names the parameter and the rule)."""
 

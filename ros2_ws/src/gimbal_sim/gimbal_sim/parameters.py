@@ -59,7 +59,8 @@ SIM_SCHEMA = Schema('gimbal_sim', {
                           'uses)', 'thread',
                           {'read_only': True, 'choices': ('thread', 'executor')}),
     'min_imu_subscribers': ('Subscribers /gimbal/base_imu must have before the first step (the '
-                            'stabilizer, a recorder): an IMU sample 0 that the stabilizer never '
+                            'stabilizer, a recorder, the controller when its gravity term comes '
+                            'from the IMU): an IMU sample 0 that the stabilizer never '
                             'got left the first reference, and so the first lockstep torque, '
                             'missing on a loaded machine', 0,
                             {'read_only': True, 'minimum': 0, 'maximum': 64}),

@@ -2,7 +2,7 @@
 its mapping onto the outer loop's configs."""
 from __future__ import annotations
 
-from gimbal_ros.schema import REALTIME_PRIORITY_PARAMETER, Schema
+from gimbal_ros.schema import REALTIME_PRIORITY_PARAMETER, Schema, min_subscribers_parameter
 
 from .outer_loop import OuterLoop, ScanConfig
 from .stabilization import StabilizerConfig
@@ -33,6 +33,8 @@ STABILIZER_SCHEMA = Schema('los_stabilizer', {
                                      'acceleration feedforward (s); delay about this', 0.01,
                                      {'minimum': 1e-4, 'maximum': 1.0}),
     'model.params_file': ('YAML overrides of the URDF (joint limits)', '', {'read_only': True}),
+    'min_reference_subscribers': min_subscribers_parameter(
+        '/gimbal/joint_reference', 'the controller, plus e.g. a bag recorder'),
     **REALTIME_PRIORITY_PARAMETER,
 })
 

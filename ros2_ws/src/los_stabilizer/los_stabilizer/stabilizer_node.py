@@ -20,7 +20,8 @@ from gimbal_ros.messages import (MAX_RATE_RAD_S, REFERENCE_LAYOUT, MessageError,
                                  bounded, finite_array, labelled_array,
                                  parse_joint_state, stamp_to_ns, stamp_to_s)
 from gimbal_ros.parameters import declare_all, guarded
-from gimbal_ros.runtime import apply_realtime_priority, steady_clock
+from gimbal_ros.runtime import apply_realtime_priority
+from gimbal_ros.start_gate import StartGate
 from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
 
 from .outer_loop import OuterLoop, TargetError, los_error
@@ -68,10 +69,6 @@ class LosStabilizerNode(Node):
         self.pub_ref = self.create_publisher(Float64MultiArray, '/gimbal/joint_reference', qos)
         self.pub_err = self.create_publisher(Float64MultiArray, '/los/error', qos)
         self.published = {'/gimbal/joint_reference': 0, '/los/error': 0}
-        # Raw (serialized) subscriptions on the 1 kHz streams, read by gimbal_ros.cdr.
-        self.create_subscription(Imu, '/gimbal/base_imu', self._on_imu, CONTROL_QOS, raw=True)
-        self.create_subscription(JointState, '/gimbal/joint_states', self._on_state, CONTROL_QOS,
-                                 raw=True)
         self.ref_codec = Float64ArrayCodec(REFERENCE_LAYOUT, 6)
         self.err_codec = Float64ArrayCodec(LOS_ERROR_LAYOUT, len(LOS_ERROR_FIELDS))
         self.create_subscription(Float64MultiArray, '/gimbal/joint_target',
@@ -85,12 +82,19 @@ class LosStabilizerNode(Node):
         self.recent_imu: dict[int, tuple] = {}
         self.t_imu = None
         self.pending_imu = None
-        # The first reference waits until the reference publisher is matched (a controller
-        # subscribed): a reference 0 published before that is lost, and in lockstep the
-        # controller would wait for it until the simulator's lockstep timeout.
-        self.start_timer = self.create_timer(0.01, self._flush_pending, clock=steady_clock())
         self.backwards = 0
+        # The inputs are taken once the reference reaches its readers (the controller, a
+        # recorder): a reference 0 published before that is lost, and in lockstep the
+        # controller would wait for it until the simulator's lockstep timeout.
+        self.gate = StartGate(self, [(self.pub_ref, self.values['min_reference_subscribers'])],
+                              self._subscribe_inputs)
         self.get_logger().info('los_stabilizer ready: waiting for joint states and IMU')
+
+    def _subscribe_inputs(self) -> None:
+        """Raw (serialized) subscriptions on the 1 kHz streams, read by gimbal_ros.cdr."""
+        self.create_subscription(Imu, '/gimbal/base_imu', self._on_imu, CONTROL_QOS, raw=True)
+        self.create_subscription(JointState, '/gimbal/joint_states', self._on_state, CONTROL_QOS,
+                                 raw=True)
 
     def _make_loop(self, v) -> OuterLoop:
         return make_outer_loop(v, self.joint_limits)
@@ -159,24 +163,17 @@ class LosStabilizerNode(Node):
         except MessageError as exc:
             self.throttle.warn('imu', f'rejected IMU sample: {exc}')
             return
-        if not self.loop.initialized and not self._ready_to_start():
-            self.pending_imu = (t, rot, omega, key)  # processed by _flush_pending
+        if not self.loop.initialized and self.q is None:
+            # The loop starts from the joint angles: held until the first joint state.
+            self.pending_imu = (t, rot, omega, key)
             return
         self._process(t, rot, omega, key)
 
-    def _ready_to_start(self) -> bool:
-        """The loop starts on an IMU sample once a joint state is in and the reference has a
-        subscriber."""
-        return self.q is not None and self.pub_ref.get_subscription_count() > 0
-
     def _flush_pending(self) -> None:
-        """Process the IMU sample held back before the start, once ready."""
-        if self.pending_imu is not None and self._ready_to_start():
+        """Process the IMU sample held back until the first joint state."""
+        if self.pending_imu is not None and self.q is not None:
             pending, self.pending_imu = self.pending_imu, None
             self._process(*pending)
-        if self.loop.initialized and self.start_timer is not None:
-            self.destroy_timer(self.start_timer)  # its work is done: no timer for the run
-            self.start_timer = None
 
     def _process(self, t: float, rot: np.ndarray, omega: np.ndarray, key: int) -> None:
         """Reference for the IMU sample at ``t`` (s; ``key``: its stamp in ns), then the
