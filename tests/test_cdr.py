@@ -63,6 +63,7 @@ def test_imu_both_ways():
     assert (view.orientation.x, view.orientation.w) == (0.1, 0.927)
     assert (view.angular_velocity.y, view.linear_acceleration.z) == (-2.0, 9.8)
     assert view.header.stamp.nanosec == 7
+    assert view.orientation_covariance0 == 1e-10
 
 
 def test_clock():

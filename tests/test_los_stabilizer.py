@@ -50,7 +50,7 @@ def test_rate_feedforward_matches_finite_difference_of_the_reference():
     h = 1e-6
 
     def rot(t):  # constant body rate: R(t) = exp(t [w]x)
-        from gimbal_sim.imu import small_rotation
+        from gimbal_model.attitude_filter import small_rotation
         return small_rotation(w * t)
     q, qd, _ = st.reference(u_w, ud, udd, rot(0.0), w, 0.0)
     q_plus = inverse_kinematics(rot(h).T @ u_w, q[0])

@@ -18,8 +18,9 @@ pytestmark = [pytest.mark.dds, pytest.mark.slow]
 class FakeGimbal:
     """Static base IMU and joint states that follow the reference (an ideal inner loop)."""
 
-    def __init__(self, probe, q0=(0.2, 1.0)):
+    def __init__(self, probe, q0=(0.2, 1.0), rates_only=False):
         node = probe.node
+        self.rates_only = rates_only  # an IMU without orientation (REP 145: covariance[0] -1)
         self.q = list(q0)
         self.refs = []
         self.pub_js = node.create_publisher(JointState, '/gimbal/joint_states', RELIABLE)
@@ -46,7 +47,12 @@ class FakeGimbal:
             s_to_stamp(self.t, js.header.stamp)
             imu = Imu()
             s_to_stamp(self.t, imu.header.stamp)
-            imu.orientation.w = 1.0
+            if self.rates_only:
+                imu.orientation.w = 0.0
+                imu.orientation_covariance[0] = -1.0
+                imu.linear_acceleration.z = 9.80665
+            else:
+                imu.orientation.w = 1.0
             self.pub_js.publish(js)
             self.pub_imu.publish(imu)
             time.sleep(0.001)
@@ -147,3 +153,31 @@ def test_inputs_wait_until_the_reference_reaches_every_reader():
         rc = node.stop()
         probe.close()
     assert rc == 0, node.output()
+
+
+def test_attitude_estimate_takes_an_imu_without_orientation():
+    """attitude.source estimate: IMU messages with no orientation (a zero quaternion,
+    orientation_covariance[0] = -1) and gravity on the accelerometer drive the loop; with the
+    IMU's attitude (the default) the same messages are rejected with the reason."""
+    probe = Probe()
+    gimbal = FakeGimbal(probe, rates_only=True)
+    estimate = NodeProcess('los_stabilizer', 'los_stabilizer_node',
+                           {'attitude.source': 'estimate'})
+    try:
+        probe.wait_for(lambda: len(gimbal.refs) > 50, timeout=20, what='references')
+        # Level base, no rates: the loop holds where the joints point.
+        np.testing.assert_allclose(gimbal.refs[-1][1][:2], [0.2, 1.0], atol=1e-9)
+    finally:
+        rc = estimate.stop()
+    assert rc == 0, estimate.output()
+    n = len(gimbal.refs)
+    default = NodeProcess('los_stabilizer', 'los_stabilizer_node')
+    try:
+        probe.wait_for(lambda: 'rejected IMU sample' in default.output(), timeout=20,
+                       what='the rejection')
+        assert len(gimbal.refs) == n, 'the IMU-attitude node used a sample without orientation'
+    finally:
+        gimbal.stop()
+        rc = default.stop()
+        probe.close()
+    assert rc == 0, default.output()

@@ -12,8 +12,9 @@ stays the oracle it is tested against (``tests/test_compiled_loop.py``: the same
 as the Python loop on Pinocchio to 1e-9).
 
 Scope: the LOS-hold scenario of :func:`gimbal_loop.experiments.shake_scenario` (world LOS
-target fixed, IMU-driven outer loop with or without stabilization, the encoder model, the
-truth's joint elements and base vibration; no IMU latency). The first call in a fresh cache compiles (about 20 s); later processes load it from
+target fixed, IMU-driven outer loop with or without stabilization, on the IMU's attitude or its
+own estimate (:mod:`los_stabilizer.attitude_source`), the encoder model, the truth's joint
+elements and base vibration; no IMU latency). The first call in a fresh cache compiles (about 20 s); later processes load it from
 :func:`gimbal_model.jit.kernel_cache_dir`.
 """
 from __future__ import annotations
@@ -36,6 +37,8 @@ from gimbal_sim.compiled_plant import CompiledPlant, memoized_base_state, plant_
 from gimbal_sim.encoder import Encoder, EncoderConfig, encoder_kernel
 from gimbal_sim.imu import ImuModel, imu_measure_kernel
 from gimbal_sim.joint_world import JointWorld
+from los_stabilizer.attitude_source import (AttitudeSource, AttitudeSourceConfig,
+                                            attitude_estimate_kernel)
 from los_stabilizer.stabilization import StabilizerConfig, los_reference_kernel
 
 from .closed_loop import ClosedLoopRun
@@ -45,8 +48,9 @@ class CompiledLoopError(ValueError):
     """A configuration the compiled loop does not cover (the message says which)."""
 
 
-def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, enc_args, u_w, u_w_dot,
-                   u_w_ddot, stab_args, stabilize, gravity_mode, gravity, law_code, law_model,
+def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, enc_args, att_args,
+                   u_w, u_w_dot, u_w_ddot, stab_args, stabilize, gravity_mode, gravity, law_code,
+                   law_model,
                    ct_args, ad_args,
                    rec_q, rec_qd, rec_qr, rec_qdr, rec_tau, rec_sat, rec_extra, rec_los,
                    rec_los_err):
@@ -56,6 +60,7 @@ def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, enc_args,
     (tau_filter, omega_f, filter_state, previous_azimuth, el_lo, el_hi, max_rate, max_acc,
      damping0, region) = stab_args
     integral, pi_hat = ct_args.integral, ad_args.pi_hat
+    estimate, est_rot, est_bias, est_state, est_kp, est_ki, est_heading = att_args
     out = np.zeros(OUT_SIZE)
     x = x0.copy()
     t_prev = -1.0
@@ -66,6 +71,10 @@ def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, enc_args,
         rot_hat, gyro, f_meas = imu_measure_kernel(rot, omega, accel, imu_z[k], imu_args)
         h = 0.0 if t_prev < 0.0 else t - t_prev
         t_prev = t
+        if estimate:  # attitude.source estimate: los_stabilizer.attitude_source
+            attitude_estimate_kernel(est_rot, est_bias, est_state, gyro, f_meas, h, est_kp,
+                                     est_ki, est_heading)
+            rot_hat = est_rot.copy()
         q_d, qd_d, qdd_d = los_reference_kernel(u_w, u_w_dot, u_w_ddot, rot_hat, gyro, h,
                                                 stabilize, tau_filter, omega_f, filter_state,
                                                 previous_azimuth, el_lo, el_hi, max_rate,
@@ -121,7 +130,8 @@ def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseM
                       substeps: int = 2, initial_azimuth_rad: float = 0.0,
                       encoder: EncoderConfig | None = None,
                       joint_world: JointWorld | None = None,
-                      gravity_compensation: str = 'upright') -> ClosedLoopRun:
+                      gravity_compensation: str = 'upright',
+                      attitude: AttitudeSourceConfig | None = None) -> ClosedLoopRun:
     """Compiled LOS-hold run: the law holds the world LOS ``u_w`` from IMU samples.
 
     Same timing and semantics as :func:`gimbal_loop.closed_loop.simulate` driven by
@@ -152,6 +162,8 @@ def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseM
         Initial ``[q, q_dot]``; default the reference at ``t = 0`` at rest.
     initial_azimuth_rad : float
         Azimuth the IK starts continuous with.
+    attitude : AttitudeSourceConfig, optional
+        The outer loop's ``attitude.*`` (default: the IMU's attitude).
 
     Raises
     ------
@@ -187,8 +199,9 @@ def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseM
     sat = np.zeros((n, 2), dtype=np.bool_)
     extra = np.zeros((n, len(law.extra_names)))
     los, los_err = np.zeros(n), np.zeros((n, 3))
+    att_args = AttitudeSource(attitude or AttitudeSourceConfig()).kernel_args()
     done = compiled(_los_hold_loop)(n, float(dt_s), int(substeps), f(x0), plant_params, imu_z,
-                          imu_args, enc.kernel_args, f(u_w), f(u_w_dot), f(u_w_ddot),
+                          imu_args, enc.kernel_args, att_args, f(u_w), f(u_w_dot), f(u_w_ddot),
                           stab_args, bool(stabilize), GRAVITY_COMPENSATION.index(gravity_compensation),
                           float(law.nominal.gravity_m_s2),
                           LAWS[law.name].code, law.model.packed, ct_args, ad_args, rec['q'],

@@ -8,7 +8,9 @@ recorded DDS runs with bags are not part of it.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
+import math
 import os
 import time
 
@@ -23,6 +25,7 @@ from gimbal_sim.imu import ImuConfig, ImuModel
 from gimbal_sim.joint_world import JointWorld
 from gimbal_sim.simulator import SimulatorConfig
 from gimbal_sim.worlds import apply_world, world_config
+from los_stabilizer.attitude_source import AttitudeSourceConfig
 from los_stabilizer.outer_loop import OuterLoop
 from los_stabilizer.stabilization import LosStabilizer, StabilizerConfig, world_target_derivatives
 from los_stabilizer.trajectories import MultiAxisTrapezoid
@@ -59,7 +62,8 @@ def shake_scenario(law_name: str, gains: str, stabilize: bool, duration_s: float
                    imu_cfg: ImuConfig | None = None,
                    stabilizer_cfg: StabilizerConfig | None = None, engine: str = 'python',
                    world: str | SimulatorConfig | None = None,
-                   gravity_compensation: str = 'upright'):
+                   gravity_compensation: str = 'upright',
+                   attitude: AttitudeSourceConfig | None = None):
     """LOS held at ``LOS_TARGET`` (world frame) while the base moves; IMU-driven outer loop.
 
     ``truth`` (default: the URDF) and ``imu_cfg`` (default: ``ImuConfig()``) let the Monte Carlo
@@ -71,6 +75,9 @@ def shake_scenario(law_name: str, gains: str, stabilize: bool, duration_s: float
     ``world``: a world preset or a :class:`SimulatorConfig` whose truth side (friction, cable,
     drive, vibration, IMU, encoder) is used (default: the ideal world, ``imu_cfg``).
     ``gravity_compensation``: the controller's gravity from the IMU (:mod:`gimbal_control.gravity`).
+    ``attitude``: the outer loop's attitude source (default: the IMU's attitude); with
+    ``estimate`` its heading starts at the base's true initial heading, as after a transfer
+    alignment (its tilt comes from the first accelerometer sample).
     """
     if engine not in ('python', 'compiled'):
         raise ValueError(f"engine must be 'python' or 'compiled', got {engine!r}")
@@ -91,6 +98,11 @@ def shake_scenario(law_name: str, gains: str, stabilize: bool, duration_s: float
         u_w, ud, udd, base0.rotation_world_from_base, base0.angular_velocity_base_rad_s, 0.0)
     law = make_law(law_name, nominal, load_gain_set(gains))
     x0 = np.concatenate((q0, qd0))
+    attitude = attitude or AttitudeSourceConfig()
+    if attitude.estimate:
+        r0 = base0.rotation_world_from_base
+        attitude = dataclasses.replace(
+            attitude, initial_heading_rad=float(math.atan2(r0[1, 0], r0[0, 0])))
     if engine == 'compiled':
         from .compiled_loop import simulate_los_hold  # numba compiles on first use
         imu = ImuModel(imu_cfg or ImuConfig(), truth.gravity_m_s2)
@@ -100,9 +112,10 @@ def shake_scenario(law_name: str, gains: str, stabilize: bool, duration_s: float
         return simulate_los_hold(truth, law, motion, imu, stabilizer_cfg, u_w, ud, udd,
                                  duration_s, stabilize=stabilize, x0=x0,
                                  initial_azimuth_rad=LOS_TARGET[0],
-                                 gravity_compensation=gravity_compensation, **extra)
+                                 gravity_compensation=gravity_compensation,
+                                 attitude=attitude, **extra)
     # The outer loop of the stabilizer node, holding the LOS target from the start.
-    outer = OuterLoop(stabilizer_cfg, stabilize=stabilize)
+    outer = OuterLoop(stabilizer_cfg, stabilize=stabilize, attitude=attitude)
     outer.initialize(0.0, q0, base0.rotation_world_from_base)
     if sim_cfg is None:
         return simulate(truth, law, outer, duration_s, x0=x0, base_motion=motion_cfg,

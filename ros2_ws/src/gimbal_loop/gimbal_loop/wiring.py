@@ -5,7 +5,8 @@ One control step ``k`` (``t_k = k dt``), the order every path follows:
 1. **sensors**: the IMU samples due at ``t_k`` (:meth:`Simulator.imu_due`, ``imu_ready``: the
    base truth through the IMU error model) and the joint state ``x(t_k)`` through the encoder
    model (:meth:`Simulator.joint_measurement`);
-2. **outer loop**: each IMU sample gives a joint reference ``(q_d, qd_d, qdd_d)``
+2. **outer loop**: each IMU sample gives the base attitude (the IMU's or the loop's own estimate:
+   ``attitude.source``) and a joint reference ``(q_d, qd_d, qdd_d)``
    (:class:`los_stabilizer.outer_loop.OuterLoop`, initialized on the first sample with the first
    measured joint angles: it holds the LOS where the gimbal points); between samples the last
    reference holds;
@@ -62,10 +63,11 @@ class OuterLoopReference:
 
     def __call__(self, t_s: float, imu_samples, measured) -> Reference:
         for s in imu_samples:
+            rot = self.loop.base_attitude(s.t_s, s.rotation_world_from_base,
+                                          s.angular_velocity_rad_s, s.specific_force_m_s2)
             if not self.loop.initialized:
-                self.loop.initialize(s.t_s, measured[0], s.rotation_world_from_base)
-            self.last = self.loop.step(s.t_s, s.rotation_world_from_base,
-                                       s.angular_velocity_rad_s)
+                self.loop.initialize(s.t_s, measured[0], rot)
+            self.last = self.loop.step(s.t_s, rot, s.angular_velocity_rad_s)
         if self.last is None:
             raise RuntimeError(f'no IMU sample by t = {t_s} s: the outer loop has no reference')
         return self.last

@@ -182,7 +182,8 @@ class JointStateView:
 
 
 class ImuView:
-    __slots__ = ('header', 'orientation', 'angular_velocity', 'linear_acceleration')
+    __slots__ = ('header', 'orientation', 'orientation_covariance0', 'angular_velocity',
+                 'linear_acceleration')
 
 
 class ArrayView:
@@ -262,12 +263,13 @@ def decode_joint_state(r: _Reader) -> JointStateView:
 
 @_guard
 def decode_imu(r: _Reader) -> ImuView:
-    """A serialized ``sensor_msgs/Imu`` as a view (covariances are skipped)."""
+    """A serialized ``sensor_msgs/Imu`` as a view (of the covariances, only
+    ``orientation_covariance[0]``: -1 says the message has no orientation, REP 145)."""
     msg = ImuView()
     msg.header = Header(r.stamp(), r.string())
     x, y, z, w = r.f64s(4)
     msg.orientation = Vec(x, y, z, w)
-    r.f64s(9)
+    msg.orientation_covariance0 = r.f64s(9)[0]
     msg.angular_velocity = Vec(*r.f64s(3))
     r.f64s(9)
     msg.linear_acceleration = Vec(*r.f64s(3))

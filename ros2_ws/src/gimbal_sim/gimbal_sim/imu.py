@@ -15,7 +15,8 @@ bandwidth. The Allan deviation at 1 s is the angle random walk ``N`` (rad/s/sqrt
 ``sigma_A(tau) = N / sqrt(tau)`` (``tests/test_imu_grades.py`` checks both from a long record).
 
 Attitude output (``attitude``): ``noisy_truth`` (``R_WB Exp(sigma_o n)``, the ideal world) or
-``estimated``: started aligned (:func:`attitude_filter_step`), then the explicit complementary filter of Mahony, Hamel and Pflimlin (IEEE TAC 53(5),
+``estimated``: started aligned (:func:`attitude_filter_step`), then the explicit complementary
+filter of Mahony, Hamel and Pflimlin (:mod:`gimbal_model.attitude_filter`; IEEE TAC 53(5),
 2008) on the measured gyro and accelerometer, with a heading aid (an INS or magnetometer
 heading, white noise ``heading_noise_rad``) for the yaw that gravity cannot give:
 
@@ -35,10 +36,11 @@ from typing import NamedTuple
 
 import numpy as np
 
+from gimbal_model.attitude_filter import (complementary_filter_step, level_alignment,
+                                          small_rotation)
 from gimbal_model.base_state import BaseState
 from gimbal_model.jit import jitable, kernel
-from gimbal_model.rotations import euler_zyx_matrix
-from gimbal_model.vec3 import cross3, mat3_mat3, mat3_vec_tuple, mat3t_vec
+from gimbal_model.vec3 import mat3_mat3, mat3_vec_tuple, mat3t_vec
 
 #: ``imu.attitude`` choices.
 ATTITUDE_OUTPUTS = ('noisy_truth', 'estimated')
@@ -247,24 +249,6 @@ class ImuArgs(NamedTuple):
 
 
 @jitable
-def small_rotation(v) -> np.ndarray:
-    """Rotation matrix of the rotation vector ``v`` (Rodrigues):
-    ``I + sin(a) K + (1 - cos(a)) K^2``, ``a = |v|``, ``K`` the cross matrix of ``v / a``."""
-    angle = math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-    out = np.eye(3)
-    if angle < 1e-12:
-        return out
-    kx, ky, kz = v[0] / angle, v[1] / angle, v[2] / angle
-    k = np.array([[0.0, -kz, ky], [kz, 0.0, -kx], [-ky, kx, 0.0]])
-    sa, ca = math.sin(angle), 1.0 - math.cos(angle)
-    for i in range(3):
-        for j in range(3):
-            k2 = k[i, 0] * k[0, j] + k[i, 1] * k[1, j] + k[i, 2] * k[2, j]
-            out[i, j] += sa * k[i, j] + ca * k2
-    return out
-
-
-@jitable
 def specific_force_kernel(rotation_world_from_base, accel_world, gravity_m_s2: float):
     """``R_WB^T (a_W - g_W)`` with ``g_W = [0, 0, -g]`` (m/s^2, base frame)."""
     return mat3t_vec(rotation_world_from_base,
@@ -273,35 +257,22 @@ def specific_force_kernel(rotation_world_from_base, accel_world, gravity_m_s2: f
 
 @jitable
 def attitude_filter_step(args, gyro, accel, heading_rad: float, align_accel) -> np.ndarray:
-    """One step of the complementary filter of the module docstring; returns ``R_hat`` (a copy).
+    """One step of the complementary filter of the module docstring
+    (:func:`gimbal_model.attitude_filter.complementary_filter_step`); returns ``R_hat`` (a
+    copy).
 
-    The first call starts aligned, as after a ground alignment at rest: tilt from
-    ``align_accel`` (gravity plus the accelerometer bias, no vibration or noise:
-    ``R_hat^T e_3 = f / |f|``, so the tilt error is the bias's ``b_a / g``), yaw from the
-    heading aid, bias estimate zero.
+    The first call starts aligned, as after a ground alignment at rest
+    (:func:`gimbal_model.attitude_filter.level_alignment` on ``align_accel``: gravity plus the
+    accelerometer bias, no vibration or noise, so the tilt error is the bias's ``b_a / g``), yaw
+    from the heading aid, bias estimate zero.
     """
     r = args.est_rot
-    norm = math.sqrt(accel[0] ** 2 + accel[1] ** 2 + accel[2] ** 2)
     if args.est_init[0] == 0.0:
-        a0, a1, a2 = align_accel[0], align_accel[1], align_accel[2]
-        n0 = math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
-        vx, vy, vz = a0 / n0, a1 / n0, a2 / n0
-        r[:, :] = euler_zyx_matrix(math.atan2(vy, vz), math.atan2(-vx, math.sqrt(vy * vy + vz * vz)),
-                                   heading_rad)
+        r[:, :] = level_alignment(align_accel, heading_rad)
         args.est_init[0] = 1.0
         return r.copy()
-    vh = np.array([r[2, 0], r[2, 1], r[2, 2]])          # R_hat^T e_3
-    w_acc = np.zeros(3)
-    if norm > 0.0:
-        w_acc = cross3(accel / norm, vh)
-    e_psi = heading_rad - math.atan2(r[1, 0], r[0, 0])
-    e_psi = math.atan2(math.sin(e_psi), math.cos(e_psi))
-    step = np.empty(3)
-    for i in range(3):
-        args.est_bias[i] -= args.ki * (w_acc[i] + e_psi * vh[i]) * args.dt
-        step[i] = (gyro[i] - args.est_bias[i] + args.kp * w_acc[i]
-                   + args.k_heading * e_psi * vh[i]) * args.dt
-    r[:, :] = mat3_mat3(r, small_rotation(step))
+    complementary_filter_step(r, args.est_bias, gyro, accel, heading_rad, args.kp, args.ki,
+                              args.k_heading, args.dt)
     return r.copy()
 
 

@@ -7,7 +7,9 @@ Two command spaces (paper section 6):
   the LOS angles there and hold them while the base moves (Fig. 13-18); an optional sinusoidal
   scan is added on top (Fig. 19-20).
 
-``step(t, R_hat, omega)`` returns the joint reference for one IMU sample.
+Per IMU sample: ``base_attitude(t, R_imu, omega, f)`` gives the attitude ``R_hat`` the loop
+uses (:mod:`los_stabilizer.attitude_source`: the IMU's, or the loop's own estimate), then
+``step(t, R_hat, omega)`` the joint reference.
 """
 from __future__ import annotations
 
@@ -19,6 +21,7 @@ import numpy as np
 from gimbal_model.kinematics import inverse_kinematics, los_vector, wrap_to_nearest
 from gimbal_model.vec3 import angle_between
 
+from .attitude_source import AttitudeSource, AttitudeSourceConfig
 from .stabilization import LosStabilizer, StabilizerConfig, world_target_derivatives
 from .trajectories import Slew, SlewLimits, TrajectoryError
 
@@ -55,8 +58,10 @@ class OuterLoop:
     def __init__(self, stabilizer_cfg: StabilizerConfig, profile: str = 'trapezoid',
                  limits: SlewLimits = SlewLimits(), scan: ScanConfig = ScanConfig(),
                  stabilize: bool = True, joint_limits_rad=((-2 * math.pi, 2 * math.pi),
-                                                           (0.0, 2.9))):
+                                                           (0.0, 2.9)),
+                 attitude: AttitudeSourceConfig = AttitudeSourceConfig()):
         self.stabilizer = LosStabilizer(stabilizer_cfg)
+        self.attitude = AttitudeSource(attitude)
         self.profile, self.limits, self.scan, self.stabilize = profile, limits, scan, stabilize
         self.joint_limits = np.asarray(joint_limits_rad, dtype=float)
         self.mode = None            # 'joint' | 'los'
@@ -134,8 +139,16 @@ class OuterLoop:
     def resynchronize(self) -> None:
         """Forget the last IMU time (the stream restarted): the next step takes ``dt = 0``."""
         self.t_last = None
+        self.attitude.resynchronize()
 
     # ------------------------------------------------------------------ per IMU sample
+    def base_attitude(self, t: float, rotation_imu, gyro_rad_s, specific_force_m_s2):
+        """``R_hat`` (rotation world from base) for the IMU sample at ``t`` (s): the IMU's
+        ``rotation_imu`` or this loop's own estimate from ``gyro_rad_s`` and
+        ``specific_force_m_s2`` (base frame), by ``attitude.source``. Call once per sample, in
+        stamp order, before :meth:`initialize` / :meth:`step` of that sample."""
+        return self.attitude.update(t, rotation_imu, gyro_rad_s, specific_force_m_s2)
+
     def step(self, t: float, rotation_world_from_base, omega_b_rad_s):
         """Joint reference ``(q_d, qd_d, qdd_d)`` at IMU time ``t`` (s)."""
         if not self.initialized:

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from gimbal_ros.schema import REALTIME_PRIORITY_PARAMETER, Schema, min_subscribers_parameter
 
+import math
+
+from .attitude_source import ATTITUDE_SOURCES, AttitudeSourceConfig
 from .outer_loop import OuterLoop, ScanConfig
 from .stabilization import StabilizerConfig
 from .trajectories import PROFILES, SlewLimits
@@ -32,6 +35,20 @@ STABILIZER_SCHEMA = Schema('los_stabilizer', {
     'accel_filter_time_constant_s': ('Gyro dirty-derivative time constant for the angular '
                                      'acceleration feedforward (s); delay about this', 0.01,
                                      {'minimum': 1e-4, 'maximum': 1.0}),
+    'attitude.source': ('Base attitude of the outer loop: imu (the orientation /gimbal/base_imu '
+                        'carries) | estimate (its own complementary filter on the raw gyro and '
+                        'accelerometer of those messages, no heading aid: an IMU with rates '
+                        'only)', 'imu', {'choices': ATTITUDE_SOURCES, 'read_only': True}),
+    'attitude.kp_rad_s': ('attitude.source estimate: tilt-correction gain k_P (rad/s; the tilt '
+                          'follows the accelerometer with time constant 1/k_P)', 0.05,
+                          {'minimum': 0.0, 'maximum': 100.0, 'read_only': True}),
+    'attitude.ki_rad_s2': ('attitude.source estimate: gyro-bias estimation gain k_I (rad/s^2; '
+                           '0: no bias estimate)', 0.001,
+                           {'minimum': 0.0, 'maximum': 10.0, 'read_only': True}),
+    'attitude.initial_heading_rad': ('attitude.source estimate: yaw of the first estimate '
+                                     '(rad): the frame world LOS targets are taken in', 0.0,
+                                     {'minimum': -math.pi, 'maximum': math.pi,
+                                      'read_only': True}),
     'model.params_file': ('YAML overrides of the URDF (joint limits)', '', {'read_only': True}),
     'min_reference_subscribers': min_subscribers_parameter(
         '/gimbal/joint_reference', 'the controller, plus e.g. a bag recorder'),
@@ -47,4 +64,4 @@ def make_outer_loop(values, joint_limits_rad) -> OuterLoop:
     return OuterLoop(cfg, values['trajectory.profile'],
                      s.config(SlewLimits, values, 'trajectory.'),
                      s.config(ScanConfig, values, 'scan.'), bool(values['stabilization']),
-                     joint_limits_rad)
+                     joint_limits_rad, s.config(AttitudeSourceConfig, values, 'attitude.'))

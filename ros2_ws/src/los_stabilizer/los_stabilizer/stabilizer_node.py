@@ -16,7 +16,7 @@ from gimbal_model.kinematics import inverse_kinematics, los_vector
 from gimbal_model.params import load_params
 from gimbal_ros.cdr import Float64ArrayCodec, decode_imu, decode_joint_state
 from gimbal_ros.messages import (MAX_RATE_RAD_S, REFERENCE_LAYOUT, MessageError, Throttle,
-                                 quaternion_matrix,
+                                 quaternion_matrix, vector3,
                                  bounded, finite_array, labelled_array,
                                  parse_joint_state, stamp_to_ns, stamp_to_s)
 from gimbal_ros.parameters import declare_all, guarded
@@ -24,6 +24,7 @@ from gimbal_ros.runtime import apply_realtime_priority
 from gimbal_ros.start_gate import StartGate
 from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
 
+from .attitude_source import AttitudeSourceError
 from .outer_loop import OuterLoop, TargetError, los_error
 from .parameters import STABILIZER_SCHEMA, make_outer_loop
 
@@ -141,7 +142,15 @@ class LosStabilizerNode(Node):
     def _on_imu(self, raw: bytes) -> None:
         try:
             msg = decode_imu(raw)
-            rot = quaternion_matrix(msg.orientation)
+            # attitude.source estimate reads the raw gyro and accelerometer only.
+            estimate = self.loop.attitude.cfg.estimate
+            if not estimate and msg.orientation_covariance0 == -1.0:
+                raise MessageError('base_imu: the message has no orientation '
+                                   '(orientation_covariance[0] = -1); attitude.source estimate '
+                                   'takes rates and accelerations only')
+            rot = None if estimate else quaternion_matrix(msg.orientation)
+            force = (vector3(msg.linear_acceleration, 'base_imu linear acceleration', 1e3)
+                     if estimate else None)
             w = msg.angular_velocity
             omega = np.array([w.x, w.y, w.z], dtype=float)
             if not np.all(np.isfinite(omega)):
@@ -165,9 +174,9 @@ class LosStabilizerNode(Node):
             return
         if not self.loop.initialized and self.q is None:
             # The loop starts from the joint angles: held until the first joint state.
-            self.pending_imu = (t, rot, omega, key)
+            self.pending_imu = (t, rot, omega, force, key)
             return
-        self._process(t, rot, omega, key)
+        self._process(t, rot, omega, force, key)
 
     def _flush_pending(self) -> None:
         """Process the IMU sample held back until the first joint state."""
@@ -175,9 +184,14 @@ class LosStabilizerNode(Node):
             pending, self.pending_imu = self.pending_imu, None
             self._process(*pending)
 
-    def _process(self, t: float, rot: np.ndarray, omega: np.ndarray, key: int) -> None:
+    def _process(self, t: float, rot_imu, omega: np.ndarray, force, key: int) -> None:
         """Reference for the IMU sample at ``t`` (s; ``key``: its stamp in ns), then the
         ``/los/error`` of that instant once the joint state of the same stamp is in."""
+        try:
+            rot = self.loop.base_attitude(t, rot_imu, omega, force)
+        except AttitudeSourceError as exc:
+            self.throttle.warn('attitude', f'rejected IMU sample: {exc}')
+            return
         if not self.loop.initialized:
             self.loop.initialize(t, self.q, rot)
             self.get_logger().info(f'holding the current LOS (joints {self.q.round(4).tolist()})')
