@@ -5,7 +5,8 @@ Scenario: the standard shake (1 Hz on every base axis), the stabilizer holding t
 the gimbal points at start (no command, so nothing depends on when a command lands), the robust
 law with the tuned gains on a controller model 30 % off in inertia, 1 s at 1 kHz; in the ideal
 world (default IMU noise, seed 7, ideal encoder) and in the realistic one (LuGre friction,
-cable, drive, vibration, industrial IMU with the estimated attitude, 18-bit encoder).
+cable, drive, vibration, industrial IMU with the estimated attitude, 18-bit encoder), there also
+with the stabilizer's own attitude estimate (attitude.source estimate).
 """
 import os
 import threading
@@ -38,17 +39,18 @@ DURATION_S = 1.0
 INERTIA_SCALE = 1.3
 
 
-def _outer_loop(truth):
+def _outer_loop(truth, attitude='imu'):
     """The stabilizer node's outer loop: its schema's defaults, the URDF's joint limits."""
     limits = tuple(zip(truth.lower_limit_rad, truth.upper_limit_rad))
-    return make_outer_loop(STABILIZER_SCHEMA.defaults, limits)
+    return make_outer_loop(dict(STABILIZER_SCHEMA.defaults, **{'attitude.source': attitude}),
+                           limits)
 
 
 def _law(truth):
     return make_law('robust', truth.scaled_inertia(INERTIA_SCALE), load_gain_set('tuned'))
 
 
-def node_path(world: str, gravity: str = 'upright'):
+def node_path(world: str, gravity: str = 'upright', attitude: str = 'imu'):
     """Joint states ``{step: (q, q_dot, effort)}`` of the three nodes in lockstep, the
     simulator on the world's parameter file (as ``run_stack.sh --world``)."""
     probe = Probe()
@@ -68,7 +70,8 @@ def node_path(world: str, gravity: str = 'upright'):
                          dict(sim_time, reference_sync=True, controller='robust',
                               gravity_compensation=gravity,
                               **{'model.inertia_scale': INERTIA_SCALE}), params_file=GAINS),
-             NodeProcess('los_stabilizer', 'los_stabilizer_node', sim_time)]
+             NodeProcess('los_stabilizer', 'los_stabilizer_node',
+                         dict(sim_time, **{'attitude.source': attitude}))]
     try:
         nodes.append(NodeProcess('gimbal_sim', 'gimbal_sim_node', {
             'mode': 'lockstep', 'duration_s': DURATION_S, 'start_delay_s': 1.0,
@@ -90,13 +93,14 @@ def node_path(world: str, gravity: str = 'upright'):
     return states
 
 
-@pytest.mark.parametrize('world,gravity', [('ideal', 'upright'), ('realistic', 'upright'),
-                                           ('realistic', 'specific_force')])
-def test_nodes_python_loop_and_compiled_loop_give_one_trajectory(world, gravity):
+@pytest.mark.parametrize('world,gravity,attitude', [
+    ('ideal', 'upright', 'imu'), ('realistic', 'upright', 'imu'),
+    ('realistic', 'specific_force', 'imu'), ('realistic', 'upright', 'estimate')])
+def test_nodes_python_loop_and_compiled_loop_give_one_trajectory(world, gravity, attitude):
     truth = load_params(None)
     cfg = world_config(world, SimulatorConfig(base_motion=SHAKE))
     # Python loop: the nodes' cores on the one wiring, the simulator node's default plant.
-    outer = _outer_loop(truth)
+    outer = _outer_loop(truth, attitude)
     python = simulate(truth, _law(truth), outer, DURATION_S, x0=X0, base_motion=SHAKE,
                       plant_backend='closed_form', world=world, gravity_compensation=gravity)
     # Compiled loop: the LOS the outer loop held (set at its first IMU sample, from the first
@@ -104,8 +108,10 @@ def test_nodes_python_loop_and_compiled_loop_give_one_trajectory(world, gravity)
     motion = BaseMotion(cfg.base_motion, truth.gravity_m_s2)
     first = ImuModel(cfg.imu, truth.gravity_m_s2).measure(0.0, motion(0.0))
     q_first = Encoder(cfg.encoder).measure(X0[:2], X0[2:], 1e-3)[0]
-    probe_loop = _outer_loop(truth)
-    probe_loop.initialize(0.0, q_first, first.rotation_world_from_base)
+    probe_loop = _outer_loop(truth, attitude)
+    rot_first = probe_loop.base_attitude(0.0, first.rotation_world_from_base,
+                                         first.angular_velocity_rad_s, first.specific_force_m_s2)
+    probe_loop.initialize(0.0, q_first, rot_first)
     u_w = probe_loop.los_target_world(0.0)
     np.testing.assert_allclose(u_w, outer.los_target_world(0.0), rtol=0, atol=0)
     compiled = simulate_los_hold(truth, _law(truth), motion,
@@ -113,12 +119,13 @@ def test_nodes_python_loop_and_compiled_loop_give_one_trajectory(world, gravity)
                                  outer.stabilizer.cfg, u_w, np.zeros(3), np.zeros(3),
                                  DURATION_S, x0=np.array(X0), initial_azimuth_rad=X0[0],
                                  encoder=cfg.encoder, gravity_compensation=gravity,
+                                 attitude=outer.attitude.cfg,
                                  joint_world=JointWorld(truth, cfg.friction, cfg.cable, cfg.drive))
     for name in ('q_rad', 'qd_rad_s', 'q_ref_rad', 'qd_ref_rad_s', 'torque_nm'):
         np.testing.assert_allclose(getattr(compiled, name), getattr(python, name), rtol=0,
                                    atol=1e-9, err_msg=f'compiled vs python: {name}')
     # The nodes over DDS.
-    states = node_path(world, gravity)
+    states = node_path(world, gravity, attitude)
     n = len(python.t_s)
     assert sorted(states)[:n + 1] == list(range(n + 1)), 'a joint state is missing'
     q = np.array([states[k][0] for k in range(n)])
