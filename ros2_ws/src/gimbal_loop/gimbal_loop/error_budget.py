@@ -4,8 +4,8 @@
 standard shake (0.05 rad at 1 Hz on roll, pitch and yaw, phases 0/1/2 rad; LOS held at azimuth
 0.3, polar angle 1.2; tuned gains; the controller's model 30 % off in inertia and the URDF's
 friction) on the compiled offline loop (the nodes' kernels, :mod:`gimbal_loop.compiled_loop`)
-with the ideal world plus one source of the chosen world at a time, then with the whole world,
-and writes ``error_budget.md``, ``error_budget.json`` and ``error_budget.png`` (a bar chart).
+with the ideal world plus one source of the chosen world at a time, then with the whole world
+(on the IMU's attitude, and on the stabilizer's own estimate), and writes ``error_budget.md``, ``error_budget.json`` and ``error_budget.png`` (a bar chart).
 
 The sources are groups of the world file's simulator parameters (:data:`SOURCES`); each is
 applied alone on the ideal world. Two are split out of the friction group: the *mismatch*
@@ -25,6 +25,8 @@ from gimbal_model.params import GimbalParams
 from gimbal_sim.parameters import simulator_config
 from gimbal_sim.simulator import SimulatorConfig
 from gimbal_sim.worlds import apply_world, world_values
+
+from los_stabilizer.attitude_source import AttitudeSourceConfig
 
 from .experiments import metrics, shake_scenario
 
@@ -79,16 +81,20 @@ def sources(world: dict) -> dict[str, dict]:
 
 
 def run_budget(world_name: str = 'realistic', duration_s: float = 10.0, laws=LAWS) -> list[dict]:
-    """One row per (source, law): ``none`` (the ideal world), each source alone, ``all``."""
+    """One row per (source, law): ``none`` (the ideal world), each source alone, ``all``, and
+    ``all`` with the stabilizer estimating the attitude itself from the raw gyro and
+    accelerometer (``attitude.source: estimate``) instead of taking the IMU's."""
     world = world_values(world_name)
     cases = {'none (ideal world)': {}, **sources(world), f'all ({world_name})': world}
+    own = f"all ({world_name}), the stabilizer's own attitude estimate"
     rows = []
-    for name, flat in cases.items():
+    for name, flat in {**cases, own: world}.items():
         cfg = apply_world(SimulatorConfig(), simulator_config(flat))
+        attitude = AttitudeSourceConfig('estimate' if name == own else 'imu')
         for law in laws:
             t0 = time.perf_counter()
             m = metrics(shake_scenario(law, 'tuned', True, duration_s, engine='compiled',
-                                       world=cfg))
+                                       world=cfg, attitude=attitude))
             rows.append(dict(source=name, law=law, wall_s=time.perf_counter() - t0,
                              parameters=flat,
                              **m))
