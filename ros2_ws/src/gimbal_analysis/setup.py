@@ -26,5 +26,6 @@ setup(
         'scenario_commander = gimbal_analysis.commander_node:main',
         'analyze_bag = gimbal_analysis.analyze:main',
         'reindex_bag = gimbal_analysis.bag_recovery:main',
+        'replay_controller = gimbal_analysis.replay_controller:main',
     ]},
 )

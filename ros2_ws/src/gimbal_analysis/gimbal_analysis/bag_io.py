@@ -25,6 +25,7 @@ class BagData:
 
     path: str
     js_t: np.ndarray = None          # joint-state stamps
+    js_rx: np.ndarray = None         # bag receive time of the joint states
     q: np.ndarray = None             # (N, 2) rad
     qd: np.ndarray = None
     effort: np.ndarray = None        # applied torque (N m)
@@ -103,6 +104,7 @@ def read_bag(path: str, progress: bool = True) -> BagData:
     data.counts = counts
     js = np.array(rows['/gimbal/joint_states']).reshape(-1, 7)
     data.js_t, data.q, data.qd, data.effort = js[:, 0], js[:, 1:3], js[:, 3:5], js[:, 5:7]
+    data.js_rx = np.array(times['/gimbal/joint_states'])
     data.ctl_t = np.array(times['/gimbal/controller_state'])
     data.ctl = np.array(rows['/gimbal/controller_state']).reshape(-1, 10)
     data.ctl_fields = data.ctl_fields[:10]

@@ -3,8 +3,9 @@
 Subscribes ``/gimbal/joint_states`` and ``/gimbal/joint_reference`` (and ``/gimbal/base_imu``
 while ``gravity_compensation`` is not ``upright``); publishes ``/gimbal/torque_command`` as soon
 as each joint state arrives, ``/gimbal/controller_state`` and ``/diagnostics`` (1 Hz). All
-algorithms live in :mod:`gimbal_control.laws` and :mod:`gimbal_control.gravity` (no rclpy
-there). The gravity of a joint state's step comes from the IMU sample of the same stamp, else
+algorithms live in :mod:`gimbal_control.laws` and :mod:`gimbal_control.gravity`, and the step
+the node takes per joint state in :class:`gimbal_control.core.ControllerCore` (no rclpy
+there; the bag replay runs the same core). The gravity of a joint state's step comes from the IMU sample of the same stamp, else
 the newest earlier one (counted: ``imu_behind``); with ``reference_sync`` the controller waits
 for that sample as it waits for the reference, so lockstep runs are deterministic.
 """
@@ -18,7 +19,6 @@ from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
 
-from gimbal_model.params import load_params
 from gimbal_ros.cdr import (Float64ArrayCodec, decode_float64_array, decode_imu,
                             decode_joint_state)
 from gimbal_ros.diagnostics import OK, STALE, WARN, RollingStats, diagnostic_array
@@ -31,6 +31,7 @@ from gimbal_ros.runtime import apply_realtime_priority, steady_clock
 from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
 from gimbal_ros.start_gate import StartGate
 
+from .core import ControllerCore, controller_model, imu_sample_for
 from .gravity import GravityCompensation
 from .laws import LAWS, ControllerConfigError
 from .laws.settings import LAW_SCHEMA, settings_from_flat
@@ -50,13 +51,7 @@ class GimbalControllerNode(Node):
         node_values = declare_all(self, NODE_SCHEMA)
         apply_realtime_priority(self, node_values['realtime_priority'],
                                 realtime=not self.get_parameter('use_sim_time').value)
-        model_path = node_values['model.params_file'] or None
-        nominal = load_params(model_path)
-        if node_values['model.urdf_path']:
-            from gimbal_model.params import GimbalParams
-            nominal = GimbalParams.from_urdf(node_values['model.urdf_path'])
-        nominal = nominal.scaled_inertia(node_values['model.inertia_scale']) \
-            if node_values['model.inertia_scale'] != 1.0 else nominal
+        nominal = controller_model(node_values)
         self.schema = controller_schema(nominal)
         self.law_values = declare_all(self, self.schema.subset(LAW_SCHEMA))
         self.node_values = node_values
@@ -67,8 +62,8 @@ class GimbalControllerNode(Node):
         except ControllerConfigError as exc:
             raise SystemExit(f'gimbal_controller: invalid start-up parameters: {exc}') from exc
         self._warm_up(nominal, settings)
-        self.gravity = GravityCompensation(node_values['gravity_compensation'],
-                                           nominal.gravity_m_s2)
+        self.core = ControllerCore(self.selector, GravityCompensation(
+            node_values['gravity_compensation'], nominal.gravity_m_s2))
         self.imu_samples = {}   # stamp (ns) -> (R_hat, specific force), the newest few
         self.imu_sub = None
         self.imu_behind = 0
@@ -97,9 +92,7 @@ class GimbalControllerNode(Node):
         self.reference_time = None      # node clock (s) at arrival
         self.reference_fresh = False
         self.pending_state = None
-        self.last_state_stamp = None
         self.last_state_clock = None
-        self.stopped = True
         self.compute_stats, self.latency_stats = RollingStats(), RollingStats()
         self.n_states = 0
         self._diag_wall, self._diag_states = None, 0
@@ -146,14 +139,13 @@ class GimbalControllerNode(Node):
             if k in changes:
                 self.node_values[k] = changes[k]
         if 'gravity_compensation' in changes:
-            self.gravity = GravityCompensation(changes['gravity_compensation'],
-                                               self.gravity.gravity)
-            self.selector.set_gravity_base(self.gravity.gravity_base)  # upright until a sample
+            self.core.set_gravity(GravityCompensation(changes['gravity_compensation'],
+                                                      self.core.gravity.gravity))
             self._gravity_source()
 
     def _gravity_source(self) -> None:
         """Subscribe to the IMU while the gravity comes from it (not before: 1 kHz of messages)."""
-        if self.gravity.active and self.imu_sub is None:
+        if self.core.gravity.active and self.imu_sub is None:
             self.imu_sub = self.create_subscription(Imu, '/gimbal/base_imu', self._on_imu,
                                                     CONTROL_QOS, raw=True)
 
@@ -170,18 +162,13 @@ class GimbalControllerNode(Node):
             del self.imu_samples[next(iter(self.imu_samples))]
         self._release_pending()
 
-    def _update_gravity(self, stamp_ns: int) -> None:
-        """The model's gravity from the IMU sample of ``stamp_ns``, else the newest earlier."""
-        if not self.gravity.active or not self.imu_samples:
-            return
-        sample = self.imu_samples.get(stamp_ns)
-        if sample is None:
-            earlier = [k for k in self.imu_samples if k <= stamp_ns]
-            if not earlier:
-                return
-            sample = self.imu_samples[max(earlier)]
-            self.imu_behind += 1
-        self.gravity.update(self.selector, *sample)
+    def _imu_sample(self, stamp_ns: int):
+        """The IMU sample for the gravity term of the state ``stamp_ns`` (None: upright)."""
+        if not self.core.gravity.active:
+            return None
+        sample, behind = imu_sample_for(self.imu_samples, stamp_ns)
+        self.imu_behind += behind
+        return sample
 
     # ------------------------------------------------------------------ callbacks
     def _on_reference(self, raw: bytes) -> None:
@@ -201,7 +188,7 @@ class GimbalControllerNode(Node):
     def _inputs_ready(self, stamp: float) -> bool:
         """reference_sync: the reference of the step is in, and so is its IMU sample while the
         gravity comes from the IMU."""
-        return self.reference_fresh and (not self.gravity.active or
+        return self.reference_fresh and (not self.core.gravity.active or
                                          round(stamp * 1e9) in self.imu_samples)
 
     def _release_pending(self) -> None:
@@ -219,10 +206,10 @@ class GimbalControllerNode(Node):
             self.throttle.warn('state', f'rejected joint state: {exc}')
             return
         stamp = stamp_to_s(msg.header.stamp)
-        if self.last_state_stamp is not None and stamp <= self.last_state_stamp \
-                and not self.stopped:
+        last = self.core.last_stamp_s
+        if last is not None and stamp <= last and not self.core.stopped:
             self.throttle.warn('order', f'rejected out-of-order joint state (stamp {stamp:.6f} '
-                                        f'<= {self.last_state_stamp:.6f})')
+                                        f'<= {last:.6f})')
             return
         self.last_state_clock = self._now_s()
         if self.node_values['reference_sync'] and not self._inputs_ready(stamp):
@@ -234,20 +221,11 @@ class GimbalControllerNode(Node):
 
     def _control(self, state, stamp: float, t_rx: float) -> None:
         t0 = time.perf_counter()
-        dt = 0.0 if (self.last_state_stamp is None or self.stopped) else stamp - \
-            self.last_state_stamp
-        if self.stopped:
-            self.selector.reset()
-            self.stopped = False
-        self.last_state_stamp = stamp
-        self._update_gravity(round(stamp * 1e9))
         reference = self._current_reference(state)
-        out = self.selector.compute(state, reference, dt)
-        tau = out.torque_nm
-        if not np.all(np.isfinite(tau)):  # never publish a NaN
+        step = self.core.step(stamp, state, reference, self._imu_sample(round(stamp * 1e9)))
+        out, tau = step.output, step.torque_nm
+        if step.non_finite:  # never publish a NaN
             self.throttle.warn('nan', 'law produced a non-finite torque; publishing zero')
-            tau = np.zeros(2)
-            self.selector.reset()
         self.pub_torque.publish(self.torque_codec.encode(tau))
         self.published['/gimbal/torque_command'] += 1
         t1 = time.perf_counter()
@@ -275,10 +253,10 @@ class GimbalControllerNode(Node):
         return self.reference
 
     def _watchdog(self) -> None:
-        if self.stopped or self.last_state_clock is None:
+        if self.core.stopped or self.last_state_clock is None:
             return
         if self._now_s() - self.last_state_clock > self.node_values['state_timeout_s']:
-            self.stopped = True
+            self.core.stop()
             self.pub_torque.publish(float_array(np.zeros(2), TORQUE_LAYOUT))
             self.published['/gimbal/torque_command'] += 1
             self.get_logger().warning(
@@ -292,13 +270,13 @@ class GimbalControllerNode(Node):
         window = now - self._diag_wall if self._diag_wall is not None else float('nan')
         rate_hz = (self.n_states - self._diag_states) / window if window > 0 else float('nan')
         self._diag_wall, self._diag_states = now, self.n_states
-        level, message = (STALE, 'no joint states') if self.stopped else (OK, 'running')
-        if not self.stopped and c99 > 5e-4:
+        level, message = (STALE, 'no joint states') if self.core.stopped else (OK, 'running')
+        if not self.core.stopped and c99 > 5e-4:
             level, message = WARN, 'compute time p99 above 0.5 ms'
         self.pub_diag.publish(diagnostic_array(
             self.get_clock().now().to_msg(), 'gimbal_controller: inner loop', 'gimbal', level,
             message, {'controller': self.selector.active_name, 'states_total': self.n_states,
-                      'gravity_compensation': self.gravity.mode, 'imu_behind': self.imu_behind,
+                      'gravity_compensation': self.core.gravity.mode, 'imu_behind': self.imu_behind,
                       'state_rate_hz_wall': f'{rate_hz:.1f}',
                       'compute_time_p50_s': f'{c50:.3g}', 'compute_time_p99_s': f'{c99:.3g}',
                       'state_to_torque_latency_p50_s': f'{l50:.3g}',

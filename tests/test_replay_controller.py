@@ -1,0 +1,99 @@
+"""replay_controller: the controller core open loop over a recorded bag (gimbal_analysis
+.replay_controller). A lockstep bag replayed with its own settings gives its torques to 1e-9 N m;
+another law gives a difference, the same twice; a real-time bag says how it paired."""
+import json
+import os
+import subprocess
+
+import numpy as np
+import pytest
+
+from gimbal_analysis.replay_controller import ReplayError, controller_values, main, replay
+
+pytestmark = [pytest.mark.dds, pytest.mark.slow]
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SHARE = os.path.join(ROOT, 'ros2_ws', 'install')
+SCENARIO = os.path.join(SHARE, 'gimbal_analysis', 'share', 'gimbal_analysis', 'config',
+                        'scenarios', 'shake_hold.yaml')
+
+
+def world(name):
+    return os.path.join(SHARE, 'gimbal_sim', 'share', 'gimbal_sim', 'config', 'worlds',
+                        f'{name}.yaml')
+
+
+def record(out, *args):
+    proc = subprocess.run(['bash', os.path.join(ROOT, 'scripts', 'run_stack.sh'), '--out',
+                           str(out), '--scenario', 'shake_hold', '--duration', '1.0', *args],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    return os.path.join(str(out), 'bag')
+
+
+@pytest.fixture(scope='module')
+def lockstep_bag(tmp_path_factory):
+    """1 s of shake_hold in the realistic world, robust law, tuned gains (run_stack's)."""
+    return record(tmp_path_factory.mktemp('lockstep'), '--law', 'robust', '--world', 'realistic')
+
+
+def settings():
+    """What run_stack.sh gave the controller: the tuned gains, the scenario, the world."""
+    return controller_values('tuned', [SCENARIO, world('realistic')])
+
+
+def test_lockstep_replay_with_the_recorded_settings_gives_the_recorded_torques(lockstep_bag):
+    result = replay(lockstep_bag, 'recorded', settings())
+    s = result['summary']
+    assert s['mode'] == 'lockstep' and s['laws_run'] == ['robust']
+    assert s['paired'] == s['states'] > 900
+    assert max(s['torque_difference_max_nm']) <= 1e-9, s
+    assert np.abs(result['recorded_nm']).max() > 1e-3  # the base shook the gimbal
+
+
+def test_another_law_gives_a_documented_difference_and_the_same_twice(lockstep_bag):
+    a = replay(lockstep_bag, 'adaptive', settings())['summary']
+    b = replay(lockstep_bag, 'adaptive', settings())['summary']
+    assert a['torque_difference_rms_nm'] == b['torque_difference_rms_nm']
+    assert min(a['torque_difference_rms_nm']) > 1e-4, a
+    # A gain change on the same law: smaller than a law change, not zero.
+    rho = replay(lockstep_bag, 'robust', dict(settings(), **{'robust.kp': [1000.0, 1000.0]}))
+    assert 0 < max(rho['summary']['torque_difference_max_nm'])
+
+
+def test_command_writes_summary_and_plot_and_rejects_bad_settings(lockstep_bag, tmp_path,
+                                                                  capsys):
+    args = [lockstep_bag, '--params-file', SCENARIO, '--params-file', world('realistic'),
+            '--out', str(tmp_path)]
+    assert main(args) == 0
+    summary = json.load(open(tmp_path / 'replay.json'))
+    assert max(summary['torque_difference_max_nm']) <= 1e-9
+    assert (tmp_path / 'replay.png').stat().st_size > 10_000
+    assert main(args + ['--law', 'pid']) == 2
+    assert "--law 'pid'" in capsys.readouterr().err
+    assert main(args + ['-p', 'robust.rho:=-1.0']) == 2
+    assert 'rho must be > 0' in capsys.readouterr().err
+    with pytest.raises(ReplayError, match='name:=value'):
+        controller_values(None, [], ['robust.rho=2'])
+
+
+def test_realtime_bag_says_how_it_paired(tmp_path):
+    bag = record(tmp_path, '--law', 'robust', '--mode', 'realtime')
+    values = controller_values('tuned', [SCENARIO, world('ideal')])
+    result = replay(bag, 'recorded', values)
+    s = result['summary']
+    assert s['mode'] == 'realtime' and 'receive order' in s['pairing']
+    pairs = result['pairs']
+    assert pairs.shape == (s["states"], 7)
+    torque_idx = pairs[:, 5][pairs[:, 5] >= 0]
+    assert len(set(torque_idx)) == len(torque_idx) == s['paired']  # one state per torque
+    assert s['paired'] > 0.5 * s['states']
+    assert all(np.isfinite(s['torque_difference_rms_nm'] + s['reference_age_ms_p50_p99']))
+    # Each torque found its state and reference from the controller's own errors, and the
+    # core fed those gives the recorded torque (the controller's dt spans skipped states).
+    assert s['pairs_identified_exactly'] >= 0.95 * s['paired']
+    assert max(s['torque_difference_max_nm_exact_pairs']) <= 1e-6, s
+    # The recorded law replays nearer the record than another law does.
+    other = replay(bag, 'adaptive', values)['summary']
+    assert max(s['torque_difference_rms_nm']) < max(other['torque_difference_rms_nm'])
+    assert main([bag, '--params-file', SCENARIO, '--out', str(tmp_path / 'r'), '--no-plot']) == 0
+    assert (tmp_path / 'r' / 'replay_pairs.csv').read_text().count('\n') == s['states'] + 1
