@@ -12,6 +12,7 @@
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <exec_depend>gimbal_ros</exec_depend>
   <exec_depend>gimbal_model</exec_depend>
   <exec_depend>gimbal_control</exec_depend>

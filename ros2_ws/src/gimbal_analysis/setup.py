@@ -27,5 +27,6 @@ setup(
         'analyze_bag = gimbal_analysis.analyze:main',
         'reindex_bag = gimbal_analysis.bag_recovery:main',
         'replay_controller = gimbal_analysis.replay_controller:main',
+        'bag_player = gimbal_analysis.bag_player:main',
     ]},
 )

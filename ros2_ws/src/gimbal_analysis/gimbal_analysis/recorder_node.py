@@ -96,6 +96,22 @@ PARAMETERS = Schema('bag_recorder', {
 GATE_TOPIC = '/gimbal/joint_states'
 
 
+def rosbags_qos(profile):
+    """rosbags' ``Qos`` of an rclpy ``QoSProfile`` (the enums share rmw's numbers)."""
+    from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
+                                    QosReliability, QosTime)
+
+    def duration(d):
+        ns = d.nanoseconds
+        return QosTime(ns // 1_000_000_000, ns % 1_000_000_000)
+    return Qos(QosHistory(int(profile.history)), int(profile.depth),
+               QosReliability(int(profile.reliability)), QosDurability(int(profile.durability)),
+               duration(profile.deadline), duration(profile.lifespan),
+               QosLiveliness(int(profile.liveliness)),
+               duration(profile.liveliness_lease_duration),
+               bool(profile.avoid_ros_namespace_conventions))
+
+
 def _msg_class(ros_type: str):
     pkg, _, name = ros_type.split('/')
     module = __import__(f'{pkg}.msg', fromlist=[name])
@@ -132,32 +148,34 @@ class BagRecorder(Node):
         self.queue: deque = deque()
         self.counts = {}
         self.running = True
+        # Each topic's connection is written at its first message, with the QoS its
+        # publishers offered when the recording started (so a player can offer the same);
+        # topics that got no message, at close.
+        self.typestore = typestore
         self.connections = {}
+        self.offered_qos = {}  # topic -> [rosbags Qos], see _learn_offered_qos
         for topic in v['topics']:
-            ros_type = STACK_TOPICS[topic]
-            self.connections[topic] = self.writer.add_connection(topic, ros_type,
-                                                                 typestore=typestore)
             self.counts[topic] = 0
             if topic != GATE_TOPIC:
                 self._subscribe(topic)
+        self.topics = list(v['topics'])
         self.thread = threading.Thread(target=self._write_loop, daemon=True)
         self.thread.start()
         self.get_logger().info(f'recording {len(v["topics"])} topics to {self.path}')
         # DDS discovery between two peers can lag by seconds: the gate topic is subscribed last,
         # once the other streams' publishers are known, and the simulator waits for it.
-        self.waiting = [t for t in v['wait_for_publishers'] if t in self.connections]
+        self.waiting = [t for t in v['wait_for_publishers'] if t in self.counts]
         self.wait_deadline = time.monotonic() + v['wait_for_publishers_timeout_s']
         self.gate_timer = None
-        if GATE_TOPIC in self.connections:
+        if GATE_TOPIC in self.counts:
             self.create_timer(0.05, self._progress_tick, clock=steady_clock())
             self.gate_timer = self.create_timer(0.05, self._open_gate, clock=steady_clock())
             self._open_gate()
 
     def _subscribe(self, topic: str) -> None:
         ros_type = STACK_TOPICS[topic]
-        self.create_subscription(_msg_class(ros_type), topic,
-                                 self._callback(self.connections[topic], topic), RECORDER_QOS,
-                                 raw=True)
+        self.create_subscription(_msg_class(ros_type), topic, self._callback(topic),
+                                 RECORDER_QOS, raw=True)
 
     def _open_gate(self) -> None:
         """Subscribe to the gate topic once every ``wait_for_publishers`` topic has one."""
@@ -171,9 +189,31 @@ class BagRecorder(Node):
                                       f'{GATE_TOPIC} anyway')
         self.destroy_timer(self.gate_timer)
         self.gate_timer = None
+        self._learn_offered_qos()
         self._subscribe(GATE_TOPIC)
 
-    def _callback(self, conn, topic):
+    def _connection(self, topic: str):
+        """The bag connection of ``topic``, written at its first message with the QoS
+        profiles its publishers offer (rosbag2's ``offered_qos_profiles``)."""
+        conn = self.connections.get(topic)
+        if conn is None:
+            conn = self.connections[topic] = self.writer.add_connection(
+                topic, STACK_TOPICS[topic], typestore=self.typestore,
+                offered_qos_profiles=self.offered_qos.get(topic, []))
+        return conn
+
+    def _learn_offered_qos(self) -> None:
+        """The QoS profiles the publishers of each topic offer, from the graph, once, as the
+        recording starts (the gate opens). Not per message from the writer thread: a graph
+        query there stalled the stamping of the first messages by several ms."""
+        for topic in self.topics:
+            try:
+                self.offered_qos[topic] = [rosbags_qos(info.qos_profile) for info in
+                                           self.get_publishers_info_by_topic(topic)]
+            except Exception:  # noqa: BLE001 - graph query failed: recorded without QoS
+                self.offered_qos[topic] = []
+
+    def _callback(self, topic):
         clock = self.get_clock()
         queue, counts = self.queue, self.counts
         gaps = self.gaps.get(topic)
@@ -184,7 +224,7 @@ class BagRecorder(Node):
         def on_message(raw: bytes) -> None:
             if delay:
                 time.sleep(delay)
-            queue.append((conn, clock.now().nanoseconds, raw))
+            queue.append((topic, clock.now().nanoseconds, raw))
             counts[topic] += 1
             self.last_message_wall = time.monotonic()
             if gaps is None:
@@ -248,16 +288,18 @@ class BagRecorder(Node):
                 flush_chunk(self.writer)
                 next_flush = time.monotonic() + self.flush_period_s
             try:
-                conn, stamp, raw = self.queue.popleft()
+                topic, stamp, raw = self.queue.popleft()
             except IndexError:
                 idle.wait(0.002)
                 continue
-            self.writer.write(conn, stamp, raw)
+            self.writer.write(self._connection(topic), stamp, raw)
 
     def close(self) -> None:
         """Drain the queue and finalize the bag (metadata.yaml, MCAP summary)."""
         self.running = False
         self.thread.join(timeout=30.0)
+        for topic in self.topics:  # every recorded topic is in the bag, with or without messages
+            self._connection(topic)
         accounting = self.accounting()
         self.writer.set_custom_data(ACCOUNTING_KEY, json.dumps(accounting, sort_keys=True))
         self.writer.close()
@@ -272,7 +314,12 @@ class BagRecorder(Node):
 
 
 def main(args=None) -> None:
+    import sys
     from gimbal_ros.runtime import spin_node
+    # The writer thread (MCAP writes, chunk flushes, a new topic's connection) would hold the
+    # GIL for up to the default 5 ms switch interval while messages wait to be stamped: the
+    # receive times then lag by that much (seen: 6 ms at the start of a played-back bag).
+    sys.setswitchinterval(5e-4)
     spin_node(BagRecorder, args)
 
 

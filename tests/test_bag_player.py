@@ -1,0 +1,132 @@
+"""bag_player over DDS: a lockstep bag played back with --clock into a fresh bag_recorder gives
+every message of the played topics with identical payloads, in order, with the recorded
+relative timing; --rate 2 halves it; bad options and bags are rejected with the reason."""
+import os
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rosbags.highlevel import AnyReader
+
+from dds import NodeProcess, executable
+
+pytestmark = [pytest.mark.dds, pytest.mark.slow]
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ENV = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+
+
+@pytest.fixture(scope='module')
+def original(tmp_path_factory):
+    out = tmp_path_factory.mktemp('original')
+    proc = subprocess.run(['bash', os.path.join(ROOT, 'scripts', 'run_stack.sh'), '--out',
+                           str(out), '--scenario', 'shake_hold', '--duration', '1.0'],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    return out / 'bag'
+
+
+def messages(bag, topics=None):
+    """``{topic: [(log time ns, raw bytes)]}``; offered QoS per topic."""
+    out, qos = {}, {}
+    with AnyReader([Path(bag)]) as reader:
+        for conn in reader.connections:
+            qos[conn.topic] = conn.ext.offered_qos_profiles
+        for conn, t, raw in reader.messages():
+            if topics is None or conn.topic in topics:
+                out.setdefault(conn.topic, []).append((t, bytes(raw)))
+    return out, qos
+
+
+def play_into_recorder(bag, out_bag, *player_args):
+    recorder = NodeProcess('gimbal_analysis', 'bag_recorder',
+                           {'output_dir': str(out_bag), 'wait_for_publishers_timeout_s': 0.0})
+    try:
+        player = subprocess.run([executable('gimbal_analysis', 'bag_player'), str(bag),
+                                 '--wait-for-subscribers', '1', *player_args],
+                                capture_output=True, text=True, timeout=120, env=ENV)
+        assert player.returncode == 0, player.stdout + player.stderr
+    finally:
+        rc = recorder.stop(timeout=20)
+    assert rc == 0, recorder.output()
+    return player.stderr
+
+
+def test_round_trip_keeps_every_payload_in_order_with_the_recorded_timing(original, tmp_path):
+    played_topics = ['/gimbal/joint_states', '/gimbal/base_imu', '/gimbal/torque_command',
+                     '/gimbal/joint_reference', '/sim/base_truth', '/los/error']
+    log = play_into_recorder(original, tmp_path / 'copy', '--clock', '--topics', *played_topics)
+    assert 'published: ' in log
+    first, offered = messages(original, played_topics)
+    second, _ = messages(tmp_path / 'copy', played_topics)
+    for topic in played_topics:
+        assert [r for _, r in second[topic]] == [r for _, r in first[topic]], topic
+    # The bag has its publishers' QoS (what the player offers again; discovery gives no depth):
+    # run_stack's recorder starts once the controller's publishers are discovered.
+    q = offered['/gimbal/torque_command'][0]
+    assert (q.reliability.name, q.durability.name) == ('RELIABLE', 'VOLATILE')
+    # Relative timing at rate 1: the copy's receive times against the original's log times.
+    # The typical figure is asserted; the tail (p99: 1.0-4.3 ms measured on an idle 2-core
+    # machine, the recorder's stamping on a busy core) is printed, not asserted.
+    t1 = np.array([t for t, _ in first['/gimbal/joint_states']], dtype=float)
+    t2 = np.array([t for t, _ in second['/gimbal/joint_states']], dtype=float)
+    err_ms = np.abs((t2 - t2[0]) - (t1 - t1[0])) * 1e-6
+    p50, p99, worst = np.percentile(err_ms, [50, 99, 100])
+    print(f'\nround-trip timing error: p50 {p50:.3f} ms, p99 {p99:.3f} ms, max {worst:.3f} ms; '
+          + log.strip().splitlines()[-1])
+    assert p50 <= 1.0, (p50, p99, worst)
+    assert '/clock' in messages(tmp_path / 'copy')[0]  # the player's own clock
+
+
+def test_rate_two_halves_the_playback_time(original, tmp_path):
+    play_into_recorder(original, tmp_path / 'fast', '--rate', '2', '--topics',
+                       '/gimbal/joint_states')
+    first, _ = messages(original, ['/gimbal/joint_states'])
+    second, _ = messages(tmp_path / 'fast', ['/gimbal/joint_states'])
+    span1 = first['/gimbal/joint_states'][-1][0] - first['/gimbal/joint_states'][0][0]
+    span2 = second['/gimbal/joint_states'][-1][0] - second['/gimbal/joint_states'][0][0]
+    assert span2 == pytest.approx(span1 / 2, rel=0.05)
+
+
+@pytest.mark.parametrize('args, reason', [
+    (['--rate', '0'], '--rate must be > 0'), (['--remap', 'a=b'], 'expected /old:=/new'),
+    (['--topics', '/nope'], "--topics ['/nope']: not in the bag")])
+def test_bad_options_are_rejected_with_the_reason(original, args, reason):
+    proc = subprocess.run([executable('gimbal_analysis', 'bag_player'), str(original), *args],
+                          capture_output=True, text=True, timeout=60, env=ENV)
+    assert proc.returncode == 2 and reason in proc.stderr, proc.stderr
+
+
+def test_pause_step_resume_services(original, tmp_path):
+    """--start-paused: nothing until ~/step (one message), then ~/resume plays the rest."""
+    from std_srvs.srv import Trigger
+    from dds import Probe
+    probe = Probe()
+    got = []
+    from sensor_msgs.msg import JointState
+    from dds import RELIABLE
+    probe.node.create_subscription(JointState, '/gimbal/joint_states', got.append, RELIABLE)
+    player = subprocess.Popen([executable('gimbal_analysis', 'bag_player'), str(original),
+                               '--topics', '/gimbal/joint_states', '--start-paused',
+                               '--wait-for-subscribers', '1'], stderr=subprocess.PIPE,
+                              text=True, env=ENV)
+    try:
+        clients = {n: probe.node.create_client(Trigger, f'/bag_player/{n}')
+                   for n in ('step', 'resume')}
+        assert clients['step'].wait_for_service(20.0)
+        time.sleep(0.5)
+        assert got == []
+        for _ in range(3):
+            assert clients['step'].call(Trigger.Request()).success
+        probe.wait_for(lambda: len(got) == 3, timeout=10, what='three stepped messages')
+        time.sleep(0.3)
+        assert len(got) == 3
+        assert clients['resume'].call(Trigger.Request()).success
+        assert player.wait(60) == 0
+        n = len(messages(original, ['/gimbal/joint_states'])[0]['/gimbal/joint_states'])
+        probe.wait_for(lambda: len(got) == n, timeout=10, what='every message')
+    finally:
+        if player.poll() is None:
+            player.kill()
+        probe.close()
