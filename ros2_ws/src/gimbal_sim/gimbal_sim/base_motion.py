@@ -17,12 +17,12 @@ from gimbal_model.base_state import BaseState
 from gimbal_model.jit import jitable, kernel
 from gimbal_model.rotations import euler_zyx_matrix
 
-PROFILES = ('none', 'sinusoid', 'shake', 'random_swing', 'aircraft')
+PROFILES = ('none', 'sinusoid', 'shake', 'random_swing', 'aircraft', 'recorded')
 #: Integer code of each profile in the kernels (index in :data:`PROFILES`).
 PROFILE_CODES = {name: i for i, name in enumerate(PROFILES)}
 #: The kernels' profile codes by name (numba compiles the comparisons to constants).
-PROFILE_NONE, PROFILE_SINUSOID, PROFILE_SHAKE, PROFILE_RANDOM_SWING, PROFILE_AIRCRAFT = \
-    (PROFILE_CODES[p] for p in PROFILES)
+PROFILE_NONE, PROFILE_SINUSOID, PROFILE_SHAKE, PROFILE_RANDOM_SWING, PROFILE_AIRCRAFT, \
+    PROFILE_RECORDED = (PROFILE_CODES[p] for p in PROFILES)
 
 
 class BaseMotionError(ValueError):
@@ -152,7 +152,9 @@ class BaseMotionArgs(NamedTuple):
 
     ``amplitude .. phase``: the attitude sines of :func:`sum_of_sines`, each (3, K); ``window``:
     see :func:`euler_kernel`; ``vib_*``: the translational vibration sines (3, K_v) of
-    :func:`vibration_kernel` (m/s^2, rad/s, rad; base frame).
+    :func:`vibration_kernel` (m/s^2, rad/s, rad; base frame); ``rec_*``: the table of a
+    ``recorded`` profile (:mod:`gimbal_sim.recorded_motion`): its step (s, (1,)), ``R_WB``
+    (M, 3, 3), ``omega_B``, ``omega_dot_B`` and ``a_W`` (M, 3); empty for the other profiles.
     """
 
     code: int
@@ -165,6 +167,37 @@ class BaseMotionArgs(NamedTuple):
     vib_amplitude: np.ndarray
     vib_omega: np.ndarray
     vib_phase: np.ndarray
+    rec_step: np.ndarray
+    rec_rot: np.ndarray
+    rec_omega: np.ndarray
+    rec_omega_dot: np.ndarray
+    rec_accel: np.ndarray
+
+
+@jitable
+def recorded_state_kernel(t: float, args) -> tuple:
+    """``(R_WB, omega_B, omega_dot_B, a_W)`` of the ``recorded`` table at ``t`` (s): the table
+    row at a grid instant, linear between rows, the last attitude at rest after the end."""
+    n = args.rec_rot.shape[0]
+    x = t / args.rec_step[0]
+    i = int(math.floor(x + 1e-6))
+    if i >= n - 1:
+        j = n - 1
+        if x - j < 1e-6:
+            return (args.rec_rot[j].copy(), args.rec_omega[j].copy(),
+                    args.rec_omega_dot[j].copy(), args.rec_accel[j].copy())
+        return args.rec_rot[j].copy(), np.zeros(3), np.zeros(3), np.zeros(3)
+    if i < 0:
+        i = 0
+    frac = x - i
+    if frac < 1e-6:
+        return (args.rec_rot[i].copy(), args.rec_omega[i].copy(), args.rec_omega_dot[i].copy(),
+                args.rec_accel[i].copy())
+    a, b = 1.0 - frac, frac
+    return (a * args.rec_rot[i] + b * args.rec_rot[i + 1],
+            a * args.rec_omega[i] + b * args.rec_omega[i + 1],
+            a * args.rec_omega_dot[i] + b * args.rec_omega_dot[i + 1],
+            a * args.rec_accel[i] + b * args.rec_accel[i + 1])
 
 
 @jitable
@@ -184,23 +217,29 @@ def vibration_kernel(t: float, amplitude, omega, phase) -> np.ndarray:
 @jitable
 def base_state_kernel(t: float, args) -> tuple:
     """``(R_WB, omega_B, omega_dot_B, a_world)`` at ``t`` (s) of :class:`BaseMotionArgs`
-    (``a_world`` a tuple: no allocation per integrator stage).
+    (``a_world`` a tuple: no allocation per integrator stage); a ``recorded`` profile reads its
+    table (:func:`recorded_state_kernel`), the vibration adds to its acceleration.
 
     ``a_world`` is the gimbal centre's acceleration, gravity excluded (m/s^2, world frame): the
     vibration (base frame, rotated into the world) plus, for ``aircraft``, the coordinated turn
     of the bank pulse, ``g tan(phi_m) R_z(psi) [0, -1, 0]`` (the lateral acceleration that
     keeps the specific force in the body x-z plane; world z up, positive roll turns right).
     """
-    e, ed, edd = euler_kernel(t, args.code, args.amplitude, args.omega, args.amp_omega,
-                              args.amp_omega2, args.phase, args.window)
-    w, wd = body_rate_and_acceleration(e, ed, edd)
-    rot = euler_zyx_matrix(e[0], e[1], e[2])
-    a0 = a1 = a2 = 0.0
+    if args.code == PROFILE_RECORDED:
+        rot, w, wd, rec_a = recorded_state_kernel(t, args)
+        a0, a1, a2 = rec_a[0], rec_a[1], rec_a[2]
+        e = np.zeros(3)
+    else:
+        e, ed, edd = euler_kernel(t, args.code, args.amplitude, args.omega, args.amp_omega,
+                                  args.amp_omega2, args.phase, args.window)
+        w, wd = body_rate_and_acceleration(e, ed, edd)
+        rot = euler_zyx_matrix(e[0], e[1], e[2])
+        a0 = a1 = a2 = 0.0
     if args.vib_amplitude.shape[1] > 0:
         ab = vibration_kernel(t, args.vib_amplitude, args.vib_omega, args.vib_phase)
-        a0 = rot[0, 0] * ab[0] + rot[0, 1] * ab[1] + rot[0, 2] * ab[2]
-        a1 = rot[1, 0] * ab[0] + rot[1, 1] * ab[1] + rot[1, 2] * ab[2]
-        a2 = rot[2, 0] * ab[0] + rot[2, 1] * ab[1] + rot[2, 2] * ab[2]
+        a0 += rot[0, 0] * ab[0] + rot[0, 1] * ab[1] + rot[0, 2] * ab[2]
+        a1 += rot[1, 0] * ab[0] + rot[1, 1] * ab[1] + rot[1, 2] * ab[2]
+        a2 += rot[2, 0] * ab[0] + rot[2, 1] * ab[1] + rot[2, 2] * ab[2]
     if args.code == PROFILE_AIRCRAFT:
         m_start, m_dur = args.window[_W_M_START], args.window[_W_M_DURATION]
         m, _, _ = smooth_window(t, m_start, m_start + m_dur, 0.25 * m_dur)
@@ -236,6 +275,8 @@ class BaseMotionConfig:
     vibration_band_hz: tuple = (10.0, 200.0)
     vibration_seed: int = 11
     vibration_components: int = 16
+    bag: str = ''
+    topic: str = '/sim/base_truth'
 
     def __post_init__(self):
         if self.profile not in PROFILES:
@@ -253,6 +294,9 @@ class BaseMotionConfig:
         if self.rms_rad < 0 or self.bandwidth_hz <= 0 or self.maneuver_duration_s <= 0:
             raise BaseMotionError('base_motion: rms_rad >= 0, bandwidth_hz > 0 and '
                                   'maneuver_duration_s > 0 required')
+        if self.profile == 'recorded' and not self.bag:
+            raise BaseMotionError('base_motion.profile recorded needs base_motion.bag (a '
+                                  'rosbag2 folder)')
         v = self.vibration_rms_m_s2
         if len(v) != 3 or not all(math.isfinite(x) and x >= 0 for x in v):
             raise BaseMotionError(f'base_motion.vibration_rms_m_s2 needs 3 finite values >= 0 '
@@ -286,9 +330,18 @@ class BaseMotion:
                            cfg.heading_change_rad, cfg.maneuver_start_s, cfg.maneuver_duration_s,
                            gravity_m_s2], dtype=float)
         vib = self._vibration_sines(cfg) if cfg.vibrates else np.zeros((3, 3, 0))
+        record = (np.ones(1), np.zeros((0, 3, 3)), np.zeros((0, 3)), np.zeros((0, 3)),
+                  np.zeros((0, 3)))
+        if cfg.profile == 'recorded':
+            from .recorded_motion import GRID_S, RecordedMotionError, read_record, tabulate
+            try:
+                record = (np.array([GRID_S]),
+                          *tabulate(*read_record(cfg.bag, cfg.topic), gravity_m_s2, GRID_S))
+            except RecordedMotionError as exc:
+                raise BaseMotionError(str(exc)) from None
         self._kernel_args = BaseMotionArgs(PROFILE_CODES[cfg.profile], sines.amplitude_rad,
                                            sines._w, sines._aw, sines._aww, sines.phase_rad,
-                                           window, *vib)
+                                           window, *vib, *record)
         self._state_kernel = kernel(base_state_kernel)
 
     @staticmethod

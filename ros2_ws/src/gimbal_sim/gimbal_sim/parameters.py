@@ -94,6 +94,12 @@ SIM_SCHEMA = Schema('gimbal_sim', {
     'base_motion.bank_rad': ('aircraft: bank angle of the manoeuvre (rad)', 0.15, READ_ONLY),
     'base_motion.heading_change_rad': ('aircraft: heading change (rad)', 0.3, READ_ONLY),
     'base_motion.seed': ('random_swing/aircraft: seed', 1, READ_ONLY),
+    'base_motion.bag': ('recorded: the rosbag2 folder whose attitude record drives the base '
+                        '(resampled with a rotation spline; starts at its first sample)', '',
+                        READ_ONLY),
+    'base_motion.topic': ('recorded: the sensor_msgs/Imu topic of base_motion.bag with the '
+                          'attitude (and, where set, the specific force)', '/sim/base_truth',
+                          READ_ONLY),
     'base_motion.vibration_rms_m_s2': ('Translational vibration of the gimbal centre, RMS per '
                                        'base axis [x, y, z] (m/s^2), with any profile; acts on '
                                        'the mass imbalance and is measured by the accelerometer',
