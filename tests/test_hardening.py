@@ -122,11 +122,23 @@ def test_stabilizer_kill9_controller_holds_position():
 
 
 def test_sigint_to_the_whole_stack_finalizes_the_bag(tmp_path):
+    # SIGINT once the loop has run 300 steps (a handshake: a fixed 8 s sleep was seen to fall
+    # before the first step on a loaded machine), watched on the stack's own domain.
+    probe = Probe()
+    seen = []
+    probe.node.create_subscription(JointState, '/gimbal/joint_states', seen.append, RELIABLE)
     proc = subprocess.Popen(['bash', os.path.join(ROOT, 'scripts', 'run_stack.sh'),
                              '--scenario', 'shake_hold', '--duration', '60', '--out',
                              str(tmp_path)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             text=True)
-    time.sleep(8.0)
+    try:
+        probe.wait_for(lambda: len(seen) >= 300, timeout=180, what='300 steps of the stack')
+    except TimeoutError:
+        proc.send_signal(signal.SIGINT)
+        proc.communicate(timeout=60)
+        raise
+    finally:
+        probe.close()
     proc.send_signal(signal.SIGINT)
     out, _ = proc.communicate(timeout=60)
     assert proc.returncode == 130, out
