@@ -4,6 +4,7 @@ import os
 import re
 import subprocess
 
+import numpy as np
 import pytest
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
@@ -79,6 +80,44 @@ def test_bag_opens_with_rosbags_and_mcap_and_counts_match(lockstep_bag):
     assert {k: v for k, v in mcap_counts.items() if v} == {k: v for k, v in expected.items() if v}
     assert counts['/gimbal/joint_states'] == published_states(lockstep_bag)
     assert_lossless(lockstep_bag)
+
+
+def test_bag_has_the_3d_scene_tf_and_robot_description(lockstep_bag):
+    """/tf at 50 Hz of the joint-state stamps (world -> base_link -> azimuth_link ->
+    elevation_link, the base from the truth, the joints from the states) and the URDF on
+    /robot_description, readable by rosbags and by mcap's ROS 2 decoder."""
+    from mcap_ros2.decoder import DecoderFactory
+    from gimbal_model.kinematics import DH_TABLE, dh_rotation
+    from gimbal_model.rotations import quaternion_matrix
+    bag = lockstep_bag / 'bag'
+    states, tfs, description = {}, [], None
+    with AnyReader([bag]) as reader:
+        for conn, _, raw in reader.messages():
+            if conn.topic == '/gimbal/joint_states':
+                m = reader.deserialize(raw, conn.msgtype)
+                states[(m.header.stamp.sec, m.header.stamp.nanosec)] = list(m.position)
+            elif conn.topic == '/tf':
+                tfs.append(reader.deserialize(raw, conn.msgtype))
+            elif conn.topic == '/robot_description':
+                description = reader.deserialize(raw, conn.msgtype).data
+    assert description is not None and '<robot name="gimbal">' in description
+    assert len(tfs) == pytest.approx(len(states) / 20, abs=2)  # 50 Hz of a 1 kHz loop
+    for tf in tfs:
+        frames = [(t.header.frame_id, t.child_frame_id) for t in tf.transforms]
+        assert frames == [('world', 'base_link'), ('base_link', 'azimuth_link'),
+                          ('azimuth_link', 'elevation_link')]
+        stamp = tf.transforms[1].header.stamp
+        q = states[(stamp.sec, stamp.nanosec)]
+        for t, (theta, row) in zip(tf.transforms[1:], zip(q, DH_TABLE)):
+            r = t.transform.rotation
+            np.testing.assert_allclose(quaternion_matrix(r.x, r.y, r.z, r.w),
+                                       dh_rotation(theta, row[1]), atol=1e-12)
+    mcap_file = next(f for f in os.listdir(bag) if f.endswith('.mcap'))
+    with open(bag / mcap_file, 'rb') as fh:
+        decoded = [m for _, _, _, m in make_reader(fh, decoder_factories=[DecoderFactory()])
+                   .iter_decoded_messages(topics=['/tf', '/robot_description'])]
+    assert len(decoded) == len(tfs) + 1
+    assert decoded[0].data == description
 
 
 def test_lockstep_loses_nothing_with_a_slow_recorder(tmp_path):

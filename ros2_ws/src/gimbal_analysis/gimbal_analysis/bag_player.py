@@ -4,8 +4,9 @@ The counterpart of ``ros2 bag play`` for rosbag2 bags (MCAP or sqlite3) of stand
 types, which ``ros2 bag`` is not installable from the package registries to do. It publishes
 the recorded serialized messages unchanged (no deserialization), each at its recorded time
 (the bag's log time, scaled by ``--rate``), with the QoS profile its publishers offered when
-it was recorded (the bag's ``offered_qos_profiles``; reliable, volatile, keep last 1000 where
-the bag has none).
+it was recorded (the bag's ``offered_qos_profiles``; reliable, volatile, keep last
+:data:`DEFAULT_DEPTH` where the bag has none or no depth). It exits once every reader has
+acknowledged every message.
 
 Options: ``--rate R``; ``--clock [HZ]`` publishes ``/clock`` from the bag's time (default
 100 Hz) so that ``use_sim_time`` nodes follow it (the bag's own ``/clock`` is then not
@@ -28,8 +29,11 @@ from pathlib import Path
 from gimbal_ros.diagnostics import RollingStats
 from gimbal_ros.runtime import steady_clock
 
-#: QoS depth of a topic the bag has no offered profile for (the stack's 1 kHz streams' depth).
-DEFAULT_DEPTH = 1000
+#: QoS depth where the bag has none (discovery does not carry it): 10 s of a 1 kHz stream, so
+#: that a reader that falls behind for a moment (a recorder on a loaded core) loses nothing.
+DEFAULT_DEPTH = 10_000
+#: At the end, the longest wait for the readers to acknowledge every message (s).
+ACK_TIMEOUT_S = 60.0
 #: Messages read ahead of the playback (a whole short bag; about 20 s of the stack's streams).
 READ_AHEAD = 200_000
 
@@ -144,17 +148,27 @@ class BagPlayer:
         if not self.conns:
             raise PlayerError('nothing to play (every topic filtered out)')
         self.publishers = {}
+        skipped = []
         for c in self.conns:
             if c.topic in self.publishers:
                 continue
             try:
                 cls = _msg_class(c.msgtype)
             except (ImportError, AttributeError, ValueError):
-                raise PlayerError(f'{c.topic}: message type {c.msgtype} is not installed') \
-                    from None
+                if args.topics is not None:
+                    raise PlayerError(f'{c.topic}: message type {c.msgtype} is not installed') \
+                        from None
+                skipped.append(f'{c.topic} ({c.msgtype})')
+                continue
             offered = getattr(c.ext, 'offered_qos_profiles', None) or []
             self.publishers[c.topic] = node.create_publisher(
                 cls, args.remaps.get(c.topic, c.topic), qos_of(offered))
+        if skipped:
+            node.get_logger().warning('not played, message type not installed: '
+                                      + ', '.join(skipped))
+        self.conns = [c for c in self.conns if c.topic in self.publishers]
+        if not self.conns:
+            raise PlayerError('nothing to play (no topic with an installed message type)')
         self.t0_ns = self.reader.start_time + int(args.start_offset * 1e9)
         self.t_end_ns = (self.reader.end_time if args.duration is None else
                          min(self.reader.end_time, self.t0_ns + int(args.duration * 1e9)))
@@ -327,9 +341,15 @@ def main(argv=None) -> int:
     try:
         while rclpy.ok() and not player.done.is_set():
             executor.spin_once(timeout_sec=0.05)
-        # Let the last messages leave (reliable writers resend to slow readers).
+        # Let the last messages reach every reader before the writers go (reliable writers
+        # resend to slow readers; a destroyed writer drops what is unacknowledged).
+        deadline = time.monotonic() + ACK_TIMEOUT_S
         for pub in player.publishers.values():
-            pub.wait_for_all_acked(Duration(seconds=2.0))
+            while rclpy.ok() and not pub.wait_for_all_acked(Duration(seconds=0.5)):
+                if time.monotonic() > deadline:
+                    node.get_logger().warning(f'{pub.topic_name}: not every message was '
+                                              f'acknowledged within {ACK_TIMEOUT_S} s')
+                    break
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

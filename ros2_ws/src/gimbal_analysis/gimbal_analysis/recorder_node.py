@@ -7,6 +7,9 @@ callbacks only queue the bytes; a writer thread writes them. SIGINT/SIGTERM fina
 Every ``flush_period_s`` the writer closes the open MCAP chunk and flushes the file, so a
 recorder killed with SIGKILL loses at most that much: ``reindex_bag BAG`` then makes the bag
 readable (see :mod:`gimbal_analysis.bag_recovery`).
+Beside the stack's topics it writes the 3D scene (:mod:`gimbal_analysis.scene`): ``/tf`` at
+``tf_rate_hz`` from the joint states and the base truth, and ``/robot_description`` (the URDF,
+latched), so Foxglove shows the gimbal moving on its base.
 Timestamps are the recorder's receive time on its clock (sim time with ``use_sim_time``).
 
 Accounting (:mod:`gimbal_ros.accounting`): the recorder counts what it stored per topic and,
@@ -35,6 +38,8 @@ from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock as ClockMsg
 
 from gimbal_analysis.bag_recovery import flush_chunk
+from gimbal_analysis.scene import (DESCRIPTION_QOS, DESCRIPTION_TOPIC, DESCRIPTION_TYPE, TF_QOS,
+                                   TF_TOPIC, TF_TYPE, SceneFrames)
 from gimbal_ros.accounting import (ACCOUNTING_KEY, PROGRESS_TOPIC, StampGapCounter, header_stamp_ns,
                                    last_double_stamp_ns)
 from gimbal_ros.parameters import declare_all
@@ -87,6 +92,10 @@ PARAMETERS = Schema('bag_recorder', {
     'write_delay_s': ('Test aid: sleep this long (s) in the callback of every message, to '
                       'play a slow recorder (lockstep must still lose nothing)', 0.0,
                       {'read_only': True, 'minimum': 0.0, 'maximum': 1.0}),
+    'tf_rate_hz': ('Rate of the /tf written into the bag from the joint states and the base '
+                   'truth (world, base_link, azimuth_link, elevation_link; by the joint-state '
+                   'stamps), beside /robot_description (the URDF): the 3D scene for Foxglove. '
+                   '0: neither', 50.0, {'read_only': True, 'minimum': 0.0, 'maximum': 1000.0}),
     'drain_timeout_s': ('On SIGINT/SIGTERM keep taking queued messages until the topics are '
                         'quiet (0.3 s without a message once no publisher is left, 1 s '
                         'otherwise), but at most this long (s, wall)', 10.0,
@@ -154,6 +163,12 @@ class BagRecorder(Node):
         self.typestore = typestore
         self.connections = {}
         self.offered_qos = {}  # topic -> [rosbags Qos], see _learn_offered_qos
+        self.scene = SceneFrames(typestore, v['tf_rate_hz']) if v['tf_rate_hz'] > 0 else None
+        self.scene_connections = {}
+        self.scene_counts = {TF_TOPIC: 0, DESCRIPTION_TOPIC: 0}
+        if self.scene is not None:
+            self._write_scene(DESCRIPTION_TOPIC, self.get_clock().now().nanoseconds,
+                              self.scene.robot_description())
         for topic in v['topics']:
             self.counts[topic] = 0
             if topic != GATE_TOPIC:
@@ -201,6 +216,29 @@ class BagRecorder(Node):
                 topic, STACK_TOPICS[topic], typestore=self.typestore,
                 offered_qos_profiles=self.offered_qos.get(topic, []))
         return conn
+
+    def _scene_message(self, topic: str, stamp: int, raw: bytes) -> None:
+        """/tf from the joint states (the newest base truth's attitude), in the writer
+        thread; a message it cannot read is recorded and skipped here."""
+        try:
+            if topic == '/sim/base_truth':
+                self.scene.update_base(raw)
+            elif topic == GATE_TOPIC:
+                tf = self.scene.transforms(raw)
+                if tf is not None:
+                    self._write_scene(TF_TOPIC, stamp, tf)
+        except Exception:  # noqa: BLE001 - a malformed message: no /tf from it
+            return
+
+    def _write_scene(self, topic: str, stamp: int, raw: bytes) -> None:
+        conn = self.scene_connections.get(topic)
+        if conn is None:
+            conn = self.scene_connections[topic] = self.writer.add_connection(
+                topic, TF_TYPE if topic == TF_TOPIC else DESCRIPTION_TYPE,
+                typestore=self.typestore,
+                offered_qos_profiles=TF_QOS if topic == TF_TOPIC else DESCRIPTION_QOS)
+        self.writer.write(conn, stamp, raw)
+        self.scene_counts[topic] += 1
 
     def _learn_offered_qos(self) -> None:
         """The QoS profiles the publishers of each topic offer, from the graph, once, as the
@@ -293,6 +331,8 @@ class BagRecorder(Node):
                 idle.wait(0.002)
                 continue
             self.writer.write(self._connection(topic), stamp, raw)
+            if self.scene is not None:
+                self._scene_message(topic, stamp, raw)
 
     def close(self) -> None:
         """Drain the queue and finalize the bag (metadata.yaml, MCAP summary)."""
