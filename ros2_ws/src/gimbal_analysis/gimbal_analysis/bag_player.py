@@ -27,6 +27,7 @@ import time
 from pathlib import Path
 
 from gimbal_ros.diagnostics import RollingStats
+from gimbal_ros.messages import message_class
 from gimbal_ros.runtime import steady_clock
 
 #: QoS depth where the bag has none (discovery does not carry it): 10 s of a 1 kHz stream, so
@@ -117,11 +118,6 @@ def _value(policy) -> int:
     return int(getattr(policy, 'value', policy))
 
 
-def _msg_class(msgtype: str):
-    pkg, _, name = msgtype.split('/')
-    module = __import__(f'{pkg}.msg', fromlist=[name])
-    return getattr(module, name)
-
 
 class BagPlayer:
     """The playback of one bag through an rclpy ``node`` (publishers, services, clock)."""
@@ -153,7 +149,7 @@ class BagPlayer:
             if c.topic in self.publishers:
                 continue
             try:
-                cls = _msg_class(c.msgtype)
+                cls = message_class(c.msgtype)
             except (ImportError, AttributeError, ValueError):
                 if args.topics is not None:
                     raise PlayerError(f'{c.topic}: message type {c.msgtype} is not installed') \

@@ -42,6 +42,7 @@ from gimbal_analysis.scene import (DESCRIPTION_QOS, DESCRIPTION_TOPIC, DESCRIPTI
                                    TF_TOPIC, TF_TYPE, SceneFrames)
 from gimbal_ros.accounting import (ACCOUNTING_KEY, PROGRESS_TOPIC, StampGapCounter, header_stamp_ns,
                                    last_double_stamp_ns)
+from gimbal_ros.messages import message_class
 from gimbal_ros.parameters import declare_all
 from gimbal_ros.schema import Schema
 from gimbal_ros.runtime import steady_clock
@@ -121,11 +122,6 @@ def rosbags_qos(profile):
                bool(profile.avoid_ros_namespace_conventions))
 
 
-def _msg_class(ros_type: str):
-    pkg, _, name = ros_type.split('/')
-    module = __import__(f'{pkg}.msg', fromlist=[name])
-    return getattr(module, name)
-
 
 class BagRecorder(Node):
     """Serialized subscriptions -> queue -> writer thread -> rosbag2/MCAP."""
@@ -189,7 +185,7 @@ class BagRecorder(Node):
 
     def _subscribe(self, topic: str) -> None:
         ros_type = STACK_TOPICS[topic]
-        self.create_subscription(_msg_class(ros_type), topic, self._callback(topic),
+        self.create_subscription(message_class(ros_type), topic, self._callback(topic),
                                  RECORDER_QOS, raw=True)
 
     def _open_gate(self) -> None:

@@ -141,3 +141,11 @@ class Throttle:
             suffix = f' ({self.counts[key]} so far)' if self.counts[key] > 1 else ''
             self.logger.warning(text + suffix)
             self.last[key] = now
+
+
+def message_class(type_name: str):
+    """The Python message class of a ROS 2 type name (``sensor_msgs/msg/Imu``); ImportError or
+    AttributeError where that package or type is not installed."""
+    pkg, _, name = type_name.split('/')
+    module = __import__(f'{pkg}.msg', fromlist=[name])
+    return getattr(module, name)
