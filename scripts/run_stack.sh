@@ -150,7 +150,7 @@ trap 'echo "run_stack.sh: interrupted, stopping"; stop_all; exit 130' INT TERM
 common=(--ros-args "${scen_files[@]}" -p "use_sim_time:=$sim_time")
 start recorder - gimbal_analysis bag_recorder "${common[@]}" -p "output_dir:=$out/bag" \
   ${rec_args[@]+"${rec_args[@]}"}
-start commander - gimbal_analysis scenario_commander "${common[@]}"
+start commander - gimbal_analysis scenario_commander "${common[@]}" -p min_command_subscribers:=2
 if [ "$composed" = true ]; then
   # One process: a -p applies to every node that declares the name (each name here is declared
   # by one node only, use_sim_time by all).

@@ -19,6 +19,11 @@ TOPICS = ('/gimbal/joint_target', '/los/target')
 PARAMETERS = Schema('scenario_commander', {
     'commands': ('Timed commands "<t_s> <topic> <az> <el>" (topics: /gimbal/joint_target, '
                  '/los/target)', [''], {'read_only': True}),
+    'min_command_subscribers': ('Matched subscriptions a command topic must have before a '
+                                'command goes out (the stabilizer, plus e.g. a bag recorder): '
+                                'a command published before its readers are matched never '
+                                'reaches them, so it waits, and says so', 1,
+                                {'read_only': True, 'minimum': 0, 'maximum': 64}),
 })
 
 
@@ -47,6 +52,8 @@ class ScenarioCommander(Node):
             self.pending = parse_commands(v['commands'])
         except ValueError as exc:
             raise SystemExit(f'scenario_commander: {exc}') from exc
+        self.min_readers = v['min_command_subscribers']
+        self.held_since = None
         self.pubs = {t: self.create_publisher(Float64MultiArray, t, STREAM_QOS) for t in TOPICS}
         self.published = {t: 0 for t in TOPICS}
         # A steady 1 ms timer that reads the node's clock (sim time with use_sim_time): a timer
@@ -56,10 +63,21 @@ class ScenarioCommander(Node):
     def _tick(self) -> None:
         now = self.get_clock().now().nanoseconds * 1e-9
         while self.pending and self.pending[0][0] <= now:
-            t, topic, values = self.pending.pop(0)
+            t, topic, values = self.pending[0]
+            readers = self.pubs[topic].get_subscription_count()
+            if readers < self.min_readers:
+                if self.held_since is None:
+                    self.held_since = now
+                    self.get_logger().warning(
+                        f'command of t={t:.3f} s held: {topic} has {readers} of '
+                        f'{self.min_readers} readers matched')
+                return
+            self.pending.pop(0)
             self.pubs[topic].publish(float_array(values, TARGET_LAYOUT))
             self.published[topic] += 1
-            self.get_logger().info(f't={now:.3f} s: {topic} {values}')
+            late = '' if self.held_since is None else f' ({now - t:.3f} s late: held)'
+            self.held_since = None
+            self.get_logger().info(f't={now:.3f} s: {topic} {values}{late}')
 
 
 def main(args=None) -> None:
