@@ -137,10 +137,11 @@ def test_inputs_wait_until_the_reference_reaches_every_reader():
     node = NodeProcess('los_stabilizer', 'los_stabilizer_node', {'min_reference_subscribers': 2})
     second = []
     try:
-        probe.wait_for(lambda: 'waiting for subscribers' in node.output(), timeout=20,
-                       what='the gate to say what it waits for')
+        # The gate repeats what it waits for every 5 s: wait for the line that has the fake
+        # gimbal's reader matched (a loaded machine matches it after the first line).
+        probe.wait_for(lambda: '/gimbal/joint_reference (have 1 of 2)' in node.output(),
+                       timeout=30, what='the gate to say it has one reader of two')
         assert gimbal.refs == [], 'a reference went out with one reader of the two'
-        assert '/gimbal/joint_reference (have 1 of 2)' in node.output()
         deep = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
         probe.node.create_subscription(Float64MultiArray, '/gimbal/joint_reference',
                                        lambda m: second.append(np.array(m.data)), deep)
