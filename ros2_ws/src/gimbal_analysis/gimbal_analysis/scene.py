@@ -16,7 +16,7 @@ from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, Qo
     QosTime
 
 from gimbal_model.kinematics import DH_TABLE, dh_rotation
-from gimbal_model.rotations import quaternion_xyzw
+from gimbal_model.rotations import quaternion_matrix, quaternion_xyzw
 from gimbal_model.urdf_io import default_urdf_path
 from gimbal_ros.cdr import decode_imu, decode_joint_state
 
@@ -47,6 +47,7 @@ class SceneFrames:
         self.period_ns = int(round(1e9 / rate_hz)) if rate_hz > 0 else None
         self.next_ns = None
         self.rotation_world_from_base = np.eye(3)
+        self.base_raw = None  # the newest base truth not decoded yet
         t = typestore.types
         self._tf, self._stamped = t[TF_TYPE], t['geometry_msgs/msg/TransformStamped']
         self._header, self._time = t['std_msgs/msg/Header'], t['builtin_interfaces/msg/Time']
@@ -54,10 +55,9 @@ class SceneFrames:
         self._vector, self._quat = t['geometry_msgs/msg/Vector3'], t['geometry_msgs/msg/Quaternion']
 
     def update_base(self, raw_imu: bytes) -> None:
-        """Take the base attitude of a serialized ``sensor_msgs/Imu`` (the base truth)."""
-        from gimbal_model.rotations import quaternion_matrix
-        o = decode_imu(raw_imu).orientation
-        self.rotation_world_from_base = quaternion_matrix(o.x, o.y, o.z, o.w)
+        """Keep the newest serialized base truth (``sensor_msgs/Imu``); it is decoded only
+        when a ``/tf`` is due (50 of its 1000 samples a second)."""
+        self.base_raw = raw_imu
 
     def transforms(self, raw_joint_state: bytes) -> bytes | None:
         """The serialized ``TFMessage`` for a serialized joint state, or None between the
@@ -70,6 +70,10 @@ class SceneFrames:
         if self.next_ns is not None and ns < self.next_ns:
             return None
         self.next_ns = ns + self.period_ns
+        if self.base_raw is not None:
+            o = decode_imu(self.base_raw).orientation
+            self.rotation_world_from_base = quaternion_matrix(o.x, o.y, o.z, o.w)
+            self.base_raw = None
         q = msg.position
         rotations = (self.rotation_world_from_base, dh_rotation(q[0], DH_TABLE[0][1]),
                      dh_rotation(q[1], DH_TABLE[1][1]))

@@ -31,7 +31,7 @@ from gimbal_ros.runtime import apply_realtime_priority, steady_clock
 from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
 from gimbal_ros.start_gate import StartGate
 
-from .core import ControllerCore, controller_model, imu_sample_for
+from .core import build_core, controller_model, imu_sample_for
 from .gravity import GravityCompensation
 from .laws import LAWS, ControllerConfigError
 from .laws.settings import LAW_SCHEMA, settings_from_flat
@@ -57,13 +57,11 @@ class GimbalControllerNode(Node):
         self.node_values = node_values
         try:
             settings = settings_from_flat(self.law_values)
-            self.selector = LawSelector(nominal, settings, node_values['controller'],
-                                        node_values['bumpless_time_constant_s'])
+            self.core = build_core(nominal, settings, node_values)
         except ControllerConfigError as exc:
             raise SystemExit(f'gimbal_controller: invalid start-up parameters: {exc}') from exc
+        self.selector = self.core.selector
         self._warm_up(nominal, settings)
-        self.core = ControllerCore(self.selector, GravityCompensation(
-            node_values['gravity_compensation'], nominal.gravity_m_s2))
         self.imu_samples = {}   # stamp (ns) -> (R_hat, specific force), the newest few
         self.imu_sub = None
         self.imu_behind = 0

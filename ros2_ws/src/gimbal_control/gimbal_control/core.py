@@ -124,7 +124,14 @@ def make_controller_core(values) -> ControllerCore:
     except ParameterValueError as exc:
         raise ControllerConfigError(str(exc)) from None
     settings = settings_from_flat({k: merged[k] for k in merged if k in LAW_SCHEMA})
-    selector = LawSelector(nominal, settings, merged['controller'],
-                           merged['bumpless_time_constant_s'])
-    return ControllerCore(selector, GravityCompensation(merged['gravity_compensation'],
+    return build_core(nominal, settings, merged)
+
+
+def build_core(nominal, settings, node_values) -> ControllerCore:
+    """The core on the model ``nominal`` with the laws' ``settings`` and the node's
+    ``controller``, ``bumpless_time_constant_s`` and ``gravity_compensation`` values (raises
+    :class:`ControllerConfigError`)."""
+    selector = LawSelector(nominal, settings, node_values['controller'],
+                           node_values['bumpless_time_constant_s'])
+    return ControllerCore(selector, GravityCompensation(node_values['gravity_compensation'],
                                                         nominal.gravity_m_s2))
