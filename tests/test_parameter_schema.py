@@ -67,12 +67,14 @@ def test_schema_defaults_equal_the_core_config_defaults():
 def _make_node(executable, overrides=()):
     import rclpy
     from rclpy.parameter import Parameter
+    from gimbal_analysis.view_node import GimbalView
     from gimbal_control.controller_node import GimbalControllerNode
     from gimbal_sim.sim_node import GimbalSimNode
     from los_stabilizer.stabilizer_node import LosStabilizerNode
     cls = {'gimbal_sim gimbal_sim_node': GimbalSimNode,
            'gimbal_control gimbal_controller_node': GimbalControllerNode,
-           'los_stabilizer los_stabilizer_node': LosStabilizerNode}[executable]
+           'los_stabilizer los_stabilizer_node': LosStabilizerNode,
+           'gimbal_analysis gimbal_view': GimbalView}[executable]
     context = rclpy.Context()
     rclpy.init(context=context)
     try:

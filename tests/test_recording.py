@@ -84,10 +84,10 @@ def test_bag_opens_with_rosbags_and_mcap_and_counts_match(lockstep_bag):
 
 def test_bag_has_the_3d_scene_tf_and_robot_description(lockstep_bag):
     """/tf at 50 Hz of the joint-state stamps (world -> base_link -> azimuth_link ->
-    elevation_link, the base from the truth, the joints from the states) and the URDF on
+    elevation_link -> camera_link, the base from the truth, the joints from the states) and the URDF on
     /robot_description, readable by rosbags and by mcap's ROS 2 decoder."""
     from mcap_ros2.decoder import DecoderFactory
-    from gimbal_model.kinematics import DH_TABLE, dh_rotation
+    from gimbal_model.kinematics import DH_TABLE, dh_rotation, los_vector
     from gimbal_model.rotations import quaternion_matrix
     bag = lockstep_bag / 'bag'
     states, tfs, description = {}, [], None
@@ -105,13 +105,18 @@ def test_bag_has_the_3d_scene_tf_and_robot_description(lockstep_bag):
     for tf in tfs:
         frames = [(t.header.frame_id, t.child_frame_id) for t in tf.transforms]
         assert frames == [('world', 'base_link'), ('base_link', 'azimuth_link'),
-                          ('azimuth_link', 'elevation_link')]
+                          ('azimuth_link', 'elevation_link'), ('elevation_link', 'camera_link')]
         stamp = tf.transforms[1].header.stamp
         q = states[(stamp.sec, stamp.nanosec)]
-        for t, (theta, row) in zip(tf.transforms[1:], zip(q, DH_TABLE)):
+        for t, (theta, row) in zip(tf.transforms[1:3], zip(q, DH_TABLE)):
             r = t.transform.rotation
             np.testing.assert_allclose(quaternion_matrix(r.x, r.y, r.z, r.w),
                                        dh_rotation(theta, row[1]), atol=1e-12)
+        # camera_link: x along the LOS of eq. (1), in the base frame
+        r_cam = [quaternion_matrix(*(getattr(t.transform.rotation, k) for k in 'xyzw'))
+                 for t in tf.transforms[1:]]
+        np.testing.assert_allclose((r_cam[0] @ r_cam[1] @ r_cam[2])[:, 0], los_vector(q),
+                                   atol=1e-12)
     mcap_file = next(f for f in os.listdir(bag) if f.endswith('.mcap'))
     with open(bag / mcap_file, 'rb') as fh:
         decoded = [m for _, _, _, m in make_reader(fh, decoder_factories=[DecoderFactory()])

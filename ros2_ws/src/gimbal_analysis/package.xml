@@ -3,7 +3,7 @@
 <package format="3">
   <name>gimbal_analysis</name>
   <version>0.1.0</version>
-  <description>Bag recording, recovery and analysis of the gimbal stack: the recorder and scenario commander nodes, bag reading and reindexing, metrics, plots and reports.</description>
+  <description>Bag recording, recovery and analysis of the gimbal stack: the recorder, scenario commander, bag player and live-view (Foxglove) nodes, bag reading and reindexing, metrics, plots and reports.</description>
   <maintainer email="founding.engineer@gimbal-stack.dev">Founding Engineer</maintainer>
   <license>Apache-2.0</license>
 
@@ -20,8 +20,12 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-mcap-pip</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+  <!-- gimbal_view: the Foxglove SDK (pip: foxglove-sdk, pinned in requirements.txt) -->
+  <exec_depend>python3-foxglove-sdk-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-websockets</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -11,7 +11,7 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),
-        ('share/' + package_name + '/config', glob('config/*.yaml')),
+        ('share/' + package_name + '/config', glob('config/*.yaml') + glob('config/*.json')),
         ('share/' + package_name + '/config/scenarios', glob('config/scenarios/*.yaml')),
         ('share/' + package_name + '/config/overlays', glob('config/overlays/*.yaml')),
     ],
@@ -28,5 +28,7 @@ setup(
         'reindex_bag = gimbal_analysis.bag_recovery:main',
         'replay_controller = gimbal_analysis.replay_controller:main',
         'bag_player = gimbal_analysis.bag_player:main',
+        'gimbal_view = gimbal_analysis.view_node:main',
+        'render_urdf = gimbal_analysis.urdf_render:main',
     ]},
 )

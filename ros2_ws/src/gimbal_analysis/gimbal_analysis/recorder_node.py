@@ -94,9 +94,10 @@ PARAMETERS = Schema('bag_recorder', {
                       'play a slow recorder (lockstep must still lose nothing)', 0.0,
                       {'read_only': True, 'minimum': 0.0, 'maximum': 1.0}),
     'tf_rate_hz': ('Rate of the /tf written into the bag from the joint states and the base '
-                   'truth (world, base_link, azimuth_link, elevation_link; by the joint-state '
-                   'stamps), beside /robot_description (the URDF): the 3D scene for Foxglove. '
-                   '0: neither', 50.0, {'read_only': True, 'minimum': 0.0, 'maximum': 1000.0}),
+                   'truth (world, base_link, azimuth_link, elevation_link, camera_link; by '
+                   'the joint-state stamps), beside /robot_description (the URDF): the 3D '
+                   'scene for Foxglove. 0: neither', 50.0,
+                   {'read_only': True, 'minimum': 0.0, 'maximum': 1000.0}),
     'drain_timeout_s': ('On SIGINT/SIGTERM keep taking queued messages until the topics are '
                         'quiet (0.3 s without a message once no publisher is left, 1 s '
                         'otherwise), but at most this long (s, wall)', 10.0,

@@ -2,12 +2,11 @@
 ``/robot_description`` (the URDF), serialized with rosbags' type store (Jazzy's Python
 ``tf2_msgs`` is not on the package registries; the bag needs only the CDR bytes).
 
-Frames (the URDF's link frames, which are the D-H frames of the paper's Table 1):
-``world -> base_link`` the base attitude ``R_WB`` (from ``/sim/base_truth``: the scene shows
-the true motion), ``base_link -> azimuth_link`` ``Rz(q1) Rx(alpha1)``, ``azimuth_link ->
-elevation_link`` ``Rz(q2) Rx(alpha2)`` (:func:`gimbal_model.kinematics.dh_rotation`; the D-H
-offsets are zero, so the translations are zero). The elevation link's z axis is the line of
-sight.
+Frames: :mod:`gimbal_model.frames` (``world -> base_link -> azimuth_link -> elevation_link
+-> camera_link``); ``world -> base_link`` is the base attitude of ``/sim/base_truth`` (the scene
+shows the true motion), the joints are the joint states'. The camera link's x axis is the line
+of sight. The same messages serve the bag (:mod:`gimbal_analysis.recorder_node`) and the live
+view (:mod:`gimbal_analysis.view_node`).
 """
 from __future__ import annotations
 
@@ -15,15 +14,14 @@ import numpy as np
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, \
     QosTime
 
-from gimbal_model.kinematics import DH_TABLE, dh_rotation
+from gimbal_model.frames import FRAME_TREE, GimbalFrames
 from gimbal_model.rotations import quaternion_matrix, quaternion_xyzw
 from gimbal_model.urdf_io import default_urdf_path
 from gimbal_ros.cdr import decode_imu, decode_joint_state
 
 TF_TOPIC, DESCRIPTION_TOPIC = '/tf', '/robot_description'
 TF_TYPE, DESCRIPTION_TYPE = 'tf2_msgs/msg/TFMessage', 'std_msgs/msg/String'
-FRAMES = (('world', 'base_link'), ('base_link', 'azimuth_link'),
-          ('azimuth_link', 'elevation_link'))
+FRAMES = FRAME_TREE
 
 
 def _qos(depth: int, durability: QosDurability) -> Qos:
@@ -48,6 +46,7 @@ class SceneFrames:
         self.next_ns = None
         self.rotation_world_from_base = np.eye(3)
         self.base_raw = None  # the newest base truth not decoded yet
+        self.frames = GimbalFrames.from_urdf()
         t = typestore.types
         self._tf, self._stamped = t[TF_TYPE], t['geometry_msgs/msg/TransformStamped']
         self._header, self._time = t['std_msgs/msg/Header'], t['builtin_interfaces/msg/Time']
@@ -61,7 +60,7 @@ class SceneFrames:
 
     def transforms(self, raw_joint_state: bytes) -> bytes | None:
         """The serialized ``TFMessage`` for a serialized joint state, or None between the
-        ``rate_hz`` instants (or with a rate of 0)."""
+        ``rate_hz`` instants (by the joint-state stamps; or with a rate of 0)."""
         if self.period_ns is None:
             return None
         msg = decode_joint_state(raw_joint_state)
@@ -70,19 +69,23 @@ class SceneFrames:
         if self.next_ns is not None and ns < self.next_ns:
             return None
         self.next_ns = ns + self.period_ns
+        return self.tf_message(msg)
+
+    def tf_message(self, msg) -> bytes:
+        """The serialized ``TFMessage`` of a decoded joint state (its stamp and positions) and
+        the newest base truth, whenever it is due."""
+        stamp = msg.header.stamp
         if self.base_raw is not None:
             o = decode_imu(self.base_raw).orientation
             self.rotation_world_from_base = quaternion_matrix(o.x, o.y, o.z, o.w)
             self.base_raw = None
-        q = msg.position
-        rotations = (self.rotation_world_from_base, dh_rotation(q[0], DH_TABLE[0][1]),
-                     dh_rotation(q[1], DH_TABLE[1][1]))
         header_time = self._time(stamp.sec, stamp.nanosec)
         out = []
-        for (parent, child), rot in zip(FRAMES, rotations):
-            x, y, z, w = quaternion_xyzw(rot)
-            out.append(self._stamped(self._header(header_time, parent), child,
-                                     self._transform(self._vector(0.0, 0.0, 0.0),
+        for t in self.frames.transforms(msg.position, self.rotation_world_from_base):
+            x, y, z, w = quaternion_xyzw(t.rotation)
+            px, py, pz = (float(v) for v in t.translation_m)
+            out.append(self._stamped(self._header(header_time, t.parent), t.child,
+                                     self._transform(self._vector(px, py, pz),
                                                      self._quat(x, y, z, w))))
         return bytes(self.ts.serialize_cdr(self._tf(out), TF_TYPE))
 

@@ -17,6 +17,7 @@ def node_schemas() -> dict:
     """``{executable: schema}`` of every node of the stack, in the README's order."""
     from gimbal_analysis.commander_node import PARAMETERS as COMMANDER
     from gimbal_analysis.recorder_node import PARAMETERS as RECORDER
+    from gimbal_analysis.view_node import PARAMETERS as VIEW
     from gimbal_control.parameters import CONTROLLER_SCHEMA
     from gimbal_sim.parameters import SIM_SCHEMA
     from los_stabilizer.parameters import STABILIZER_SCHEMA
@@ -24,7 +25,8 @@ def node_schemas() -> dict:
             'gimbal_control gimbal_controller_node': CONTROLLER_SCHEMA,
             'los_stabilizer los_stabilizer_node': STABILIZER_SCHEMA,
             'gimbal_analysis bag_recorder': RECORDER,
-            'gimbal_analysis scenario_commander': COMMANDER}
+            'gimbal_analysis scenario_commander': COMMANDER,
+            'gimbal_analysis gimbal_view': VIEW}
 
 
 def generated_block() -> str:

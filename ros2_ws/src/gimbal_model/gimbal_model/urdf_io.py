@@ -1,9 +1,11 @@
-"""URDF I/O of :class:`gimbal_model.params.GimbalParams`: the shipped URDF's path, reading the
-inertial and joint parameters, writing a parameter set back as URDF text."""
+"""URDF I/O: the shipped URDF's path; the inertial and joint parameters
+(:class:`gimbal_model.params.GimbalParams`) read from it and written back as URDF text; its
+visual geometry and fixed joints (the camera), for the 3D scene."""
 from __future__ import annotations
 
 import os
 import xml.etree.ElementTree as ET
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -40,17 +42,7 @@ def read_urdf(source: str | None = None, *, friction_smoothing_rad_s: float = 0.
     InvalidParameterError
         Not XML, or a link's ``<inertial>`` or a joint missing.
     """
-    if source is None:
-        source = default_urdf_path()
-    if source.lstrip().startswith('<'):
-        text = source
-    else:
-        with open(source, encoding='utf-8') as f:
-            text = f.read()
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise InvalidParameterError(f'URDF is not valid XML: {exc}') from exc
+    root = _urdf_root(source)
     links = []
     for name in LINK_NAMES:
         node = root.find(f"link[@name='{name}']")
@@ -132,3 +124,122 @@ def _floats(text: str) -> np.ndarray:
 def _rpy_matrix(rpy) -> np.ndarray:
     """URDF fixed-axis roll-pitch-yaw: ``R = Rz(yaw) Ry(pitch) Rx(roll)``."""
     return euler_zyx_matrix(float(rpy[0]), float(rpy[1]), float(rpy[2]))
+
+
+@dataclass(frozen=True)
+class Visual:
+    """One ``<visual>`` of a URDF link: its geometry in the link frame.
+
+    Attributes
+    ----------
+    link : str
+        The link it belongs to.
+    kind : str
+        ``box``, ``cylinder`` or ``sphere``.
+    size_m : tuple of float
+        Box: (x, y, z) edge lengths; cylinder: (radius, length) with the axis along the
+        visual's z; sphere: (radius,).
+    xyz_m : numpy.ndarray (3,)
+        Origin of the visual in the link frame.
+    rotation : numpy.ndarray (3, 3)
+        Orientation of the visual in the link frame (from its ``rpy``).
+    rgba : tuple of float
+        Colour of its material (grey if it names none).
+    """
+
+    link: str
+    kind: str
+    size_m: tuple
+    xyz_m: np.ndarray
+    rotation: np.ndarray
+    rgba: tuple
+
+
+@dataclass(frozen=True)
+class FixedJoint:
+    """A ``type="fixed"`` URDF joint: ``child`` at ``xyz_m``, turned by ``rotation`` (columns:
+    the child's axes in the parent frame)."""
+
+    name: str
+    parent: str
+    child: str
+    xyz_m: np.ndarray
+    rotation: np.ndarray
+
+
+def _urdf_root(source: str | None) -> ET.Element:
+    if source is None:
+        source = default_urdf_path()
+    text = source
+    if not source.lstrip().startswith('<'):
+        with open(source, encoding='utf-8') as f:
+            text = f.read()
+    try:
+        return ET.fromstring(text)
+    except ET.ParseError as exc:
+        raise InvalidParameterError(f'URDF is not valid XML: {exc}') from exc
+
+
+def _origin(node) -> tuple[np.ndarray, np.ndarray]:
+    origin = node.find('origin') if node is not None else None
+    xyz = _floats(origin.get('xyz', '0 0 0')) if origin is not None else np.zeros(3)
+    rpy = _floats(origin.get('rpy', '0 0 0')) if origin is not None else np.zeros(3)
+    return xyz, _rpy_matrix(rpy)
+
+
+def read_visuals(source: str | None = None) -> list[Visual]:
+    """Every ``<visual>`` of the URDF (default: the shipped one), link by link.
+
+    Raises
+    ------
+    InvalidParameterError
+        Not XML, a geometry other than box, cylinder or sphere, or a material without colour.
+    """
+    root = _urdf_root(source)
+    colours = {}
+    for m in root.findall('material'):
+        c = m.find('color')
+        if c is not None:
+            colours[m.get('name')] = tuple(_floats(c.get('rgba')))
+    out = []
+    for link in root.findall('link'):
+        for vis in link.findall('visual'):
+            geometry = vis.find('geometry')
+            shape = geometry[0] if geometry is not None and len(geometry) else None
+            if shape is None or shape.tag not in ('box', 'cylinder', 'sphere'):
+                raise InvalidParameterError(
+                    f'link {link.get("name")!r}: visual geometry must be a box, cylinder or '
+                    f'sphere, not {getattr(shape, "tag", None)!r}')
+            size = {'box': lambda s: tuple(_floats(s.get('size'))),
+                    'cylinder': lambda s: (float(s.get('radius')), float(s.get('length'))),
+                    'sphere': lambda s: (float(s.get('radius')),)}[shape.tag](shape)
+            mat = vis.find('material')
+            rgba = (0.5, 0.5, 0.5, 1.0)
+            if mat is not None:
+                inline = mat.find('color')
+                if inline is not None:
+                    rgba = tuple(_floats(inline.get('rgba')))
+                elif mat.get('name') in colours:
+                    rgba = colours[mat.get('name')]
+                else:
+                    raise InvalidParameterError(f'material {mat.get("name")!r} has no colour')
+            xyz, rot = _origin(vis)
+            out.append(Visual(link.get('name'), shape.tag, size, xyz, rot, rgba))
+    return out
+
+
+def read_fixed_joint(child: str, source: str | None = None) -> FixedJoint:
+    """The fixed joint whose child is ``child`` (e.g. ``camera_link``).
+
+    Raises
+    ------
+    InvalidParameterError
+        No fixed joint has that child.
+    """
+    root = _urdf_root(source)
+    for joint in root.findall('joint'):
+        if joint.get('type') == 'fixed' and joint.find('child').get('link') == child:
+            xyz, rot = _origin(joint)
+            return FixedJoint(joint.get('name'), joint.find('parent').get('link'), child,
+                              xyz, rot)
+    raise InvalidParameterError(f'URDF has no fixed joint to {child!r}')

@@ -17,7 +17,18 @@
   (N m s/rad) on the joint's relative rate.
 -->
 <robot name="gimbal">
-  <link name="base_link"/>
+  <material name="mount_grey"><color rgba="0.55 0.57 0.60 1"/></material>
+  <material name="yoke_dark"><color rgba="0.22 0.24 0.27 1"/></material>
+  <material name="camera_black"><color rgba="0.08 0.08 0.09 1"/></material>
+  <material name="lens_blue"><color rgba="0.15 0.35 0.75 1"/></material>
+
+  <link name="base_link">
+    <visual>
+      <origin xyz="0 0 0.125" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.09" length="0.02"/></geometry>
+      <material name="mount_grey"/>
+    </visual>
+  </link>
 
   <joint name="azimuth" type="revolute">
     <parent link="base_link"/>
@@ -29,6 +40,22 @@
   </joint>
 
   <link name="azimuth_link">
+    <!-- In this frame y is down the azimuth axis (y1 = -z0) and z is the elevation axis. -->
+    <visual>
+      <origin xyz="0 -0.115 0" rpy="0 0 0"/>
+      <geometry><box size="0.04 0.02 0.17"/></geometry>
+      <material name="yoke_dark"/>
+    </visual>
+    <visual>
+      <origin xyz="0 -0.0525 0.0775" rpy="0 0 0"/>
+      <geometry><box size="0.04 0.145 0.015"/></geometry>
+      <material name="yoke_dark"/>
+    </visual>
+    <visual>
+      <origin xyz="0 -0.0525 -0.0775" rpy="0 0 0"/>
+      <geometry><box size="0.04 0.145 0.015"/></geometry>
+      <material name="yoke_dark"/>
+    </visual>
     <inertial>
       <origin xyz="0.001 0 0" rpy="0 0 0"/>
       <mass value="1.2"/>
@@ -46,10 +73,29 @@
   </joint>
 
   <link name="elevation_link">
+    <!-- In this frame z is the line of sight and y the elevation axis. -->
+    <visual>
+      <origin xyz="0 0 0.005" rpy="0 0 0"/>
+      <geometry><box size="0.075 0.11 0.12"/></geometry>
+      <material name="camera_black"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0.08" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.028" length="0.03"/></geometry>
+      <material name="lens_blue"/>
+    </visual>
     <inertial>
       <origin xyz="0.001 0 0.004" rpy="0 0 0"/>
       <mass value="0.8"/>
       <inertia ixx="0.018" ixy="0" ixz="0" iyy="0.024" iyz="0" izz="0.025"/>
     </inertial>
   </link>
+
+  <joint name="camera" type="fixed">
+    <parent link="elevation_link"/>
+    <child link="camera_link"/>
+    <origin xyz="0 0 0.095" rpy="0 -1.5707963267948966 0"/>
+  </joint>
+
+  <link name="camera_link"/>
 </robot>

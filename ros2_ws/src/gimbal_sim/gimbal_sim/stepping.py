@@ -130,7 +130,15 @@ class RealtimeStepping:
             # more CPU; scripts/bench_realtime.sh).
             if remaining > 0:
                 time.sleep(remaining)
-            self._step()
+            try:
+                self._step()
+            except Exception:  # noqa: BLE001
+                # SIGINT shuts the context down under this thread: its next publish raises
+                # RCLError ("publisher's context is invalid"). That is the end of the run, not
+                # an error; anything else still propagates.
+                if not self.context.ok():
+                    break
+                raise
             next_deadline += period
             lag = time.perf_counter() - next_deadline
             self.accounting.count_lateness(lag)
