@@ -132,7 +132,10 @@ def test_joint_states_and_transforms_carry_the_stacks_values(stack, received):
     def matrix(t):
         r = t.transform.rotation
         return quaternion_matrix(r.x, r.y, r.z, r.w)
+    stack['probe'].wait_for(lambda: max(bases) >= stamp_key(tfs[-1].transforms[0].header.stamp),
+                            10.0, 'probe')
     base_stamps = sorted(bases)
+    same = 0
     for tf in tfs:
         assert [(t.header.frame_id, t.child_frame_id) for t in tf.transforms] == list(FRAME_TREE)
         key = stamp_key(tf.transforms[0].header.stamp)
@@ -141,14 +144,20 @@ def test_joint_states_and_transforms_carry_the_stacks_values(stack, received):
             np.testing.assert_allclose(matrix(t), dh_rotation(theta, row[1]), atol=1e-12)
         chain = matrix(tf.transforms[0]) @ matrix(tf.transforms[1]) @ \
             matrix(tf.transforms[2]) @ matrix(tf.transforms[3])
-        # world -> base_link is a base truth sample of the last few steps before the state
-        recent = [bases[k] for k in base_stamps if key[0] * 1e9 + key[1] - 10e6 <=
-                  k[0] * 1e9 + k[1] <= key[0] * 1e9 + key[1]]
-        assert any(np.allclose(matrix(tf.transforms[0]),
-                               quaternion_matrix(o.x, o.y, o.z, o.w), atol=1e-12)
-                   for o in recent), key
+        # world -> base_link: the base truth of the state's stamp (or, when the view's
+        # best-effort reader dropped that sample, of the first later one it got)
+        o = bases[key]
+        if np.allclose(matrix(tf.transforms[0]), quaternion_matrix(o.x, o.y, o.z, o.w),
+                       atol=1e-12):
+            same += 1
+        else:
+            later = [bases[k] for k in base_stamps if k > key][:50]
+            assert any(np.allclose(matrix(tf.transforms[0]),
+                                   quaternion_matrix(b.x, b.y, b.z, b.w), atol=1e-12)
+                       for b in later), key
         np.testing.assert_allclose(chain[:, 0], matrix(tf.transforms[0]) @ los_vector(q),
                                    atol=1e-12)  # camera_link x: the LOS in world
+    assert same >= 0.9 * len(tfs), (same, len(tfs))
 
 
 def test_robot_description_reaches_a_client_that_subscribes_late(received):

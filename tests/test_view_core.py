@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from gimbal_analysis.view_streams import (ARROW_AXIS, WallDecimator, arrow_orientation_xyzw,
-                                          target_direction_world)
+from gimbal_analysis.view_streams import (ARROW_AXIS, StampPairing, WallDecimator,
+                                          arrow_orientation_xyzw, target_direction_world)
 from gimbal_model.errors import InvalidParameterError
 from gimbal_model.frames import FRAME_TREE, GimbalFrames
 from gimbal_model.kinematics import los_vector
@@ -56,6 +56,21 @@ def test_decimator_rate_change_and_bad_rates():
             d.set_rate(bad)
     with pytest.raises(ValueError, match='catch_up'):
         WallDecimator(50.0, catch_up=0)
+
+
+def test_pairing_gives_each_state_the_base_sample_of_its_stamp():
+    p = StampPairing(keep=4)
+    assert p.base(1, b'b1') == []
+    assert p.state(1, 's1') == [('s1', b'b1')]  # base first
+    assert p.state(2, 's2') == []  # state first: waits
+    assert p.base(2, b'b2') == [('s2', b'b2')]
+    assert p.state(3, 's3') == [] and p.state(4, 's4') == []  # a newer state replaces it
+    assert p.base(3, b'b3') == []
+    assert p.base(5, b'b5') == [('s4', b'b5')]  # base 4 dropped: the first later one
+    assert (p.exact, p.later) == (2, 1)
+    for k in range(6, 12):
+        p.base(k, b'x')
+    assert len(p.bases) == 4 and p.state(5, 's5') == []  # only the last 4 are kept
 
 
 def test_arrow_orientation_turns_the_shaft_onto_the_direction(rng):

@@ -12,7 +12,8 @@ Channels (every one also in the bags, so the layout works on a bag too, except t
   ``/gimbal/joint_states.position[0]`` is the same live and on a bag;
 - ``/tf`` (``tf2_msgs/msg/TFMessage``): ``world -> base_link -> azimuth_link ->
   elevation_link -> camera_link`` (:mod:`gimbal_model.frames`) from each forwarded joint state
-  and the newest ``base_attitude_topic`` sample;
+  and the ``base_attitude_topic`` sample of the same stamp (:class:`~gimbal_analysis.view_streams.StampPairing`: the scene
+  is of one instant; the two streams arrive on separate subscriptions in either order);
 - ``/robot_description`` (``std_msgs/msg/String``, the URDF with its visual geometry), sent to
   each client when it subscribes (the WebSocket counterpart of a latched topic);
 - ``/gimbal_view/rays`` (``foxglove.SceneUpdate``): the LOS ray (an arrow along
@@ -38,8 +39,9 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from gimbal_analysis.recorder_node import STACK_TOPICS
 from gimbal_analysis.scene import DESCRIPTION_TOPIC, DESCRIPTION_TYPE, TF_TOPIC, TF_TYPE, \
     SceneFrames
-from gimbal_analysis.view_streams import (RAYS_TOPIC, WallDecimator, arrow_orientation_xyzw,
+from gimbal_analysis.view_streams import (RAYS_TOPIC, StampPairing, WallDecimator, arrow_orientation_xyzw,
                                           target_direction_world)
+from gimbal_ros.accounting import header_stamp_ns
 from gimbal_ros.cdr import CdrError, decode_float64_array, decode_joint_state
 from gimbal_ros.messages import Throttle, message_class
 from gimbal_ros.parameters import declare_all, guarded
@@ -125,6 +127,7 @@ class GimbalView(Node):
 
         self.decimators = {t: WallDecimator(self.rate_hz) for t in (*v['topics'], TF_TOPIC)}
         self.target_world = None
+        self.pairing = StampPairing()
         try:
             self.server = foxglove.start_server(
                 name='gimbal_view', host=v['host'], port=v['port'], server_listener=Listener(),
@@ -156,7 +159,7 @@ class GimbalView(Node):
 
         def on_message(raw: bytes) -> None:
             if is_base:
-                self.scene.update_base(raw)
+                self._take_base(raw)
             if channel is None:
                 return
             now = time.monotonic()
@@ -168,8 +171,23 @@ class GimbalView(Node):
             if is_error:
                 self._take_target(raw)
             if is_states and self.decimators[TF_TOPIC].due(now):
-                self._publish_scene(raw, log_time)
+                try:
+                    stamp = header_stamp_ns(raw)
+                except Exception as exc:  # noqa: BLE001 - struct.error on a short message
+                    self.throttle.warn('scene', f'joint state without a stamp: {exc}')
+                    return
+                for (state, log), base in self.pairing.state(stamp, (raw, log_time)):
+                    self._publish_scene(state, base, log)
         return on_message
+
+    def _take_base(self, raw: bytes) -> None:
+        try:
+            stamp = header_stamp_ns(raw)
+        except Exception as exc:  # noqa: BLE001 - struct.error on a short message
+            self.throttle.warn('base', f'base attitude sample without a stamp: {exc}')
+            return
+        for (state, log), base in self.pairing.base(stamp, raw):
+            self._publish_scene(state, base, log)
 
     def _take_target(self, raw: bytes) -> None:
         try:
@@ -178,7 +196,8 @@ class GimbalView(Node):
         except (CdrError, IndexError, ValueError) as exc:
             self.throttle.warn('los_error', f'/los/error without a usable target: {exc}')
 
-    def _publish_scene(self, raw_state: bytes, log_time: int) -> None:
+    def _publish_scene(self, raw_state: bytes, raw_base: bytes, log_time: int) -> None:
+        self.scene.update_base(raw_base)
         try:
             msg = decode_joint_state(raw_state)
             if len(msg.position) < 2:
@@ -222,7 +241,9 @@ class GimbalView(Node):
                          time.process_time() - self.started[1])
             self.get_logger().info(
                 f'served in {wall:.1f} s (CPU {cpu:.1f} s, {100 * cpu / max(wall, 1e-9):.0f} % '
-                'of a core): ' + ', '.join(f'{t} {n}' for t, n in self.sent.items()))
+                'of a core): ' + ', '.join(f'{t} {n}' for t, n in self.sent.items()) +
+                f'; /tf base samples: {self.pairing.exact} of the same stamp, '
+                f'{self.pairing.later} later (the sample of the stamp was dropped)')
         return super().destroy_node()
 
 

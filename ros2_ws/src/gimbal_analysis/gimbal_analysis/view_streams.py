@@ -1,9 +1,11 @@
 """The ROS-free part of the live view (:mod:`gimbal_analysis.view_node`): wall-time decimation
-of the 1 kHz streams, and the geometry of the LOS and target rays.
+of the 1 kHz streams, the pairing of joint states with the base sample of their stamp, and the
+geometry of the LOS and target rays.
 """
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -55,6 +57,44 @@ class WallDecimator:
             max(self.next_s, now_s - self.catch_up * self.period_s)
         self.next_s = base + self.period_s
         return True
+
+
+class StampPairing:
+    """Pairs a joint state with the base sample of its stamp, whichever arrives first.
+
+    :meth:`state` offers a joint state (its stamp, and a payload); :meth:`base` a base sample.
+    Each returns the ``(payload, base raw)`` pairs now complete: a state whose base sample is
+    here pairs at once; otherwise it waits (one state at a time: a newer one replaces it) for
+    a base sample of its stamp, or pairs with the first later one if that sample was dropped
+    (best-effort subscriptions drop under load). The last ``keep`` base samples are kept.
+    """
+
+    def __init__(self, keep: int = 256):
+        self.keep = keep
+        self.bases = OrderedDict()  # stamp ns -> raw
+        self.pending = None  # (stamp ns, payload)
+        self.exact = self.later = 0
+
+    def state(self, stamp_ns: int, payload) -> list:
+        raw = self.bases.get(stamp_ns)
+        if raw is not None:
+            self.exact += 1
+            return [(payload, raw)]
+        self.pending = (stamp_ns, payload)
+        return []
+
+    def base(self, stamp_ns: int, raw: bytes) -> list:
+        self.bases[stamp_ns] = raw
+        while len(self.bases) > self.keep:
+            self.bases.popitem(last=False)
+        if self.pending is None or stamp_ns < self.pending[0]:
+            return []
+        if stamp_ns == self.pending[0]:
+            self.exact += 1
+        else:
+            self.later += 1
+        payload, self.pending = self.pending[1], None
+        return [(payload, raw)]
 
 
 def arrow_orientation_xyzw(direction) -> tuple[float, float, float, float]:
