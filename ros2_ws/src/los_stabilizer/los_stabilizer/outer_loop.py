@@ -5,7 +5,10 @@ Two command spaces (paper section 6):
 * joint targets ``[az, el]``: slew the joints there, no base compensation (Fig. 9-12);
 * LOS targets ``[az, el]`` in the world frame (same spherical convention as the joints): slew
   the LOS angles there and hold them while the base moves (Fig. 13-18); an optional sinusoidal
-  scan is added on top (Fig. 19-20).
+  scan is added on top (Fig. 19-20);
+* gimbal-manager commands (:mod:`los_stabilizer.pointing`): rates, attitude targets with
+  per-axis lock/follow, neutral, retract, region of interest; the manager's world LOS target
+  and its derivatives feed the same stabilization.
 
 Per IMU sample: ``base_attitude(t, R_imu, omega, f)`` gives the attitude ``R_hat`` the loop
 uses (:mod:`los_stabilizer.attitude_source`: the IMU's, or the loop's own estimate), then
@@ -22,6 +25,7 @@ from gimbal_model.kinematics import inverse_kinematics, los_vector, wrap_to_near
 from gimbal_model.vec3 import angle_between
 
 from .attitude_source import AttitudeSource, AttitudeSourceConfig
+from .pointing import PointingConfig, PointingError, PointingManager
 from .stabilization import LosStabilizer, StabilizerConfig, world_target_derivatives
 from .trajectories import Slew, SlewLimits, TrajectoryError
 
@@ -59,12 +63,15 @@ class OuterLoop:
                  limits: SlewLimits = SlewLimits(), scan: ScanConfig = ScanConfig(),
                  stabilize: bool = True, joint_limits_rad=((-2 * math.pi, 2 * math.pi),
                                                            (0.0, 2.9)),
-                 attitude: AttitudeSourceConfig = AttitudeSourceConfig()):
+                 attitude: AttitudeSourceConfig = AttitudeSourceConfig(),
+                 pointing: PointingConfig = PointingConfig()):
         self.stabilizer = LosStabilizer(stabilizer_cfg)
         self.attitude = AttitudeSource(attitude)
         self.profile, self.limits, self.scan, self.stabilize = profile, limits, scan, stabilize
         self.joint_limits = np.asarray(joint_limits_rad, dtype=float)
-        self.mode = None            # 'joint' | 'los'
+        self.pointing = PointingManager(pointing, joint_limits_rad)
+        self.mode = None            # 'joint' | 'los' | 'pointing'
+        self._last_omega = np.zeros(3)
         self.slew = None
         self.last_reference = None
         self.t_last = None          # IMU time of the last step (s)
@@ -77,6 +84,7 @@ class OuterLoop:
         self.profile, self.limits, self.scan = other.profile, other.limits, other.scan
         self.stabilize = other.stabilize
         self.stabilizer.reconfigure(other.stabilizer.cfg)
+        self.pointing.reconfigure(other.pointing.cfg)
 
     # ------------------------------------------------------------------ initialisation
     def initialize(self, t: float, q_rad, rotation_world_from_base) -> None:
@@ -125,6 +133,26 @@ class OuterLoop:
         goal = np.array([wrap_to_nearest(goal[0], p[0]), goal[1]])  # shortest way round
         return self._retarget(goal, t)
 
+    def manage(self, t: float, command: str, *args):
+        """A gimbal-manager command (:class:`~los_stabilizer.pointing.PointingManager`'s
+        ``rate_command``, ``attitude_target``, ``pose``, ``roi``, ``set_axis_modes``) at
+        ``t``; the loop switches to the manager, which starts from the LOS of this instant.
+        Raises :class:`TargetError` with the manager's reason."""
+        if not self.initialized:
+            raise TargetError('no joint state and IMU sample yet')
+        if self.mode != 'pointing':
+            q, _, _ = self.last_reference
+            u_w = (self._last_rotation @ los_vector(q) if self.mode == 'joint'
+                   else self.los_target_world(t))
+            self.pointing.initialize(u_w, self._last_rotation, self._last_omega)
+        try:
+            out = getattr(self.pointing, command)(t, *args) if command != 'set_axis_modes' \
+                else self.pointing.set_axis_modes(*args)
+        except PointingError as exc:
+            raise TargetError(str(exc)) from exc
+        self.mode = 'pointing'
+        return out
+
     def _retarget(self, goal, t) -> float:
         self.slew.set_limits(self.profile, self.limits)
         try:
@@ -156,6 +184,13 @@ class OuterLoop:
         dt = 0.0 if self.t_last is None else t - self.t_last
         self.t_last = t
         self._last_rotation = np.asarray(rotation_world_from_base)
+        self._last_omega = np.asarray(omega_b_rad_s, dtype=float)
+        if self.mode == 'pointing':
+            u_w, ud, udd = self.pointing.step(t, dt, rotation_world_from_base, omega_b_rad_s)
+            ref = self.stabilizer.reference(u_w, ud, udd, rotation_world_from_base,
+                                            omega_b_rad_s, dt, stabilize=self.stabilize)
+            self.last_reference = ref
+            return ref
         p, v, a = self.slew.sample(t)
         if self.mode == 'joint':
             self.stabilizer.track_joint_reference(omega_b_rad_s, dt, p[0])
@@ -170,6 +205,8 @@ class OuterLoop:
 
     def los_target_world(self, t: float) -> np.ndarray:
         """The LOS the loop wants now, as a world-frame unit vector (joint mode: via R_hat)."""
+        if self.mode == 'pointing':
+            return self.pointing.target_world()
         p, _, _ = self.slew.sample(t)
         if self.mode == 'joint':
             return self._last_rotation @ los_vector(p)
