@@ -8,6 +8,7 @@ import math
 
 from .attitude_source import ATTITUDE_SOURCES, AttitudeSourceConfig
 from .outer_loop import OuterLoop, ScanConfig
+from .pointing import AXIS_MODES, LOSS_ACTIONS, PointingConfig
 from .stabilization import StabilizerConfig
 from .trajectories import PROFILES, SlewLimits
 
@@ -49,6 +50,34 @@ STABILIZER_SCHEMA = Schema('los_stabilizer', {
                                      '(rad): the frame world LOS targets are taken in', 0.0,
                                      {'minimum': -math.pi, 'maximum': math.pi,
                                       'read_only': True}),
+    'pointing.yaw_mode': ('Gimbal manager: yaw lock (earth) or follow (vehicle heading) for '
+                          'commands whose frame_id is empty and while holding; a command in '
+                          'world locks, in base_link follows. Changing it keeps the current LOS',
+                          'lock', {'choices': AXIS_MODES}),
+    'pointing.pitch_mode': ('Gimbal manager: pitch lock (elevation above the horizon) or follow '
+                            '(the vehicle body; needs yaw follow)', 'lock',
+                            {'choices': AXIS_MODES}),
+    'pointing.max_rate_rad_s': ('Gimbal manager: setpoint rate limit per axis (rad/s); a rate '
+                                'command above it is rejected', 1.0,
+                                {'minimum': 1e-3, 'maximum': 10.0}),
+    'pointing.max_acceleration_rad_s2': ('Gimbal manager: setpoint acceleration limit per axis '
+                                         '(rad/s^2)', 4.0, {'minimum': 1e-3, 'maximum': 100.0}),
+    'pointing.gain_per_s': ('Gimbal manager: goal follower gain near the goal (1/s; far from it '
+                            'the square-root law decelerates at the acceleration limit)', 6.0,
+                            {'minimum': 0.01, 'maximum': 100.0}),
+    'pointing.rate_command_timeout_s': ('A /gimbal/rate_command older than this (s, stamp '
+                                        'time) decays to zero rate', 0.5,
+                                        {'minimum': 0.01, 'maximum': 60.0}),
+    'pointing.command_loss_timeout_s': ('With no rate, attitude or ROI command for this long '
+                                        '(s) the command_loss_action is taken; 0: never', 0.0,
+                                        {'minimum': 0.0, 'maximum': 3600.0}),
+    'pointing.command_loss_action': ('What the gimbal does when commands stop: hold the LOS, '
+                                     'or go to the neutral or retract pose', 'hold',
+                                     {'choices': LOSS_ACTIONS}),
+    'pointing.neutral_joint_rad': ('Neutral pose [az, el] (rad, joint angles; within the URDF '
+                                   'limits): /gimbal/neutral', [0.0, 1.5707963267948966]),
+    'pointing.retract_joint_rad': ('Retract (stowed) pose [az, el] (rad, joint angles; within '
+                                   'the URDF limits): /gimbal/retract', [0.0, 0.15]),
     'model.params_file': ('YAML overrides of the URDF (joint limits)', '', {'read_only': True}),
     'min_reference_subscribers': min_subscribers_parameter(
         '/gimbal/joint_reference', 'the controller, plus e.g. a bag recorder'),
@@ -64,4 +93,5 @@ def make_outer_loop(values, joint_limits_rad) -> OuterLoop:
     return OuterLoop(cfg, values['trajectory.profile'],
                      s.config(SlewLimits, values, 'trajectory.'),
                      s.config(ScanConfig, values, 'scan.'), bool(values['stabilization']),
-                     joint_limits_rad, s.config(AttitudeSourceConfig, values, 'attitude.'))
+                     joint_limits_rad, s.config(AttitudeSourceConfig, values, 'attitude.'),
+                     s.config(PointingConfig, values, 'pointing.'))

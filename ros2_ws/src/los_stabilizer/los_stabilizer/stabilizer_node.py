@@ -2,15 +2,32 @@
 
 Subscribes ``/gimbal/base_imu``, ``/gimbal/joint_states``, ``/gimbal/joint_target`` and
 ``/los/target``; publishes ``/gimbal/joint_reference`` at each IMU sample and ``/los/error``.
+
+The gimbal manager's commands (:mod:`los_stabilizer.pointing`):
+``/gimbal/rate_command`` (``geometry_msgs/Vector3Stamped``: LOS rates, ``z`` pan left, ``y``
+tilt down, rad/s; NaN unset; ``frame_id`` ``world`` locks the yaw, ``base_link`` follows the
+vehicle, empty: the ``pointing.yaw_mode``), ``/gimbal/attitude_target``
+(``geometry_msgs/QuaternionStamped``: the LOS frame's attitude, x along the LOS; all NaN:
+rate mode; a roll about the LOS is reported as not achieved), ``/gimbal/roi``
+(``geometry_msgs/PointStamped`` in ``world``; NaN: no ROI), ``/sim/base_pose``
+(``geometry_msgs/PoseStamped``: the vehicle's position, for the ROI), the services
+``/gimbal/neutral`` and ``/gimbal/retract`` (``std_srvs/Trigger``), and ``/gimbal/status``
+(``diagnostic_msgs/DiagnosticArray``, 10 Hz: mode, frame, per-axis lock, the command source,
+roll not achieved, elevation limit reached). Commands take the time of the newest IMU sample.
 All algorithms live in :mod:`los_stabilizer.outer_loop` (no rclpy there).
 """
 from __future__ import annotations
 
 
+import math
+
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PointStamped, PoseStamped, QuaternionStamped, Vector3Stamped
 from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
 
 from gimbal_model.kinematics import inverse_kinematics, los_vector
 from gimbal_model.params import load_params
@@ -20,7 +37,8 @@ from gimbal_ros.messages import (MAX_RATE_RAD_S, REFERENCE_LAYOUT, MessageError,
                                  bounded, finite_array, labelled_array,
                                  parse_joint_state, stamp_to_ns, stamp_to_s)
 from gimbal_ros.parameters import declare_all, guarded
-from gimbal_ros.runtime import apply_realtime_priority
+from gimbal_ros.diagnostics import OK, WARN, diagnostic_array
+from gimbal_ros.runtime import apply_realtime_priority, steady_clock
 from gimbal_ros.start_gate import StartGate
 from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
 
@@ -76,6 +94,7 @@ class LosStabilizerNode(Node):
                                  lambda m: self._on_target(m, 'joint'), CONTROL_QOS)
         self.create_subscription(Float64MultiArray, '/los/target',
                                  lambda m: self._on_target(m, 'los'), CONTROL_QOS)
+        self._manager_interfaces()
         self.q = None
         # /los/error pairs a joint state with the IMU sample of the same stamp (ns), whichever
         # arrives second: {stamp_ns: q} and {stamp_ns: (R_WB, target_w, target az, polar)}.
@@ -90,6 +109,99 @@ class LosStabilizerNode(Node):
         self.gate = StartGate(self, [(self.pub_ref, self.values['min_reference_subscribers'])],
                               self._subscribe_inputs)
         self.get_logger().info('los_stabilizer ready: waiting for joint states and IMU')
+
+    # ------------------------------------------------------------------ gimbal manager
+    def _manager_interfaces(self) -> None:
+        self.command_source = 'none'
+        self.create_subscription(Vector3Stamped, '/gimbal/rate_command', self._on_rate,
+                                 CONTROL_QOS)
+        self.create_subscription(QuaternionStamped, '/gimbal/attitude_target',
+                                 self._on_attitude, CONTROL_QOS)
+        self.create_subscription(PointStamped, '/gimbal/roi', self._on_roi, CONTROL_QOS)
+        self.create_subscription(PoseStamped, '/sim/base_pose', self._on_pose, CONTROL_QOS)
+        self.create_service(Trigger, '/gimbal/neutral', lambda req, res: self._on_pose_service(
+            'neutral', res))
+        self.create_service(Trigger, '/gimbal/retract', lambda req, res: self._on_pose_service(
+            'retract', res))
+        self.pub_status = self.create_publisher(DiagnosticArray, '/gimbal/status', 10)
+        self.create_timer(0.1, self._publish_status, clock=steady_clock())
+
+    def _manage(self, source: str, command: str, *args):
+        """Hand a command to the loop at the newest IMU time; log and return None if it is
+        rejected (the current target is kept)."""
+        if self.t_imu is None:
+            self.get_logger().warning(f'rejected {source}: no IMU sample yet')
+            return None
+        try:
+            out = self.loop.manage(self.t_imu, command, *args)
+        except TargetError as exc:
+            self.get_logger().warning(f'rejected {source}, keeping the current target: {exc}')
+            return None
+        self.command_source = source
+        return out if out is not None else True
+
+    def _on_rate(self, msg: Vector3Stamped) -> None:
+        v = msg.vector
+        rates = (v.x, v.y, v.z)
+        if rates[0] == rates[0] and abs(rates[0]) > 1e-9:  # a roll rate, not NaN
+            self.throttle.warn('roll_rate', f'roll rate {rates[0]} rad/s not achieved: a 2-axis '
+                               'gimbal has no roll')
+        self._manage('/gimbal/rate_command', 'rate_command', rates, msg.header.frame_id)
+
+    def _on_attitude(self, msg: QuaternionStamped) -> None:
+        q = msg.quaternion
+        roll = self._manage('/gimbal/attitude_target', 'attitude_target',
+                            (q.x, q.y, q.z, q.w), msg.header.frame_id)
+        if roll not in (None, True) and abs(roll) > 1e-3:
+            self.get_logger().warning(f'attitude target: roll {roll:.4f} rad about the LOS not '
+                                      'achieved (2-axis gimbal); /gimbal/status reports it')
+
+    def _on_roi(self, msg: PointStamped) -> None:
+        p = (msg.point.x, msg.point.y, msg.point.z)
+        if msg.header.frame_id not in ('', 'world'):
+            self.get_logger().warning(f"rejected /gimbal/roi: frame_id {msg.header.frame_id!r}, "
+                                      "want 'world' (ENU)")
+            return
+        point = None if all(math.isnan(c) for c in p) else p
+        self._manage('/gimbal/roi', 'roi', point)
+
+    def _on_pose(self, msg: PoseStamped) -> None:
+        try:
+            self.loop.pointing.update_position(stamp_to_s(msg.header.stamp),
+                                               (msg.pose.position.x, msg.pose.position.y,
+                                                msg.pose.position.z))
+        except ValueError as exc:
+            self.throttle.warn('pose', f'rejected /sim/base_pose: {exc}')
+
+    def _on_pose_service(self, which: str, response):
+        ok = self._manage(f'/gimbal/{which}', 'pose', which) is not None
+        response.success = ok
+        pose = list(getattr(self.loop.pointing.cfg, which + '_joint_rad'))
+        response.message = f'{which} pose {pose} rad' if ok else 'rejected: no IMU sample yet'
+        return response
+
+    def _publish_status(self) -> None:
+        loop = self.loop
+        st = loop.pointing.status() if loop.mode == 'pointing' else {
+            'mode': {'joint': 'joint_target', 'los': 'los_target'}.get(loop.mode, 'starting'),
+            'frame': 'world' if loop.mode == 'los' else 'body', 'yaw': '-', 'pitch': '-',
+            'roll_not_achieved_rad': 0.0}
+        limit = False
+        if loop.last_reference is not None:
+            el = float(loop.last_reference[0][1])
+            lo, hi = self.joint_limits[1]
+            limit = el <= lo + 1e-6 or el >= hi - 1e-6
+        values = dict(st, source=self.command_source, elevation_limit_reached=limit)
+        values['roll_not_achieved_rad'] = round(float(st['roll_not_achieved_rad']), 6)
+        if loop.initialized and self.t_imu is not None:
+            az, polar = inverse_kinematics(loop.los_target_world(self.t_imu), 0.0)
+            values.update(target_azimuth_rad=round(float(az), 6),
+                          target_polar_rad=round(float(polar), 6))
+        warn = limit or abs(st['roll_not_achieved_rad']) > 1e-3
+        self.pub_status.publish(diagnostic_array(
+            self.get_clock().now().to_msg(), 'gimbal_manager', 'los_stabilizer',
+            WARN if warn else OK, f"{st['mode']} ({st['frame']} frame)" +
+            ('; elevation limit reached' if limit else ''), values))
 
     def _subscribe_inputs(self) -> None:
         """Raw (serialized) subscriptions on the 1 kHz streams, read by gimbal_ros.cdr."""
