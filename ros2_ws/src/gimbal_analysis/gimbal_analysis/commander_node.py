@@ -1,11 +1,14 @@
 """Scenario commander: ``ros2 run gimbal_analysis scenario_commander``.
 
 Publishes the timed commands of a scenario on sim (or wall) time. Parameter ``commands`` is a
-string array, one command per entry: ``"<t_s> <topic> <v1> <v2>"``, e.g.
-``"0.5 /los/target 0.3 1.2"``; topics are ``/gimbal/joint_target`` and ``/los/target``.
+string array, one command per entry: ``"<t_s> <topic> <v1> <v2> ..."``, e.g.
+``"0.5 /los/target 0.3 1.2"``; topics are ``/gimbal/joint_target`` and ``/los/target``
+(``[az, el]``) and ``/gimbal/roi`` (``[x, y, z]`` in ``world``, m; a
+``geometry_msgs/PointStamped``).
 """
 from __future__ import annotations
 
+from geometry_msgs.msg import PointStamped
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 
@@ -15,10 +18,15 @@ from gimbal_ros.schema import Schema
 from gimbal_ros.qos import STREAM_QOS
 from gimbal_ros.runtime import steady_clock
 
-TOPICS = ('/gimbal/joint_target', '/los/target')
+#: Command topic -> (message type, number of values).
+COMMANDS = {'/gimbal/joint_target': (Float64MultiArray, 2),
+            '/los/target': (Float64MultiArray, 2),
+            '/gimbal/roi': (PointStamped, 3)}
+TOPICS = tuple(COMMANDS)
 PARAMETERS = Schema('scenario_commander', {
-    'commands': ('Timed commands "<t_s> <topic> <az> <el>" (topics: /gimbal/joint_target, '
-                 '/los/target)', [''], {'read_only': True}),
+    'commands': ('Timed commands "<t_s> <topic> <values>": /gimbal/joint_target and /los/target '
+                 '<az> <el> (rad), /gimbal/roi <x> <y> <z> (m, world)', [''],
+                 {'read_only': True}),
     'min_command_subscribers': ('Matched subscriptions a command topic must have before a '
                                 'command goes out (the stabilizer, plus e.g. a bag recorder): '
                                 'a command published before its readers are matched never '
@@ -37,9 +45,10 @@ def parse_commands(entries) -> list[tuple[float, str, list[float]]]:
         try:
             t, topic, values = float(parts[0]), parts[1], [float(v) for v in parts[2:]]
         except (IndexError, ValueError):
-            raise ValueError(f'bad command {entry!r}: want "<t_s> <topic> <az> <el>"') from None
-        if topic not in TOPICS or len(values) != 2:
-            raise ValueError(f'bad command {entry!r}: topic one of {TOPICS}, two values')
+            raise ValueError(f'bad command {entry!r}: want "<t_s> <topic> <values>"') from None
+        if topic not in COMMANDS or len(values) != COMMANDS[topic][1]:
+            raise ValueError(f'bad command {entry!r}: topic one of {TOPICS} with '
+                             f'{[n for _, n in COMMANDS.values()]} values')
         out.append((t, topic, values))
     return sorted(out)
 
@@ -54,11 +63,21 @@ class ScenarioCommander(Node):
             raise SystemExit(f'scenario_commander: {exc}') from exc
         self.min_readers = v['min_command_subscribers']
         self.held_since = None
-        self.pubs = {t: self.create_publisher(Float64MultiArray, t, STREAM_QOS) for t in TOPICS}
+        self.pubs = {t: self.create_publisher(cls, t, STREAM_QOS)
+                     for t, (cls, _) in COMMANDS.items()}
         self.published = {t: 0 for t in TOPICS}
         # A steady 1 ms timer that reads the node's clock (sim time with use_sim_time): a timer
         # on sim time stalls whenever /clock does.
         self.create_timer(0.001, self._tick, clock=steady_clock())
+
+    def _message(self, topic: str, values):
+        if COMMANDS[topic][0] is PointStamped:
+            msg = PointStamped()
+            msg.header.frame_id = 'world'
+            msg.header.stamp = self.get_clock().now().to_msg()
+            msg.point.x, msg.point.y, msg.point.z = values
+            return msg
+        return float_array(values, TARGET_LAYOUT)
 
     def _tick(self) -> None:
         now = self.get_clock().now().nanoseconds * 1e-9
@@ -73,7 +92,7 @@ class ScenarioCommander(Node):
                         f'{self.min_readers} readers matched')
                 return
             self.pending.pop(0)
-            self.pubs[topic].publish(float_array(values, TARGET_LAYOUT))
+            self.pubs[topic].publish(self._message(topic, values))
             self.published[topic] += 1
             late = '' if self.held_since is None else f' ({now - t:.3f} s late: held)'
             self.held_since = None

@@ -17,6 +17,8 @@ from gimbal_model.base_state import BaseState
 from gimbal_model.jit import jitable, kernel
 from gimbal_model.rotations import euler_zyx_matrix
 
+from .flight_path import FlightPathConfig, flight_path_kernel
+
 PROFILES = ('none', 'sinusoid', 'shake', 'random_swing', 'aircraft', 'recorded')
 #: Integer code of each profile in the kernels (index in :data:`PROFILES`).
 PROFILE_CODES = {name: i for i, name in enumerate(PROFILES)}
@@ -154,7 +156,9 @@ class BaseMotionArgs(NamedTuple):
     see :func:`euler_kernel`; ``vib_*``: the translational vibration sines (3, K_v) of
     :func:`vibration_kernel` (m/s^2, rad/s, rad; base frame); ``rec_*``: the table of a
     ``recorded`` profile (:mod:`gimbal_sim.recorded_motion`): its step (s, (1,)), ``R_WB``
-    (M, 3, 3), ``omega_B``, ``omega_dot_B`` and ``a_W`` (M, 3); empty for the other profiles.
+    (M, 3, 3), ``omega_B``, ``omega_dot_B`` and ``a_W`` (M, 3); empty for the other profiles;
+    ``path``: the flight path (:meth:`gimbal_sim.flight_path.FlightPathConfig.as_array`), whose
+    acceleration adds to the base's.
     """
 
     code: int
@@ -172,6 +176,7 @@ class BaseMotionArgs(NamedTuple):
     rec_omega: np.ndarray
     rec_omega_dot: np.ndarray
     rec_accel: np.ndarray
+    path: np.ndarray
 
 
 @jitable
@@ -223,7 +228,8 @@ def base_state_kernel(t: float, args) -> tuple:
     ``a_world`` is the gimbal centre's acceleration, gravity excluded (m/s^2, world frame): the
     vibration (base frame, rotated into the world) plus, for ``aircraft``, the coordinated turn
     of the bank pulse, ``g tan(phi_m) R_z(psi) [0, -1, 0]`` (the lateral acceleration that
-    keeps the specific force in the body x-z plane; world z up, positive roll turns right).
+    keeps the specific force in the body x-z plane; world z up, positive roll turns right),
+    plus the flight path's acceleration (:func:`gimbal_sim.flight_path.flight_path_kernel`).
     """
     if args.code == PROFILE_RECORDED:
         rot, w, wd, rec_a = recorded_state_kernel(t, args)
@@ -246,6 +252,9 @@ def base_state_kernel(t: float, args) -> tuple:
         lateral = args.window[_W_GRAVITY] * math.tan(args.window[_W_BANK] * m)
         a0 += lateral * math.sin(e[2])
         a1 -= lateral * math.cos(e[2])
+    if args.path[0] != 0.0:
+        _, _, pa = flight_path_kernel(t, args.path)
+        a0, a1, a2 = a0 + pa[0], a1 + pa[1], a2 + pa[2]
     return rot, w, wd, (a0, a1, a2)
 
 
@@ -315,8 +324,9 @@ class BaseMotionConfig:
 class BaseMotion:
     """Callable ``t -> BaseState`` for one :class:`BaseMotionConfig`."""
 
-    def __init__(self, cfg: BaseMotionConfig, gravity_m_s2: float = 9.80665):
-        self.cfg = cfg
+    def __init__(self, cfg: BaseMotionConfig, gravity_m_s2: float = 9.80665,
+                 path: FlightPathConfig = FlightPathConfig()):
+        self.cfg, self.path = cfg, path
         self._memo: dict[int, BaseState] = {}
         self.sines = None
         if cfg.profile in ('sinusoid', 'shake'):
@@ -341,7 +351,7 @@ class BaseMotion:
                 raise BaseMotionError(str(exc)) from None
         self._kernel_args = BaseMotionArgs(PROFILE_CODES[cfg.profile], sines.amplitude_rad,
                                            sines._w, sines._aw, sines._aww, sines.phase_rad,
-                                           window, *vib, *record)
+                                           window, *vib, *record, path.as_array())
         self._state_kernel = kernel(base_state_kernel)
 
     @staticmethod
@@ -398,6 +408,10 @@ class BaseMotion:
         return base
 
 
-def make_base_motion(cfg: BaseMotionConfig, gravity_m_s2: float = 9.80665):
-    """``None`` for a static base (no profile, no vibration), else a :class:`BaseMotion`."""
-    return None if cfg.profile == 'none' and not cfg.vibrates else BaseMotion(cfg, gravity_m_s2)
+def make_base_motion(cfg: BaseMotionConfig, gravity_m_s2: float = 9.80665,
+                     path: FlightPathConfig = FlightPathConfig()):
+    """``None`` for a static base (no profile, no vibration, no accelerating flight path),
+    else a :class:`BaseMotion`."""
+    if cfg.profile == 'none' and not cfg.vibrates and not path.accelerates:
+        return None
+    return BaseMotion(cfg, gravity_m_s2, path)

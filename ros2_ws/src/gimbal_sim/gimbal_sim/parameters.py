@@ -9,6 +9,7 @@ from gimbal_ros.schema import REALTIME_PRIORITY_PARAMETER, Schema
 
 from .base_motion import PROFILES, BaseMotionConfig
 from .encoder import EncoderConfig
+from .flight_path import FLIGHT_PATHS, FlightPathConfig
 from .imu import ATTITUDE_OUTPUTS, IMU_GRADES, ImuConfig
 from .joint_world import FRICTION_MODELS, CableConfig, DriveConfig, FrictionConfig
 from .simulator import PLANT_BACKENDS, SimulatorConfig
@@ -107,6 +108,23 @@ SIM_SCHEMA = Schema('gimbal_sim', {
     'base_motion.vibration_band_hz': ('Vibration band [low, high] (Hz): sines log-uniform in it',
                                       [10.0, 200.0], {'read_only': True, 'minimum': 1e-3}),
     'base_motion.vibration_seed': ('Vibration seed', 11, READ_ONLY),
+    'flight_path.profile': ('Where the vehicle flies (world ENU): none (at the origin) | '
+                            'straight (straight and level) | orbit (a circle about center_m, '
+                            'counter-clockwise; its centripetal acceleration acts on the base); '
+                            'published as /sim/base_pose', 'none',
+                            {'read_only': True, 'choices': FLIGHT_PATHS}),
+    'flight_path.speed_m_s': ('Ground speed (m/s)', 25.0, {'read_only': True, 'minimum': 0.0,
+                                                          'maximum': 1000.0}),
+    'flight_path.altitude_m': ('Height above the world origin (m)', 150.0,
+                               {'read_only': True, 'minimum': -1e5, 'maximum': 1e5}),
+    'flight_path.radius_m': ('orbit: radius (m)', 300.0,
+                             {'read_only': True, 'minimum': 1.0, 'maximum': 1e6}),
+    'flight_path.center_m': ('orbit: centre [x, y] (m, world)', [0.0, 0.0], READ_ONLY),
+    'flight_path.heading_rad': ('straight: course (rad, from east, counter-clockwise); orbit: '
+                                'start angle about the centre', 0.0,
+                                {'read_only': True, 'minimum': -10.0, 'maximum': 10.0}),
+    'flight_path.pose_rate_hz': ('Rate of /sim/base_pose (Hz; divides rate_hz)', 100.0,
+                                 {'read_only': True, 'minimum': 1.0, 'maximum': 10000.0}),
     'imu.rate_hz': ('IMU sample rate (Hz); must divide rate_hz', 1000.0, READ_ONLY),
     'imu.grade': ('IMU grade preset: custom (the imu.* error parameters below) | ideal (their '
                   'defaults) | tactical | industrial | consumer (datasheet-class error models '
@@ -213,6 +231,7 @@ def simulator_config(values) -> SimulatorConfig:
     s = SIM_SCHEMA
     return s.config(SimulatorConfig, values,
                     base_motion=s.config(BaseMotionConfig, values, 'base_motion.'),
+                    flight_path=s.config(FlightPathConfig, values, 'flight_path.'),
                     imu=s.config(ImuConfig, values, 'imu.'),
                     encoder=s.config(EncoderConfig, values, 'encoder.'),
                     friction=s.config(FrictionConfig, values, 'friction.'),

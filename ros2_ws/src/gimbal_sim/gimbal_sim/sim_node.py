@@ -68,7 +68,8 @@ class GimbalSimNode(LockstepStepping, RealtimeStepping, Node):
         self.finished = False
         self.step_period, self.last_step_wall = RollingStats(5000), None
         self.invalid_logged = False
-        self.out = SimOutputs(self, self.sim.imu, with_clock=self.lockstep)
+        self.out = SimOutputs(self, self.sim.imu, with_clock=self.lockstep,
+                              with_pose=self.sim.cfg.flight_path.profile != 'none')
         self.published = self.out.published
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(Float64MultiArray, '/gimbal/torque_command', self._on_torque,

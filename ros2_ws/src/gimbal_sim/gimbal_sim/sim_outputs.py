@@ -5,6 +5,7 @@ message objects in the step.
 """
 from __future__ import annotations
 
+from geometry_msgs.msg import PoseStamped
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 
@@ -14,6 +15,8 @@ from gimbal_ros.messages import JOINT_NAMES, s_to_ns
 from gimbal_ros.qos import STREAM_QOS
 
 STREAMS = ('/gimbal/joint_states', '/gimbal/base_imu', '/sim/base_truth')
+#: The vehicle's pose on its flight path (``flight_path.pose_rate_hz``; with a flight path).
+POSE_TOPIC = '/sim/base_pose'
 
 
 def _imu_codec(imu, truth: bool) -> ImuCodec:
@@ -39,12 +42,16 @@ def _encode_imu(codec: ImuCodec, sample) -> bytes:
 class SimOutputs:
     """Publishers of the simulator node and what each has published."""
 
-    def __init__(self, node, imu, with_clock: bool):
+    def __init__(self, node, imu, with_clock: bool, with_pose: bool = False):
         self.js = node.create_publisher(JointState, STREAMS[0], STREAM_QOS)
         self.imu = node.create_publisher(Imu, STREAMS[1], STREAM_QOS)
         self.truth = node.create_publisher(Imu, STREAMS[2], STREAM_QOS)
         self.clock = node.create_publisher(Clock, '/clock', STREAM_QOS) if with_clock else None
-        self.published = dict.fromkeys(STREAMS + (('/clock',) if with_clock else ()), 0)
+        self.pose = node.create_publisher(PoseStamped, POSE_TOPIC, STREAM_QOS)
+        self.pose_msg = PoseStamped()
+        self.pose_msg.header.frame_id = 'world'
+        self.published = dict.fromkeys(STREAMS + (('/clock',) if with_clock else ()) +
+                                       ((POSE_TOPIC,) if with_pose else ()), 0)
         self.js_codec, self.clock_codec = JointStateCodec(JOINT_NAMES), ClockCodec()
         self.imu_codec, self.truth_codec = _imu_codec(imu, False), _imu_codec(imu, True)
 
@@ -58,6 +65,21 @@ class SimOutputs:
         if base is not None and self.truth.get_subscription_count() > 0:
             self.truth.publish(_encode_imu(self.truth_codec, sim.base_truth(k, base)))
             self.published[STREAMS[2]] += 1
+        if sim.pose_due(k):
+            self._publish_pose(sim, k)
+
+    def _publish_pose(self, sim, k: int) -> None:
+        """``/sim/base_pose``: the position on the flight path and the base attitude (world)."""
+        t = k * sim.dt
+        (px, py, pz), _ = sim.base_position(t)
+        msg = self.pose_msg
+        sec, nsec = divmod(s_to_ns(t), 1_000_000_000)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = int(sec), int(nsec)
+        msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = px, py, pz
+        o = msg.pose.orientation
+        o.x, o.y, o.z, o.w = quaternion_xyzw(sim.base_state(t).rotation_world_from_base)
+        self.pose.publish(msg)
+        self.published[POSE_TOPIC] += 1
 
     def joint_state(self, stamp_ns: int, q, qd, effort) -> None:
         """The joint state (effort = the torque applied over the last step), then ``/clock``."""

@@ -21,9 +21,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gimbal_model.base_state import BaseState
+from gimbal_model.jit import kernel
 from gimbal_model.params import GimbalParams
 
 from .base_motion import BaseMotion, BaseMotionConfig, make_base_motion
+from .flight_path import FlightPathConfig, flight_path_kernel
 from .encoder import Encoder, EncoderConfig
 from .imu import ImuConfig, ImuModel, ImuSample
 from .joint_world import (CableConfig, DriveConfig, FrictionConfig, JointWorld,
@@ -55,6 +57,8 @@ class SimulatorConfig:
         Initial joint state ``[azimuth, elevation]`` (rad, rad/s).
     base_motion, imu, encoder
         The base motion and the sensor models.
+    flight_path
+        Where the vehicle flies (:mod:`gimbal_sim.flight_path`; default: at the origin).
     friction, cable, drive
         The truth's joint elements (:mod:`gimbal_sim.joint_world`; defaults ideal: the URDF's
         friction, no cable, an ideal drive).
@@ -67,6 +71,7 @@ class SimulatorConfig:
     initial_position_rad: tuple = (0.0, 1.2)
     initial_velocity_rad_s: tuple = (0.0, 0.0)
     base_motion: BaseMotionConfig = field(default_factory=BaseMotionConfig)
+    flight_path: FlightPathConfig = field(default_factory=FlightPathConfig)
     imu: ImuConfig = field(default_factory=ImuConfig)
     encoder: EncoderConfig = field(default_factory=EncoderConfig)
     friction: FrictionConfig = field(default_factory=FrictionConfig)
@@ -159,7 +164,9 @@ class Simulator:
     def __init__(self, cfg: SimulatorConfig, params: GimbalParams):
         self.cfg, self.params = cfg, params
         self.dt = cfg.dt_s
-        self.motion = make_base_motion(cfg.base_motion, params.gravity_m_s2)
+        self.motion = make_base_motion(cfg.base_motion, params.gravity_m_s2, cfg.flight_path)
+        self._path = cfg.flight_path.as_array()
+        self._path_kernel = kernel(flight_path_kernel)
         self.joint_world = JointWorld(params, cfg.friction, cfg.cable, cfg.drive)
         self.plant = make_plant(cfg.plant_backend, params, self.motion, self.joint_world)
         self.imu = ImuModel(cfg.imu, params.gravity_m_s2)
@@ -227,6 +234,18 @@ class Simulator:
         return StepEvents(t, torque_nm, command_timed_out, diverged)
 
     # ------------------------------------------------------------------ outputs
+    def base_position(self, t_s: float) -> tuple:
+        """``(p, v)`` of the vehicle at ``t_s`` (m, m/s; world), on the flight path."""
+        p, v, _ = self._path_kernel(float(t_s), self._path)
+        return p, v
+
+    def pose_due(self, k: int) -> bool:
+        """Whether step ``k`` is a ``/sim/base_pose`` instant (a flight path is set)."""
+        if self.cfg.flight_path.profile == 'none':
+            return False
+        every = max(1, int(round(self.cfg.rate_hz / self.cfg.flight_path.pose_rate_hz)))
+        return k % every == 0
+
     def base_state(self, t_s: float) -> BaseState:
         """Base attitude, rate and angular acceleration at ``t_s`` (static and upright for
         ``base_motion.profile: none``)."""

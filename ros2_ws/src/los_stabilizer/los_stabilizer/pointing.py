@@ -421,11 +421,12 @@ class PointingManager:
         self.rate = np.zeros(2)
         self.mode = 'hold'
 
-    def _roi_goal(self):
-        """``(angles, rates)`` of the ROI direction in world, from the vehicle's position."""
+    def _roi_goal(self, t: float):
+        """``(angles, rates)`` of the ROI direction in world, from the vehicle's position
+        (extrapolated to ``t`` with its velocity: poses come at a lower rate than steps)."""
         if self.position is None:
             return None, None
-        d = self.roi_point - self.position[1]
+        d = self.roi_point - (self.position[1] + self.velocity * (t - self.position[0]))
         if np.linalg.norm(d) < 1e-6:
             return None, None
         d_dot = -self.velocity
@@ -460,7 +461,7 @@ class PointingManager:
             desired = self.rate_cmd if fresh else np.zeros(2)
         elif self.mode in ('attitude', 'neutral', 'retract', 'roi'):
             if self.mode == 'roi':
-                goal, ff = self._roi_goal()
+                goal, ff = self._roi_goal(t)
             else:
                 goal, ff = self._to_frame(self.goal, self.goal_frame, self.frame), np.zeros(2)
             if goal is not None:

@@ -1,0 +1,25 @@
+# Gimbal manager (issue #17): the vehicle orbits at 25 m/s, radius 300 m, 150 m up, while the
+# base shakes (0.03 rad at 1 Hz on roll, pitch, yaw); the LOS tracks a region of interest at
+# the orbit's centre, from the vehicle's pose (/sim/base_pose). The joints start pointing at it.
+gimbal_sim:
+  ros__parameters:
+    initial_position_rad: [3.141592653589793, 2.0344439357957027]
+    duration_s: 12.0
+    flight_path.profile: orbit
+    flight_path.speed_m_s: 25.0
+    flight_path.radius_m: 300.0
+    flight_path.altitude_m: 150.0
+    flight_path.center_m: [0.0, 0.0]
+    base_motion.profile: shake
+    base_motion.amplitude_rad: [0.03, 0.03, 0.03]
+    base_motion.frequency_hz: [1.0, 1.0, 1.0]
+    base_motion.phase_rad: [0.0, 1.0, 2.0]
+    base_motion.start_s: 1.0
+    base_motion.stop_s: 11.0
+    base_motion.ramp_s: 0.5
+scenario_commander:
+  ros__parameters:
+    commands: ["0.05 /gimbal/roi 0.0 0.0 0.0"]
+gimbal_controller:
+  ros__parameters:
+    model.inertia_scale: 1.3

@@ -1,0 +1,73 @@
+"""The vehicle's flight path (no DDS): straight-and-level and orbit against their closed forms,
+the orbit's centripetal acceleration in the base state (what the dynamics and the
+accelerometer see), the pose cadence, and invalid settings."""
+import math
+
+import numpy as np
+import pytest
+
+from gimbal_model.params import load_params
+from gimbal_sim.base_motion import BaseMotionConfig, make_base_motion
+from gimbal_sim.flight_path import FlightPathConfig, FlightPathError, flight_path_kernel
+from gimbal_sim.simulator import Simulator, SimulatorConfig
+
+
+def test_straight_and_level():
+    cfg = FlightPathConfig(profile='straight', speed_m_s=30.0, altitude_m=200.0,
+                           heading_rad=math.radians(30))
+    p, v, a = flight_path_kernel(10.0, cfg.as_array())
+    np.testing.assert_allclose(p, [300 * math.cos(math.radians(30)),
+                                   300 * math.sin(math.radians(30)), 200.0], atol=1e-9)
+    np.testing.assert_allclose(v, [30 * math.cos(math.radians(30)),
+                                   30 * math.sin(math.radians(30)), 0.0], atol=1e-12)
+    assert a == (0.0, 0.0, 0.0) and not cfg.accelerates
+
+
+def test_orbit_radius_speed_and_centripetal_acceleration():
+    cfg = FlightPathConfig(profile='orbit', speed_m_s=25.0, radius_m=300.0,
+                           center_m=(50.0, -20.0), altitude_m=120.0, heading_rad=0.4)
+    for t in np.linspace(0.0, 80.0, 17):
+        p, v, a = (np.array(x) for x in flight_path_kernel(t, cfg.as_array()))
+        r = p[:2] - [50.0, -20.0]
+        assert np.linalg.norm(r) == pytest.approx(300.0, rel=1e-12)
+        assert p[2] == 120.0 and np.linalg.norm(v) == pytest.approx(25.0, rel=1e-12)
+        assert float(r @ v[:2]) == pytest.approx(0.0, abs=1e-9)
+        np.testing.assert_allclose(a[:2], -(25.0 ** 2 / 300.0) * r / 300.0, atol=1e-12)
+        # counter-clockwise: the angular momentum points up
+        assert r[0] * v[1] - r[1] * v[0] > 0
+    p0, _, _ = flight_path_kernel(0.0, cfg.as_array())
+    np.testing.assert_allclose(p0[:2], [50 + 300 * math.cos(0.4), -20 + 300 * math.sin(0.4)])
+
+
+def test_orbit_acceleration_reaches_the_base_state_and_the_accelerometer():
+    path = FlightPathConfig(profile='orbit', speed_m_s=25.0, radius_m=300.0)
+    motion = make_base_motion(BaseMotionConfig(), 9.80665, path)
+    assert motion is not None  # an orbit accelerates the base: not a static one
+    assert make_base_motion(BaseMotionConfig(), 9.80665,
+                            FlightPathConfig(profile='straight')) is None
+    base = motion(3.0)
+    _, _, a = flight_path_kernel(3.0, path.as_array())
+    np.testing.assert_allclose(base.linear_acceleration_world_m_s2, a, atol=1e-12)
+    sim = Simulator(SimulatorConfig(flight_path=path), load_params())
+    sample = sim.base_truth(3000, sim.base_state(3.0))
+    np.testing.assert_allclose(sample.specific_force_m_s2,
+                               np.array(a) + [0.0, 0.0, 9.80665], atol=1e-9)
+
+
+def test_pose_cadence_and_position():
+    sim = Simulator(SimulatorConfig(flight_path=FlightPathConfig(profile='straight',
+                                                                 pose_rate_hz=100.0)),
+                    load_params())
+    assert [k for k in range(25) if sim.pose_due(k)] == [0, 10, 20]
+    p, v = sim.base_position(2.0)
+    np.testing.assert_allclose(p, [50.0, 0.0, 150.0])
+    assert not Simulator(SimulatorConfig(), load_params()).pose_due(0)
+
+
+@pytest.mark.parametrize('kwargs, match', [({'profile': 'spiral'}, 'one of'),
+                                           ({'radius_m': 0.0}, 'radius_m > 0'),
+                                           ({'center_m': (0.0,)}, 'center'),
+                                           ({'speed_m_s': math.nan}, 'finite')])
+def test_invalid_settings_say_why(kwargs, match):
+    with pytest.raises(FlightPathError, match=match):
+        FlightPathConfig(**kwargs)
