@@ -5,6 +5,7 @@
 #                        [--mode lockstep|realtime] [--duration S] [--stabilization true|false]
 #                        [--out DIR] [--rt-priority N] [--overlay NAME] [--world NAME|FILE]
 #                        [--recorder-param NAME:=VALUE ...] [--composed] [--view PORT]
+#                        [--mavlink URL]
 #
 # Starts gimbal_controller, los_stabilizer, bag_recorder, scenario_commander and gimbal_sim
 # (with `ros2 run` where ros2cli exists, else from ros2_ws/install/<pkg>/lib/<pkg>/<exe>),
@@ -27,13 +28,15 @@
 # (gimbal_bringup gimbal_stack; the same three nodes, names, parameters and topics; at N).
 # --view PORT also runs gimbal_view, the live 3D view for Foxglove, at ws://127.0.0.1:PORT
 # (open it in the Foxglove app with gimbal_analysis/config/foxglove_layout.json).
+# --mavlink URL also runs gimbal_mavlink's mavlink_gimbal (the MAVLink gimbal manager) on URL,
+# e.g. udpin:127.0.0.1:14580.
 set -euo pipefail
 # Job control: every background job (a node, or `ros2 run` and its node) gets a process group
 # of its own, pgid = its PID, with SIGINT at its default (not ignored, as without job control).
 set -m
 . "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 scenario=""; law=robust; gains=tuned; mode=lockstep; duration=""; stabilization=""; out=""
-rt_priority=0; overlay=""; rec_args=(); composed=false; world=ideal; view_port=""
+rt_priority=0; overlay=""; rec_args=(); composed=false; world=ideal; view_port=""; mavlink_url=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --scenario) scenario=$2; shift 2;;
@@ -49,7 +52,8 @@ while [ $# -gt 0 ]; do
     --recorder-param) rec_args+=(-p "$2"); shift 2;;
     --composed) composed=true; shift;;
     --view) view_port=$2; shift 2;;
-    -h|--help) sed -n '2,29p' "$0"; exit 0;;
+    --mavlink) mavlink_url=$2; shift 2;;
+    -h|--help) sed -n '2,32p' "$0"; exit 0;;
     *) echo "run_stack.sh: unknown option $1" >&2; exit 2;;
   esac
 done
@@ -132,7 +136,7 @@ stop_all() {
   # One node at a time, the recorder last: DDS participant teardown in several processes at
   # once occasionally blocked one of them inside destroy_node() (rcl) until it was killed.
   local name pg
-  for name in sim commander view controller stabilizer recorder; do
+  for name in sim commander view mavlink controller stabilizer recorder; do
     pg=${pids[$name]:-}
     [ -n "$pg" ] || continue
     group_alive "$pg" || continue
@@ -156,6 +160,8 @@ start recorder - gimbal_analysis bag_recorder "${common[@]}" -p "output_dir:=$ou
   ${rec_args[@]+"${rec_args[@]}"}
 start commander - gimbal_analysis scenario_commander "${common[@]}" -p min_command_subscribers:=2
 [ -z "$view_port" ] || start view - gimbal_analysis gimbal_view "${common[@]}" -p "port:=$view_port"
+[ -z "$mavlink_url" ] || start mavlink - gimbal_mavlink mavlink_gimbal "${common[@]}" \
+  -p "url:=$mavlink_url"
 if [ "$composed" = true ]; then
   # One process: a -p applies to every node that declares the name (each name here is declared
   # by one node only, use_sim_time by all).
@@ -174,7 +180,7 @@ echo "[run_stack] $scenario${overlay:++$overlay} world=$world law=$law gains=$ga
 
 status=0
 while kill -0 "${pids[sim]}" 2>/dev/null; do
-  for name in controller stabilizer recorder commander view; do
+  for name in controller stabilizer recorder commander view mavlink; do
     [ -n "${pids[$name]:-}" ] || continue
     if ! kill -0 "${pids[$name]}" 2>/dev/null; then
       echo "run_stack.sh: node $name died (see $out/$name.log)" >&2; status=1
@@ -188,7 +194,7 @@ if [ $status = 0 ]; then
   [ $rc = 0 ] || { echo "run_stack.sh: gimbal_sim exited with $rc" >&2; status=1; }
 fi
 stop_all
-for name in controller stabilizer recorder commander view; do
+for name in controller stabilizer recorder commander view mavlink; do
   [ -n "${pids[$name]:-}" ] || continue
   rc=0; wait "${pids[$name]}" 2>/dev/null || rc=$?
   if [ $rc != 0 ]; then echo "run_stack.sh: $name exited with $rc (see $out/$name.log)" >&2; status=1; fi

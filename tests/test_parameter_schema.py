@@ -64,6 +64,12 @@ def test_schema_defaults_equal_the_core_config_defaults():
     assert repr(a) == repr(b)
 
 
+#: Values another choice needs (a cross-parameter rule, checked with its own reason): the
+#: manager's pitch can follow the vehicle only with the yaw following it.
+PRECONDITIONS = {('los_stabilizer los_stabilizer_node', 'pointing.pitch_mode'):
+                 [('pointing.yaw_mode', 'follow')]}
+
+
 def _make_node(executable, overrides=()):
     import rclpy
     from rclpy.parameter import Parameter
@@ -99,7 +105,7 @@ def test_a_value_outside_the_choices_is_rejected_with_the_choices(executable, na
         with pytest.raises(SystemExit, match=listed):
             _make_node(executable, [(name, 'no_such_choice')])
         return
-    node, context = _make_node(executable)
+    node, context = _make_node(executable, PRECONDITIONS.get((executable, name), ()))
     try:
         before = node.get_parameter(name).value
         (result,) = node.set_parameters([Parameter(name, value='no_such_choice')])

@@ -13,6 +13,7 @@
   <exec_depend>gimbal_control</exec_depend>
   <exec_depend>los_stabilizer</exec_depend>
   <exec_depend>gimbal_analysis</exec_depend>
+  <exec_depend>gimbal_mavlink</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -19,6 +19,7 @@ def node_schemas() -> dict:
     from gimbal_analysis.recorder_node import PARAMETERS as RECORDER
     from gimbal_analysis.view_node import PARAMETERS as VIEW
     from gimbal_control.parameters import CONTROLLER_SCHEMA
+    from gimbal_mavlink.mavlink_node import PARAMETERS as MAVLINK
     from gimbal_sim.parameters import SIM_SCHEMA
     from los_stabilizer.parameters import STABILIZER_SCHEMA
     return {'gimbal_sim gimbal_sim_node': SIM_SCHEMA,
@@ -26,7 +27,8 @@ def node_schemas() -> dict:
             'los_stabilizer los_stabilizer_node': STABILIZER_SCHEMA,
             'gimbal_analysis bag_recorder': RECORDER,
             'gimbal_analysis scenario_commander': COMMANDER,
-            'gimbal_analysis gimbal_view': VIEW}
+            'gimbal_analysis gimbal_view': VIEW,
+            'gimbal_mavlink mavlink_gimbal': MAVLINK}
 
 
 def generated_block() -> str:

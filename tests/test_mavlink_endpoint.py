@@ -1,0 +1,122 @@
+"""mavlink_gimbal over UDP on localhost with pymavlink as the ground station, in front of the
+stabilizer on test_node_stabilizer's ideal inner loop (static base: world = base frame): it
+takes primary control, points the gimbal with GIMBAL_MANAGER_SET_PITCHYAW and
+DO_GIMBAL_MANAGER_PITCHYAW, sees GIMBAL_DEVICE_ATTITUDE_STATUS and GIMBAL_MANAGER_STATUS
+report it; a second system's command is denied and its setpoint ignored."""
+import math
+import os
+import socket
+import time
+
+import pytest
+
+from dds import NodeProcess, Probe
+from test_node_stabilizer import FakeGimbal
+
+pytestmark = [pytest.mark.dds, pytest.mark.slow]
+os.environ['MAVLINK20'] = '1'  # the gimbal v2 messages are MAVLink 2 only
+mavutil = pytest.importorskip('pymavlink.mavutil')
+from pymavlink.dialects.v20 import common as mav  # noqa: E402
+
+from gimbal_mavlink.protocol import CAP_FLAGS, pitch_yaw_of_ned_quaternion  # noqa: E402
+
+
+def free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(('127.0.0.1', 0))
+        return s.getsockname()[1]
+
+
+class Station:
+    """A pymavlink ground station (system ``sysid``) talking to the endpoint."""
+
+    def __init__(self, port: int, sysid: int):
+        self.conn = mavutil.mavlink_connection(f'udpout:127.0.0.1:{port}', source_system=sysid,
+                                               source_component=190, dialect='common')
+        self.sysid = sysid
+
+    def heartbeat(self):
+        self.conn.mav.heartbeat_send(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+
+    def wait(self, kind, predicate=lambda m: True, timeout=15.0):
+        end = time.monotonic() + timeout
+        last_hb = 0.0
+        while time.monotonic() < end:
+            if time.monotonic() - last_hb > 0.5:
+                self.heartbeat()  # keeps the endpoint answering this station
+                last_hb = time.monotonic()
+            m = self.conn.recv_match(type=kind, blocking=True, timeout=0.2)
+            if m is not None and predicate(m):
+                return m
+        raise TimeoutError(f'no {kind} matching within {timeout} s')
+
+    def command(self, cmd, *params):
+        p = list(params) + [0.0] * (7 - len(params))
+        self.conn.mav.command_long_send(1, 154, cmd, 0, *p)
+        return self.wait('COMMAND_ACK', lambda m: m.command == cmd).result
+
+
+def pointing(station, pitch_deg, yaw_deg, tol_deg=0.2, timeout=60.0):
+    """Wait for an attitude status at (pitch, yaw); return it. The fake gimbal's stamps are
+    its loop count (1 ms each): on a loaded machine they run slower than the wall clock, and
+    so does every slew, hence the long timeout."""
+    def at(m):
+        p, y = pitch_yaw_of_ned_quaternion(m.q)
+        return abs(math.degrees(p) - pitch_deg) < tol_deg and \
+            abs((math.degrees(y) - yaw_deg + 180) % 360 - 180) < tol_deg
+    return station.wait('GIMBAL_DEVICE_ATTITUDE_STATUS', at, timeout)
+
+
+def test_ground_station_takes_control_points_the_gimbal_and_others_are_denied():
+    port = free_udp_port()
+    probe = Probe('mavlink_probe')
+    gimbal = FakeGimbal(probe)
+    stab = NodeProcess('los_stabilizer', 'los_stabilizer_node', {})
+    endpoint = NodeProcess('gimbal_mavlink', 'mavlink_gimbal',
+                           {'url': f'udpin:127.0.0.1:{port}'})
+    try:
+        probe.wait_for(lambda: len(gimbal.refs) > 50, timeout=30, what='references')
+        gcs = Station(port, 255)
+        gcs.wait('HEARTBEAT', lambda m: m.type == mav.MAV_TYPE_GIMBAL)
+        assert gcs.command(mav.MAV_CMD_DO_GIMBAL_MANAGER_CONFIGURE, -2, -2, -1, -1) == \
+            mav.MAV_RESULT_ACCEPTED
+        info = gcs.wait('GIMBAL_MANAGER_INFORMATION')
+        assert info.cap_flags == CAP_FLAGS
+        assert info.pitch_max == pytest.approx(math.pi / 2) and info.pitch_min < -1.0
+        # yaw 30 deg from north, pitch -20 deg, earth frame (world = base here)
+        gcs.conn.mav.gimbal_manager_set_pitchyaw_send(
+            1, 154, mav.GIMBAL_MANAGER_FLAGS_YAW_LOCK | mav.GIMBAL_MANAGER_FLAGS_YAW_IN_EARTH_FRAME,
+            0, math.radians(-20), math.radians(30), math.nan, math.nan)
+        pointing(gcs, -20.0, 30.0)
+        status = gcs.wait('GIMBAL_MANAGER_STATUS', lambda m: m.flags &
+                          mav.GIMBAL_MANAGER_FLAGS_YAW_LOCK)
+        assert (status.primary_control_sysid, status.primary_control_compid) == (255, 190)
+        # the command form, in degrees
+        assert gcs.command(mav.MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW, -10.0, -15.0, math.nan,
+                           math.nan, mav.GIMBAL_MANAGER_FLAGS_YAW_IN_EARTH_FRAME) == \
+            mav.MAV_RESULT_ACCEPTED
+        pointing(gcs, -10.0, -15.0)
+        assert gcs.command(mav.MAV_CMD_DO_SET_ROI_NONE) == mav.MAV_RESULT_ACCEPTED
+        assert gcs.command(mav.MAV_CMD_DO_SET_SERVO, 1, 1500) == mav.MAV_RESULT_UNSUPPORTED
+        # a second system: denied, and its setpoint ignored
+        other = Station(port, 42)
+        other.heartbeat()
+        assert other.command(mav.MAV_CMD_DO_GIMBAL_MANAGER_CONFIGURE, -2, -2, -1, -1) == \
+            mav.MAV_RESULT_DENIED
+        assert other.command(mav.MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW, -40.0, 80.0, math.nan,
+                             math.nan, mav.GIMBAL_MANAGER_FLAGS_YAW_IN_EARTH_FRAME) == \
+            mav.MAV_RESULT_DENIED
+        other.conn.mav.gimbal_manager_set_pitchyaw_send(
+            1, 154, mav.GIMBAL_MANAGER_FLAGS_YAW_IN_EARTH_FRAME, 0, math.radians(-40),
+            math.radians(80), math.nan, math.nan)
+        time.sleep(1.0)
+        pointing(other, -10.0, -15.0, timeout=5.0)  # still where the primary pointed it
+        assert endpoint.alive() and stab.alive()
+    finally:
+        gimbal.stop()
+        rc_e = endpoint.stop()
+        rc_s = stab.stop()
+        probe.close()
+    out = endpoint.output()
+    assert rc_e == 0 and rc_s == 0, out
+    assert "'denied': 3" in out and 'ignored: the primary control is (255, 190)' in out
