@@ -2,10 +2,13 @@
 orbits the ROI (scenario orbit_roi, the base shaking) and the LOS error to it, from the bag's
 truth (base attitude, joint states, vehicle pose), is within 2 mrad RMS.
 
-On the ideal world. On the realistic world it is not (measured 33 mrad RMS over 8 s): its
-IMU's estimated attitude is an unaided AHRS, which takes the orbit's 2.1 m/s^2 centripetal
-acceleration for gravity and tilts by about 7 mrad/s (the bag's /gimbal/base_imu against
-/sim/base_truth); a GNSS-aided attitude is the missing piece (issue #17's note)."""
+On the ideal world, and on the realistic world with a tactical-grade IMU (overlay
+imu_tactical), its estimated attitude GNSS-aided (the scenario's imu.acceleration_aiding_hz).
+With the realistic world's own industrial IMU it is not (measured 6.4 mrad RMS): pointing at an
+absolute place takes the IMU's absolute tilt, and its accelerometer bias gives about 7 mrad of
+it (b_a / g, unobservable in a level alignment). Unaided, the filter also takes the orbit's
+2.1 m/s^2 centripetal acceleration for gravity and tilts by about 7 mrad/s (33 mrad RMS).
+"""
 import math
 import os
 import subprocess
@@ -52,15 +55,18 @@ def roi_errors(bag: Path, roi, settle_s: float):
     return np.array(out)
 
 
-def test_orbit_with_the_roi_at_its_centre(tmp_path):
+@pytest.mark.parametrize('world', [(), ('--world', 'realistic', '--overlay', 'imu_tactical')],
+                         ids=['ideal', 'realistic_tactical_imu'])
+def test_orbit_with_the_roi_at_its_centre(tmp_path, world):
     proc = subprocess.run(['bash', os.path.join(ROOT, 'scripts', 'run_stack.sh'), '--out',
-                           str(tmp_path), '--scenario', 'orbit_roi', '--duration', '8.0'],
+                           str(tmp_path), '--scenario', 'orbit_roi', '--duration', '8.0',
+                           *world],
                           capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     errors = roi_errors(tmp_path / 'bag', (0.0, 0.0, 0.0), settle_s=2.0)
     assert len(errors) > 5000
     rms = math.sqrt(float(np.mean(errors ** 2)))
-    print(f'\nLOS error to the ROI, orbit r=300 m at 25 m/s, ideal world: RMS '
+    print(f'\nLOS error to the ROI, orbit r=300 m at 25 m/s, {world or "ideal"}: RMS '
           f'{rms * 1e3:.3f} mrad, max {errors.max() * 1e3:.3f} mrad')
     assert rms <= 2e-3
     log = open(tmp_path / 'stabilizer.log').read()

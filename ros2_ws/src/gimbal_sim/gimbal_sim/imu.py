@@ -102,6 +102,13 @@ class ImuConfig:
         ``estimated``: gain of the heading aid (1/s).
     heading_noise_rad : float
         ``estimated``: white noise of the heading aid (rad).
+    acceleration_aiding_hz : float
+        ``estimated``: 0 for an unaided filter (it takes every sustained acceleration, e.g. an
+        orbit's centripetal one, for gravity and tilts); > 0 for an aided one, as a GNSS-aided
+        AHRS removes the vehicle's kinematic acceleration (from GNSS velocity) from the
+        specific force before the tilt correction: modelled as the true acceleration of the
+        base through a first-order low-pass of this bandwidth (Hz; GNSS sees no vibration),
+        with no GNSS error model.
     latency_s : float
         Delay between a sample's time of validity and its output (s), >= 0.
     seed : int
@@ -126,6 +133,7 @@ class ImuConfig:
     estimator_ki_rad_s2: float = 0.001
     heading_gain_rad_s: float = 0.1
     heading_noise_rad: float = 1e-3
+    acceleration_aiding_hz: float = 0.0
     latency_s: float = 0.0
     seed: int = 7
 
@@ -246,6 +254,8 @@ class ImuArgs(NamedTuple):
     k_heading: float
     heading_sigma: float
     dt: float
+    aid_alpha: float             # 1 - exp(-2 pi f_aid dt); 0 = unaided
+    aid_state: np.ndarray        # (4,) low-passed kinematic acceleration (world), started flag
 
 
 @jitable
@@ -315,7 +325,16 @@ def imu_measure_kernel(rotation_world_from_base, omega_b, accel_world, z, args) 
         align = specific_force_kernel(r, np.zeros(3), args.gravity)
         for i in range(3):
             align[i] += args.accel_bias[i]
-        rot = attitude_filter_step(args, gyro, accel, heading, align)
+        f_tilt = accel
+        if args.aid_alpha > 0.0:  # aided: the kinematic acceleration is not gravity
+            s = args.aid_state
+            for i in range(3):
+                s[i] = accel_world[i] if s[3] == 0.0 else \
+                    s[i] + args.aid_alpha * (accel_world[i] - s[i])
+            s[3] = 1.0
+            kin = mat3t_vec(args.est_rot, s[:3])
+            f_tilt = accel - kin
+        rot = attitude_filter_step(args, gyro, f_tilt, heading, align)
     else:
         rot = mat3_mat3(rotation_world_from_base, small_rotation(args.orientation_sigma * z[9:12]))
     return rot, gyro, accel
@@ -369,7 +388,9 @@ class ImuModel:
             1.0 - math.exp(-2 * math.pi * cfg.bandwidth_hz * dt) if cfg.bandwidth_hz else 0.0,
             np.zeros(7), cfg.attitude == 'estimated', np.eye(3), np.zeros(3), np.zeros(1),
             float(cfg.estimator_kp_rad_s), float(cfg.estimator_ki_rad_s2),
-            float(cfg.heading_gain_rad_s), float(cfg.heading_noise_rad), dt)
+            float(cfg.heading_gain_rad_s), float(cfg.heading_noise_rad), dt,
+            1.0 - math.exp(-2 * math.pi * cfg.acceleration_aiding_hz * dt)
+            if cfg.acceleration_aiding_hz else 0.0, np.zeros(4))
         self._kernel = kernel(imu_measure_kernel)
         self.queue: deque[ImuSample] = deque()
 

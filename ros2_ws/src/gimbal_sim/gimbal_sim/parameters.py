@@ -169,6 +169,11 @@ SIM_SCHEMA = Schema('gimbal_sim', {
                                {'read_only': True, 'minimum': 0.0}),
     'imu.heading_noise_rad': ('estimated: white noise of the heading aid (rad)', 1e-3,
                               {'read_only': True, 'minimum': 0.0}),
+    'imu.acceleration_aiding_hz': ('estimated: 0 = an unaided filter (a sustained acceleration, '
+                                   'e.g. an orbit, tilts it); > 0 = GNSS-aided, the vehicle\'s '
+                                   'kinematic acceleration (the truth through a low-pass of this '
+                                   'bandwidth, Hz) removed before the tilt correction', 0.0,
+                                   {'read_only': True, 'minimum': 0.0, 'maximum': 100.0}),
     'imu.latency_s': ('IMU sample latency (s)', 0.0, READ_ONLY),
     'imu.seed': ('IMU noise seed', 7, READ_ONLY),
     'encoder.resolution_bits': ('Joint encoder counts per revolution 2^bits; 0 = ideal (true '

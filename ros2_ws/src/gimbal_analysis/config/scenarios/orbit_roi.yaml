@@ -10,6 +10,10 @@ gimbal_sim:
     flight_path.radius_m: 300.0
     flight_path.altitude_m: 150.0
     flight_path.center_m: [0.0, 0.0]
+    # A vehicle that flies an orbit has a GNSS-aided attitude: with imu.attitude estimated (the
+    # realistic world) an unaided filter would take the 2.1 m/s^2 centripetal acceleration for
+    # gravity and tilt by about 7 mrad/s. No effect with a noisy-truth attitude (ideal world).
+    imu.acceleration_aiding_hz: 5.0
     base_motion.profile: shake
     base_motion.amplitude_rad: [0.03, 0.03, 0.03]
     base_motion.frequency_hz: [1.0, 1.0, 1.0]
