@@ -71,3 +71,36 @@ def test_pose_cadence_and_position():
 def test_invalid_settings_say_why(kwargs, match):
     with pytest.raises(FlightPathError, match=match):
         FlightPathConfig(**kwargs)
+
+
+def test_coordinated_orbit_faces_along_the_path_banked_into_the_turn():
+    """An aircraft on the orbit: its x axis along the velocity, the specific force on its z
+    axis (no sideslip, no lateral specific force), the body rate the turn's, and with a shake
+    on top the rate and its derivative still consistent with the attitude."""
+    g = 9.80665
+    path = FlightPathConfig(profile='orbit', speed_m_s=25.0, radius_m=300.0,
+                            attitude='coordinated')
+    sim = Simulator(SimulatorConfig(flight_path=path), load_params())
+    w = 25.0 / 300.0
+    for t in (0.0, 3.0, 17.0):
+        base = sim.base_state(t)
+        r = base.rotation_world_from_base
+        _, v, _ = flight_path_kernel(t, path.as_array())
+        np.testing.assert_allclose(r[:2, 0], np.array(v[:2]) / 25.0, atol=1e-12)
+        f = sim.base_truth(int(t * 1000), base).specific_force_m_s2
+        np.testing.assert_allclose(f[:2], 0.0, atol=1e-9)
+        assert f[2] == pytest.approx(math.hypot(g, 25.0 * w), rel=1e-12)
+        np.testing.assert_allclose(r @ base.angular_velocity_base_rad_s, [0, 0, w], atol=1e-12)
+    shaken = make_base_motion(BaseMotionConfig(profile='sinusoid',
+                                               amplitude_rad=(0.05, 0.04, 0.03),
+                                               frequency_hz=(1.0, 1.3, 0.7)), g, path)
+    h = 1e-6
+    for t in (0.4, 2.2, 5.9):
+        b0, b1 = shaken(t - h), shaken(t + h)
+        r_dot = (b1.rotation_world_from_base - b0.rotation_world_from_base) / (2 * h)
+        skew = shaken(t).rotation_world_from_base.T @ r_dot
+        np.testing.assert_allclose([skew[2, 1], skew[0, 2], skew[1, 0]],
+                                   shaken(t).angular_velocity_base_rad_s, atol=1e-7)
+        np.testing.assert_allclose(
+            (b1.angular_velocity_base_rad_s - b0.angular_velocity_base_rad_s) / (2 * h),
+            shaken(t).angular_acceleration_base_rad_s2, atol=1e-6)

@@ -1,13 +1,14 @@
-"""The gimbal manager's region of interest through the whole stack in lockstep: the vehicle
-orbits the ROI (scenario orbit_roi, the base shaking) and the LOS error to it, from the bag's
-truth (base attitude, joint states, vehicle pose), is within 2 mrad RMS.
+"""The gimbal manager's region of interest through the whole stack in lockstep: an aircraft
+orbits the ROI in a coordinated turn (scenario orbit_roi, the base shaking) and the LOS error to
+it, from the bag's truth (base attitude, joint states, vehicle pose), is within 2 mrad RMS
+(measured 0.251 mrad ideal, 0.392 mrad realistic with a tactical IMU).
 
 On the ideal world, and on the realistic world with a tactical-grade IMU (overlay
 imu_tactical), its estimated attitude GNSS-aided (the scenario's imu.acceleration_aiding_hz).
-With the realistic world's own industrial IMU it is not (measured 6.4 mrad RMS): pointing at an
-absolute place takes the IMU's absolute tilt, and its accelerometer bias gives about 7 mrad of
-it (b_a / g, unobservable in a level alignment). Unaided, the filter also takes the orbit's
-2.1 m/s^2 centripetal acceleration for gravity and tilts by about 7 mrad/s (33 mrad RMS).
+With the realistic world's own industrial IMU it is not (measured 4.49 mrad RMS): pointing at
+an absolute place takes the IMU's absolute tilt, and its accelerometer bias gives about 7 mrad
+of it (b_a / g, unobservable in a level alignment). Unaided, the filter also takes the turn's
+2.1 m/s^2 centripetal acceleration for gravity (43.7 mrad RMS).
 """
 import math
 import os

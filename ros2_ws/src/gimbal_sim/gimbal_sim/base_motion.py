@@ -17,7 +17,7 @@ from gimbal_model.base_state import BaseState
 from gimbal_model.jit import jitable, kernel
 from gimbal_model.rotations import euler_zyx_matrix
 
-from .flight_path import FlightPathConfig, flight_path_kernel
+from .flight_path import FlightPathConfig, flight_path_kernel, path_attitude_kernel
 
 PROFILES = ('none', 'sinusoid', 'shake', 'random_swing', 'aircraft', 'recorded')
 #: Integer code of each profile in the kernels (index in :data:`PROFILES`).
@@ -241,6 +241,14 @@ def base_state_kernel(t: float, args) -> tuple:
         w, wd = body_rate_and_acceleration(e, ed, edd)
         rot = euler_zyx_matrix(e[0], e[1], e[2])
         a0 = a1 = a2 = 0.0
+        if args.path[7] != 0.0:  # a coordinated path: the profile rides on its attitude
+            psi, phi, turn = path_attitude_kernel(t, args.path, args.window[_W_GRAVITY])
+            c = np.array([0.0, math.sin(phi) * turn, math.cos(phi) * turn])  # Rx(phi)^T W e3
+            c_b = rot.T @ c
+            w_p = w.copy()
+            w = w + c_b
+            wd = wd - np.cross(w_p, c_b)
+            rot = euler_zyx_matrix(phi, 0.0, psi) @ rot
     if args.vib_amplitude.shape[1] > 0:
         ab = vibration_kernel(t, args.vib_amplitude, args.vib_omega, args.vib_phase)
         a0 += rot[0, 0] * ab[0] + rot[0, 1] * ab[1] + rot[0, 2] * ab[2]

@@ -13,9 +13,17 @@ Profiles (world frame, ENU, z up):
     (:func:`gimbal_sim.base_motion.base_state_kernel`), acts on the mass imbalance and is
     measured by the accelerometer.
 
-The path translates the base; its attitude stays the ``base_motion`` profile's (a vehicle
-that holds its heading on the path, as a multirotor can). The simulator publishes the pose as
-``/sim/base_pose`` (the vehicle's navigation solution; no error model yet).
+``attitude`` says how the vehicle flies it: ``level`` (the base attitude stays the
+``base_motion`` profile's: a vehicle that holds its heading, as a multirotor can) or
+``coordinated`` (an aircraft: it faces along the path, ``psi = h`` straight or
+``h + W t + pi/2`` on the orbit, and banks into the turn by ``phi = -atan(V W / g)``, so the
+specific force stays on its z axis); the ``base_motion`` profile's attitude is then relative
+to that, ``R_WB = Rz(psi) Rx(phi) R_profile``, with the body rate
+``omega_B = R_profile^T Rx(phi)^T [0, 0, W] + omega_profile`` and its exact derivative
+(:func:`gimbal_sim.base_motion.base_state_kernel`).
+
+The simulator publishes the pose as ``/sim/base_pose`` (the vehicle's navigation solution; no
+error model yet).
 """
 from __future__ import annotations
 
@@ -27,6 +35,7 @@ import numpy as np
 from gimbal_model.jit import jitable
 
 FLIGHT_PATHS = ('none', 'straight', 'orbit')
+PATH_ATTITUDES = ('level', 'coordinated')
 PATH_NONE, PATH_STRAIGHT, PATH_ORBIT = range(3)
 
 
@@ -55,6 +64,8 @@ class FlightPathConfig:
         angle of the start point about the centre.
     pose_rate_hz : float
         Rate of ``/sim/base_pose`` (Hz; must divide the step rate).
+    attitude : str
+        ``level`` or ``coordinated`` (see the module docstring).
     """
 
     profile: str = 'none'
@@ -64,8 +75,12 @@ class FlightPathConfig:
     center_m: tuple = (0.0, 0.0)
     heading_rad: float = 0.0
     pose_rate_hz: float = 100.0
+    attitude: str = 'level'
 
     def __post_init__(self):
+        if self.attitude not in PATH_ATTITUDES:
+            raise FlightPathError(f'flight_path.attitude must be one of {PATH_ATTITUDES}, not '
+                                  f'{self.attitude!r}')
         if self.profile not in FLIGHT_PATHS:
             raise FlightPathError(f'flight_path.profile must be one of {FLIGHT_PATHS}, not '
                                   f'{self.profile!r}')
@@ -79,14 +94,17 @@ class FlightPathConfig:
 
     @property
     def accelerates(self) -> bool:
-        """The path has an acceleration (the orbit's centripetal one)."""
-        return self.profile == 'orbit' and self.speed_m_s > 0
+        """The path moves the base: an acceleration (the orbit's centripetal one) or an
+        attitude (a coordinated path)."""
+        return (self.profile == 'orbit' and self.speed_m_s > 0) or \
+            (self.profile != 'none' and self.attitude == 'coordinated')
 
     def as_array(self) -> np.ndarray:
-        """``[code, speed, altitude, radius, cx, cy, heading]``: the kernel's argument."""
+        """``[code, speed, altitude, radius, cx, cy, heading, coordinated]``: the kernels'
+        argument."""
         return np.array([FLIGHT_PATHS.index(self.profile), self.speed_m_s, self.altitude_m,
-                         self.radius_m, self.center_m[0], self.center_m[1], self.heading_rad],
-                        dtype=float)
+                         self.radius_m, self.center_m[0], self.center_m[1], self.heading_rad,
+                         float(self.attitude == 'coordinated')], dtype=float)
 
 
 @jitable
@@ -106,3 +124,16 @@ def flight_path_kernel(t: float, path) -> tuple:
         return ((cx + radius * c, cy + radius * s, alt), (-speed * s, speed * c, 0.0),
                 (-speed * w * c, -speed * w * s, 0.0))
     return (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+
+
+@jitable
+def path_attitude_kernel(t: float, path, gravity_m_s2: float) -> tuple:
+    """``(psi, phi, W)`` of a coordinated path at ``t``: heading (rad, ENU), bank (rad, about
+    the body x axis) and yaw rate (rad/s); zeros for a level one."""
+    code = int(path[0])
+    if path[7] == 0.0 or code == PATH_NONE:
+        return 0.0, 0.0, 0.0
+    if code == PATH_STRAIGHT:
+        return path[6], 0.0, 0.0
+    w = path[1] / path[3]
+    return path[6] + w * t + 0.5 * math.pi, -math.atan(path[1] * w / gravity_m_s2), w

@@ -9,7 +9,7 @@ from gimbal_ros.schema import REALTIME_PRIORITY_PARAMETER, Schema
 
 from .base_motion import PROFILES, BaseMotionConfig
 from .encoder import EncoderConfig
-from .flight_path import FLIGHT_PATHS, FlightPathConfig
+from .flight_path import FLIGHT_PATHS, PATH_ATTITUDES, FlightPathConfig
 from .imu import ATTITUDE_OUTPUTS, IMU_GRADES, ImuConfig
 from .joint_world import FRICTION_MODELS, CableConfig, DriveConfig, FrictionConfig
 from .simulator import PLANT_BACKENDS, SimulatorConfig
@@ -123,6 +123,10 @@ SIM_SCHEMA = Schema('gimbal_sim', {
     'flight_path.heading_rad': ('straight: course (rad, from east, counter-clockwise); orbit: '
                                 'start angle about the centre', 0.0,
                                 {'read_only': True, 'minimum': -10.0, 'maximum': 10.0}),
+    'flight_path.attitude': ('level: the base attitude is the base_motion profile\'s (a '
+                             'vehicle holding its heading) | coordinated: an aircraft facing '
+                             'along the path, banked into the orbit (the profile rides on it)',
+                             'level', {'read_only': True, 'choices': PATH_ATTITUDES}),
     'flight_path.pose_rate_hz': ('Rate of /sim/base_pose (Hz; divides rate_hz)', 100.0,
                                  {'read_only': True, 'minimum': 1.0, 'maximum': 10000.0}),
     'imu.rate_hz': ('IMU sample rate (Hz); must divide rate_hz', 1000.0, READ_ONLY),

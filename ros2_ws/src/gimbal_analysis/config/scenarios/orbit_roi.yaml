@@ -1,18 +1,21 @@
-# Gimbal manager (issue #17): the vehicle orbits at 25 m/s, radius 300 m, 150 m up, while the
-# base shakes (0.03 rad at 1 Hz on roll, pitch, yaw); the LOS tracks a region of interest at
-# the orbit's centre, from the vehicle's pose (/sim/base_pose). The joints start pointing at it.
+# Gimbal manager (issue #17): an aircraft orbits at 25 m/s, radius 300 m, 150 m up, in a
+# coordinated turn (facing along the path, banked 0.21 rad into it), while its base shakes
+# (0.03 rad at 1 Hz on roll, pitch, yaw); the LOS tracks a region of interest at the orbit's
+# centre, from the vehicle's pose (/sim/base_pose). The joints start pointing at it.
 gimbal_sim:
   ros__parameters:
-    initial_position_rad: [3.141592653589793, 2.0344439357957027]
+    initial_position_rad: [1.5707963267948966, 1.8251151114240824]
     duration_s: 12.0
     flight_path.profile: orbit
     flight_path.speed_m_s: 25.0
     flight_path.radius_m: 300.0
     flight_path.altitude_m: 150.0
     flight_path.center_m: [0.0, 0.0]
+    flight_path.attitude: coordinated
     # A vehicle that flies an orbit has a GNSS-aided attitude: with imu.attitude estimated (the
-    # realistic world) an unaided filter would take the 2.1 m/s^2 centripetal acceleration for
-    # gravity and tilt by about 7 mrad/s. No effect with a noisy-truth attitude (ideal world).
+    # realistic world) an unaided filter would take the turn's 2.1 m/s^2 centripetal
+    # acceleration for gravity and drift towards the wrong level. No effect with a noisy-truth
+    # attitude (ideal world).
     imu.acceleration_aiding_hz: 5.0
     base_motion.profile: shake
     base_motion.amplitude_rad: [0.03, 0.03, 0.03]
