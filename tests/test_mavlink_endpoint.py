@@ -2,15 +2,19 @@
 stabilizer on test_node_stabilizer's ideal inner loop (static base: world = base frame): it
 takes primary control, points the gimbal with GIMBAL_MANAGER_SET_PITCHYAW and
 DO_GIMBAL_MANAGER_PITCHYAW, sees GIMBAL_DEVICE_ATTITUDE_STATUS and GIMBAL_MANAGER_STATUS
-report it; a second system's command is denied and its setpoint ignored."""
+report it, then with GIMBAL_MANAGER_SET_ATTITUDE and DO_SET_ROI_LOCATION (the vehicle's
+pose at the world origin, published by the test); a second system's command is denied and its
+setpoint ignored."""
 import math
 import os
 import socket
 import time
 
 import pytest
+from geometry_msgs.msg import PoseStamped
+from scipy.spatial.transform import Rotation
 
-from dds import NodeProcess, Probe
+from dds import RELIABLE, NodeProcess, Probe
 from test_node_stabilizer import FakeGimbal
 
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
@@ -73,7 +77,18 @@ def test_ground_station_takes_control_points_the_gimbal_and_others_are_denied():
     gimbal = FakeGimbal(probe)
     stab = NodeProcess('los_stabilizer', 'los_stabilizer_node', {})
     endpoint = NodeProcess('gimbal_mavlink', 'mavlink_gimbal',
-                           {'url': f'udpin:127.0.0.1:{port}'})
+                           {'url': f'udpin:127.0.0.1:{port}',
+                            'home_lat_lon_alt': [47.0, 8.0, 500.0]})
+    pose_pub = probe.node.create_publisher(PoseStamped, '/sim/base_pose', RELIABLE)
+
+    def publish_pose():  # the vehicle at the world origin (the home position)
+        msg = PoseStamped()
+        msg.header.frame_id = 'world'
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(int(gimbal.t * 1e9),
+                                                                1_000_000_000)
+        msg.pose.orientation.w = 1.0
+        pose_pub.publish(msg)
+    probe.node.create_timer(0.05, publish_pose)
     try:
         probe.wait_for(lambda: len(gimbal.refs) > 50, timeout=30, what='references')
         gcs = Station(port, 255)
@@ -96,7 +111,25 @@ def test_ground_station_takes_control_points_the_gimbal_and_others_are_denied():
                            math.nan, mav.GIMBAL_MANAGER_FLAGS_YAW_IN_EARTH_FRAME) == \
             mav.MAV_RESULT_ACCEPTED
         pointing(gcs, -10.0, -15.0)
-        assert gcs.command(mav.MAV_CMD_DO_SET_ROI_NONE) == mav.MAV_RESULT_ACCEPTED
+        # an attitude quaternion (NED, FRD camera frame): yaw 60 deg, pitch -30 deg
+        x, y, z, w = Rotation.from_euler('ZYX', [60, -30, 0], degrees=True).as_quat()
+        gcs.conn.mav.gimbal_manager_set_attitude_send(
+            1, 154, mav.GIMBAL_MANAGER_FLAGS_YAW_IN_EARTH_FRAME, 0, [w, x, y, z],
+            math.nan, math.nan, math.nan)
+        pointing(gcs, -30.0, 60.0)
+        # a region of interest 300 m north, 300 m east and 300 m below the vehicle: yaw 45 deg,
+        # pitch -atan(300 / (300 sqrt 2)) = -35.26 deg (the local tangent plane about home)
+        from gimbal_mavlink.protocol import geodetic_to_enu
+        lat = 47.0 + 300.0 / geodetic_to_enu(48.0, 8.0, 500.0, (47.0, 8.0, 500.0))[1]
+        lon = 8.0 + 300.0 / geodetic_to_enu(47.0, 9.0, 500.0, (47.0, 8.0, 500.0))[0]
+        gcs.conn.mav.command_int_send(1, 154, mav.MAV_FRAME_GLOBAL, mav.MAV_CMD_DO_SET_ROI_LOCATION,
+                                      0, 0, 0, 0, 0, 0, int(round(lat * 1e7)),
+                                      int(round(lon * 1e7)), 200.0)
+        ack = gcs.wait('COMMAND_ACK', lambda m: m.command == mav.MAV_CMD_DO_SET_ROI_LOCATION)
+        assert ack.result == mav.MAV_RESULT_ACCEPTED
+        roi_pitch = -math.degrees(math.atan(1 / math.sqrt(2)))
+        pointing(gcs, roi_pitch, 45.0, tol_deg=0.3)
+        assert gcs.command(mav.MAV_CMD_DO_SET_ROI_NONE) == mav.MAV_RESULT_ACCEPTED  # holds
         assert gcs.command(mav.MAV_CMD_DO_SET_SERVO, 1, 1500) == mav.MAV_RESULT_UNSUPPORTED
         # a second system: denied, and its setpoint ignored
         other = Station(port, 42)
@@ -110,7 +143,7 @@ def test_ground_station_takes_control_points_the_gimbal_and_others_are_denied():
             1, 154, mav.GIMBAL_MANAGER_FLAGS_YAW_IN_EARTH_FRAME, 0, math.radians(-40),
             math.radians(80), math.nan, math.nan)
         time.sleep(1.0)
-        pointing(other, -10.0, -15.0, timeout=5.0)  # still where the primary pointed it
+        pointing(other, roi_pitch, 45.0, tol_deg=0.3, timeout=5.0)  # still where it was
         assert endpoint.alive() and stab.alive()
     finally:
         gimbal.stop()
@@ -119,4 +152,4 @@ def test_ground_station_takes_control_points_the_gimbal_and_others_are_denied():
         probe.close()
     out = endpoint.output()
     assert rc_e == 0 and rc_s == 0, out
-    assert "'denied': 3" in out and 'ignored: the primary control is (255, 190)' in out
+    assert "'accepted': 5" in out and "'denied': 3" in out and 'ignored: the primary control is (255, 190)' in out
