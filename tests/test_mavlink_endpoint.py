@@ -92,7 +92,10 @@ def test_ground_station_takes_control_points_the_gimbal_and_others_are_denied():
     try:
         probe.wait_for(lambda: len(gimbal.refs) > 50, timeout=30, what='references')
         gcs = Station(port, 255)
-        gcs.wait('HEARTBEAT', lambda m: m.type == mav.MAV_TYPE_GIMBAL)
+        # active once the stabilizer reads the command topics (before: standby, commands
+        # temporarily rejected: a command published then would be lost)
+        gcs.wait('HEARTBEAT', lambda m: m.type == mav.MAV_TYPE_GIMBAL and
+                 m.system_status == mav.MAV_STATE_ACTIVE, timeout=60.0)
         assert gcs.command(mav.MAV_CMD_DO_GIMBAL_MANAGER_CONFIGURE, -2, -2, -1, -1) == \
             mav.MAV_RESULT_ACCEPTED
         info = gcs.wait('GIMBAL_MANAGER_INFORMATION')

@@ -19,6 +19,11 @@ sent
 
 The frame conversions (NED/FRD <-> ENU/FLU) are in :mod:`gimbal_mavlink.protocol`; the node
 moves messages. Incoming MAVLink is read every 5 ms in the executor (no second thread).
+
+Until the stack's manager (the stabilizer) has matched this node's command topics
+(``min_command_subscribers``), a command published would be lost (a DDS writer sends only to
+the readers it has matched): the HEARTBEAT says MAV_STATE_STANDBY, commands are answered
+MAV_RESULT_TEMPORARILY_REJECTED and setpoints are ignored with a warning. Then MAV_STATE_ACTIVE.
 """
 from __future__ import annotations
 
@@ -69,6 +74,10 @@ PARAMETERS = Schema('mavlink_gimbal', {
                          [0.0, 0.0, 0.0], {'read_only': True}),
     'model.params_file': ('YAML overrides of the URDF (the limits reported)', '',
                           {'read_only': True}),
+    'min_command_subscribers': ('Matched subscriptions /gimbal/attitude_target, '
+                                '/gimbal/rate_command and /gimbal/roi must each have before '
+                                'MAVLink commands are taken (the stabilizer)', 1,
+                                {'read_only': True, 'minimum': 0, 'maximum': 64}),
 })
 SENSOR_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
 
@@ -130,6 +139,12 @@ class MavlinkGimbal(Node):
             if s.name == 'gimbal_manager':
                 self.status = {kv.key: kv.value for kv in s.values}
 
+    def ready(self) -> bool:
+        """The stack reads the command topics (each has its ``min_command_subscribers``)."""
+        need = self.v['min_command_subscribers']
+        return all(p.get_subscription_count() >= need
+                   for p in (self.pub_attitude, self.pub_rate, self.pub_roi))
+
     def _for_me(self, msg, device_field: str = 'gimbal_device_id') -> bool:
         ts = getattr(msg, 'target_system', 0)
         tc = getattr(msg, 'target_component', 0)
@@ -183,6 +198,14 @@ class MavlinkGimbal(Node):
     def _handle(self, msg) -> None:
         kind = msg.get_type()
         sender = (msg.get_srcSystem(), msg.get_srcComponent())
+        if kind in ('GIMBAL_MANAGER_SET_ATTITUDE', 'GIMBAL_MANAGER_SET_PITCHYAW', 'COMMAND_LONG',
+                    'COMMAND_INT') and not self.ready():
+            self.throttle.warn('ready', f'{kind} from {sender} not taken: the stack has not '
+                               'matched the command topics yet (HEARTBEAT: standby)')
+            if kind.startswith('COMMAND'):
+                self.conn.mav.command_ack_send(msg.command, mav.MAV_RESULT_TEMPORARILY_REJECTED,
+                                               0, 0, sender[0], sender[1])
+            return
         if kind == 'GIMBAL_MANAGER_SET_ATTITUDE':
             if self._for_me(msg) and self._allowed(sender, kind):
                 self._act(self.protocol.set_attitude(
@@ -258,7 +281,8 @@ class MavlinkGimbal(Node):
     # ------------------------------------------------------------------ outgoing
     def _heartbeat(self) -> None:
         self.conn.mav.heartbeat_send(mav.MAV_TYPE_GIMBAL, mav.MAV_AUTOPILOT_INVALID, 0, 0,
-                                     mav.MAV_STATE_ACTIVE)
+                                     mav.MAV_STATE_ACTIVE if self.ready()
+                                     else mav.MAV_STATE_STANDBY)
 
     def _information(self) -> None:
         (az_lo, az_hi), (el_lo, el_hi) = self.limits
