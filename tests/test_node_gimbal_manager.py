@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, QuaternionStamped, Vector3Stamped
-from scipy.spatial.transform import Rotation
 from std_srvs.srv import Trigger
 
 from dds import RELIABLE, NodeProcess, Probe
+from los_stabilizer.pointing import los_attitude_xyzw
 from test_node_stabilizer import FakeGimbal
 
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
@@ -63,11 +63,8 @@ class Manager:
 
 
 def los_quaternion(az, polar, roll=0.0):
-    u = np.array([math.cos(az) * math.sin(polar), math.sin(az) * math.sin(polar),
-                  math.cos(polar)])
-    y = np.array([-math.sin(az), math.cos(az), 0.0])
-    r = np.column_stack([u, y, np.cross(u, y)]) @ Rotation.from_euler('x', roll).as_matrix()
-    return Rotation.from_matrix(r).as_quat()
+    """xyzw of a LOS frame along ``(az, polar)``, y horizontal left, rolled by ``roll``."""
+    return los_attitude_xyzw(az, polar, roll)
 
 
 def settled(probe, gimbal, goal=None, tol=1e-6, timeout=15.0):

@@ -12,7 +12,7 @@ from gimbal_model.kinematics import inverse_kinematics, los_vector
 from gimbal_model.vec3 import angle_between
 from los_stabilizer.outer_loop import OuterLoop, TargetError
 from los_stabilizer.pointing import (PointingConfig, PointingError, PointingManager,
-                                     attitude_target_direction, az_polar_to_ned_yaw_pitch,
+                                     attitude_target_direction, los_attitude_xyzw, az_polar_to_ned_yaw_pitch,
                                      heading_rad, heading_rate_rad_s, ned_yaw_pitch_to_az_polar,
                                      sqrt_controller)
 from los_stabilizer.stabilization import StabilizerConfig
@@ -26,13 +26,8 @@ def rz(a):
 
 
 def los_quaternion(az, polar, roll=0.0):
-    """xyzw of a LOS frame (x along ``los_vector((az, polar))``, y horizontal left) rolled by
-    ``roll`` about x."""
-    u = los_vector((az, polar))
-    y = np.array([-math.sin(az), math.cos(az), 0.0])  # horizontal, left of the LOS
-    z = np.cross(u, y)
-    r = np.column_stack([u, y, z]) @ Rotation.from_euler('x', roll).as_matrix()
-    return Rotation.from_matrix(r).as_quat()
+    """xyzw of a LOS frame along ``(az, polar)``, y horizontal left, rolled by ``roll``."""
+    return los_attitude_xyzw(az, polar, roll)
 
 
 def run(manager, seconds, rotation=lambda t: np.eye(3), omega=lambda t: np.zeros(3),

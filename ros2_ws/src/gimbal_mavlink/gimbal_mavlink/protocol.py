@@ -23,7 +23,7 @@ import numpy as np
 from pymavlink.dialects.v20 import common as mav
 from scipy.spatial.transform import Rotation
 
-from los_stabilizer.pointing import ned_yaw_pitch_to_az_polar
+from los_stabilizer.pointing import heading_rad, los_attitude_xyzw, ned_yaw_pitch_to_az_polar
 
 R_ENU_NED = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
 R_FLU_FRD = np.diag([1.0, -1.0, -1.0])
@@ -82,14 +82,6 @@ def frd_rates_to_flu(x: float, y: float, z: float) -> tuple[float, float, float]
     return x, -y, -z
 
 
-def los_quaternion_xyzw(az_rad: float, polar_rad: float) -> np.ndarray:
-    """The ROS quaternion of a level LOS frame (x along ``(az, polar)``, y horizontal left)."""
-    u = np.array([math.cos(az_rad) * math.sin(polar_rad), math.sin(az_rad) * math.sin(polar_rad),
-                  math.cos(polar_rad)])
-    y = np.array([-math.sin(az_rad), math.cos(az_rad), 0.0])
-    return Rotation.from_matrix(np.column_stack([u, y, np.cross(u, y)])).as_quat()
-
-
 def pitch_yaw_quaternion(pitch_rad: float, yaw_rad: float, frame: str) -> np.ndarray:
     """GIMBAL_MANAGER_SET_PITCHYAW's angles (pitch up positive; yaw from north clockwise in
     the earth frame, from the vehicle's nose clockwise in the vehicle frame) as the ROS LOS
@@ -99,7 +91,7 @@ def pitch_yaw_quaternion(pitch_rad: float, yaw_rad: float, frame: str) -> np.nda
         az, polar = ned_yaw_pitch_to_az_polar(yaw_rad, pitch_rad)
     else:  # vehicle frame: from the nose (x), clockwise = towards -y in FLU
         az, polar = -yaw_rad, math.pi / 2 - pitch_rad
-    return los_quaternion_xyzw(az, polar)
+    return np.array(los_attitude_xyzw(az, polar))
 
 
 def geodetic_to_enu(lat_deg: float, lon_deg: float, alt_m: float, origin) -> np.ndarray:
@@ -225,8 +217,7 @@ def device_attitude(rotation_world_from_base, rotation_world_from_camera):
     ``R_W_cam`` (ROS, ENU/FLU) on a base ``R_WB``."""
     q = ned_quaternion_of_ros(rotation_world_from_camera)
     los = np.asarray(rotation_world_from_camera)[:, 0]
-    r_wb = np.asarray(rotation_world_from_base)
-    heading = math.atan2(r_wb[1, 0], r_wb[0, 0])
+    heading = heading_rad(rotation_world_from_base)
     los_az = math.atan2(los[1], los[0])
     delta = -(los_az - heading)  # ENU counter-clockwise -> NED clockwise
     return q, math.atan2(math.sin(delta), math.cos(delta))

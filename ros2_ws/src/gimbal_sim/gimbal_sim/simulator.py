@@ -166,6 +166,8 @@ class Simulator:
         self.dt = cfg.dt_s
         self.motion = make_base_motion(cfg.base_motion, params.gravity_m_s2, cfg.flight_path)
         self._path = cfg.flight_path.as_array()
+        self._pose_every = (0 if cfg.flight_path.profile == 'none' else
+                            max(1, int(round(cfg.rate_hz / cfg.flight_path.pose_rate_hz))))
         self._path_kernel = kernel(flight_path_kernel)
         self.joint_world = JointWorld(params, cfg.friction, cfg.cable, cfg.drive)
         self.plant = make_plant(cfg.plant_backend, params, self.motion, self.joint_world)
@@ -241,10 +243,7 @@ class Simulator:
 
     def pose_due(self, k: int) -> bool:
         """Whether step ``k`` is a ``/sim/base_pose`` instant (a flight path is set)."""
-        if self.cfg.flight_path.profile == 'none':
-            return False
-        every = max(1, int(round(self.cfg.rate_hz / self.cfg.flight_path.pose_rate_hz)))
-        return k % every == 0
+        return self._pose_every > 0 and k % self._pose_every == 0
 
     def base_state(self, t_s: float) -> BaseState:
         """Base attitude, rate and angular acceleration at ``t_s`` (static and upright for

@@ -42,7 +42,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from gimbal_model.kinematics import (inverse_kinematics, los_acceleration_bias, los_jacobian,
-                                     los_vector, wrap_to_nearest)
+                                     los_vector, rot_z, wrap_to_nearest)
+from gimbal_model.rotations import quaternion_matrix, quaternion_xyzw
 
 AXIS_MODES = ('lock', 'follow')
 COMMAND_FRAMES = ('world', 'base_link')
@@ -150,11 +151,6 @@ def _skew(w) -> np.ndarray:
     return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
 
-def _rot_z(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
 def frame_rotation(frame: str, rotation_world_from_base, omega_b_rad_s):
     """``(R_WF, R_WF_dot, R_WF_ddot)`` of a pointing frame (the second derivative at constant
     body rate)."""
@@ -163,7 +159,7 @@ def frame_rotation(frame: str, rotation_world_from_base, omega_b_rad_s):
         return np.eye(3), np.zeros((3, 3)), np.zeros((3, 3))
     if frame == 'heading':
         psi, psi_dot = heading_rad(r), heading_rate_rad_s(r, omega_b_rad_s)
-        rz = _rot_z(psi)
+        rz = rot_z(psi)
         k = _skew((0.0, 0.0, psi_dot))
         return rz, k @ rz, k @ k @ rz
     w = _skew(np.asarray(omega_b_rad_s, dtype=float))
@@ -215,7 +211,6 @@ def attitude_target_direction(quaternion_xyzw) -> tuple[np.ndarray | None, float
     norm = float(np.linalg.norm(q))
     if abs(norm - 1.0) > 1e-3:
         raise PointingError(f'quaternion {q.tolist()} has norm {norm:.6f}, not 1')
-    from gimbal_model.rotations import quaternion_matrix
     r = quaternion_matrix(*(q / norm))
     u, y_target = r[:, 0], r[:, 1]
     horizontal = np.cross([0.0, 0.0, 1.0], u)
@@ -227,8 +222,15 @@ def attitude_target_direction(quaternion_xyzw) -> tuple[np.ndarray | None, float
     return u, roll
 
 
-def _angles(u, previous_az: float) -> np.ndarray:
-    return inverse_kinematics(u, previous_az)
+def los_attitude_xyzw(az_rad: float, polar_rad: float, roll_rad: float = 0.0) -> tuple:
+    """The quaternion ``(x, y, z, w)`` of a LOS frame along ``(az, polar)`` (x the LOS, y
+    horizontal left: the frame a 2-axis gimbal makes), turned by ``roll_rad`` about the LOS:
+    the inverse of :func:`attitude_target_direction`."""
+    u = los_vector((az_rad, polar_rad))
+    y = np.array([-math.sin(az_rad), math.cos(az_rad), 0.0])
+    c, s = math.cos(roll_rad), math.sin(roll_rad)
+    y_r = c * y + s * np.cross(u, y)
+    return quaternion_xyzw(np.column_stack([u, y_r, np.cross(u, y_r)]))
 
 
 class PointingManager:
@@ -285,7 +287,7 @@ class PointingManager:
         r_src = frame_rotation(src, self._last_R, self._last_omega)[0]
         r_dst = frame_rotation(dst, self._last_R, self._last_omega)[0]
         u = r_dst.T @ (r_src @ los_vector(angles))
-        return _angles(u, float(angles[0]))
+        return inverse_kinematics(u, float(angles[0]))
 
     def _switch_frame(self, frame: str) -> None:
         """Re-express the setpoint (and its rate, approximately) in ``frame``."""
@@ -370,7 +372,7 @@ class PointingManager:
         # In base_link the direction is relative to the heading, level, with pitch lock
         # (MAVLink's vehicle frame), or to the body with pitch follow: the frame's own axes.
         prev = float(self.setpoint[0]) if self.setpoint is not None else 0.0
-        goal = _angles(u, prev)
+        goal = inverse_kinematics(u, prev)
         self._switch_frame(frame)
         self.goal, self.goal_frame, self.mode = goal, frame, 'attitude'
         self.roll_not_achieved_rad = roll
@@ -417,7 +419,7 @@ class PointingManager:
         self._last_R = np.asarray(rotation_world_from_base, dtype=float)
         self._last_omega = np.asarray(omega_b_rad_s, dtype=float)
         r = frame_rotation(self.frame, self._last_R, self._last_omega)[0]
-        self.setpoint = _angles(r.T @ np.asarray(u_w, dtype=float), 0.0)
+        self.setpoint = inverse_kinematics(r.T @ np.asarray(u_w, dtype=float), 0.0)
         self.rate = np.zeros(2)
         self.mode = 'hold'
 
@@ -431,7 +433,7 @@ class PointingManager:
             return None, None
         d_dot = -self.velocity
         prev = float(self.setpoint[0])
-        ang = _angles(d, prev)
+        ang = inverse_kinematics(d, prev)
         u = d / np.linalg.norm(d)
         u_dot = (d_dot - u * float(u @ d_dot)) / np.linalg.norm(d)
         jac = los_jacobian(ang)
