@@ -84,9 +84,14 @@ def test_rate_two_halves_the_playback_time(original, tmp_path):
                        '/gimbal/joint_states')
     first, _ = messages(original, ['/gimbal/joint_states'])
     second, _ = messages(tmp_path / 'fast', ['/gimbal/joint_states'])
-    span1 = first['/gimbal/joint_states'][-1][0] - first['/gimbal/joint_states'][0][0]
-    span2 = second['/gimbal/joint_states'][-1][0] - second['/gimbal/joint_states'][0][0]
-    assert span2 == pytest.approx(span1 / 2, rel=0.05)
+    # The copy's times against the original's: their slope is the rate's inverse. Theil-Sen
+    # (robust): the copy's times are the recorder's receive times, and under load its first
+    # messages were taken ~120 ms late, which shortened the first-to-last span by a quarter.
+    from scipy.stats import theilslopes
+    t1 = np.array([t for t, _ in first['/gimbal/joint_states']][::5], dtype=float)
+    t2 = np.array([t for t, _ in second['/gimbal/joint_states']][::5], dtype=float)
+    slope = theilslopes(t2 - t2[0], t1 - t1[0])[0]
+    assert slope == pytest.approx(1 / 2, rel=0.05)
 
 
 @pytest.mark.parametrize('args, reason', [
