@@ -15,6 +15,7 @@ Run: scripts/bench_offline.sh [--engine compiled|python|both] [--world NAME]
 """
 import argparse
 import cProfile
+import math
 import os
 import pstats
 import statistics
@@ -68,6 +69,26 @@ def timed(fn, repeat):
         fn()
         walls.append(time.perf_counter() - t0)
     return statistics.median(walls)
+
+
+@numba.njit(cache=False)
+def _floor_kernel(n):
+    """A fixed compiled workload: ``n`` libm sines and ``n`` 4-element array allocations."""
+    acc = 0.0
+    for k in range(n):
+        acc += math.sin(1e-3 * k)
+        a = np.empty(4)
+        a[0] = acc
+        acc += a[0] * 1e-9
+    return acc
+
+
+def machine_floor(repeat=5, n=1_000_000):
+    """ns per (sine + small allocation) of :func:`_floor_kernel`, median of ``repeat``: the
+    machine's speed in the same minutes as the throughput figures, to compare them across
+    machines and days (the same code runs 1.5x apart on two days of one machine kind)."""
+    _floor_kernel(10)
+    return 1e9 * timed(lambda: _floor_kernel(n), repeat) / n
 
 
 def bench_compiled(truth, repeat, duration_s):
@@ -128,7 +149,10 @@ def main():
     print(f'machine: {os.cpu_count()} cores, python {sys.version.split()[0]}, '
           f'numba {numba.__version__}')
     if args.engine in ('compiled', 'both'):
+        print(f'machine floor: {machine_floor():.1f} ns per sine + 4-element allocation '
+              f'(compiled, median of 5; lower is faster)')
         bench_compiled(truth, args.repeat, args.duration)
+        print(f'machine floor after: {machine_floor():.1f} ns')
     if args.engine in ('python', 'both'):
         bench_python(truth, args.repeat)
     if args.monte_carlo and args.mc_engine == 'compiled':

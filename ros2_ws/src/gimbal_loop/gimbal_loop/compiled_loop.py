@@ -33,7 +33,8 @@ from gimbal_model.kinematics import los_vector
 from gimbal_model.params import GimbalParams
 from gimbal_model.vec3 import angle_between
 from gimbal_sim.base_motion import BaseMotion
-from gimbal_sim.compiled_plant import CompiledPlant, memoized_base_state, plant_step_kernel
+from gimbal_sim.base_stages import base_stage_row, fill_base_stages
+from gimbal_sim.compiled_plant import CompiledPlant, plant_step_kernel
 from gimbal_sim.encoder import Encoder, EncoderConfig, encoder_kernel
 from gimbal_sim.imu import ImuModel, imu_measure_kernel
 from gimbal_sim.joint_world import JointWorld
@@ -56,7 +57,7 @@ def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, enc_args,
                    rec_los_err):
     """The loop of :func:`simulate_los_hold` (compiled by it); fills the ``rec_*`` arrays and
     returns the number of steps done (``< n`` if the state became non-finite)."""
-    memo, base_args = plant_params[2], plant_params[5]
+    stages, base_args = plant_params[2], plant_params[5]
     (tau_filter, omega_f, filter_state, previous_azimuth, el_lo, el_hi, max_rate, max_acc,
      damping0, region) = stab_args
     integral, pi_hat = ct_args.integral, ad_args.pi_hat
@@ -66,8 +67,11 @@ def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, enc_args,
     t_prev = -1.0
     for k in range(n):
         t = k * dt
-        # IMU sample of the base truth at t, then the outer loop.
-        rot, omega, _, accel = memoized_base_state(t, memo, base_args)
+        # IMU sample of the base truth at t (the first row of the step's stage table), then
+        # the outer loop.
+        fill_base_stages(t, dt, substeps, stages, base_args)
+        j = base_stage_row(t, stages, base_args)
+        rot, omega, accel = stages.rot[j], stages.omega[j], stages.accel[j]
         rot_hat, gyro, f_meas = imu_measure_kernel(rot, omega, accel, imu_z[k], imu_args)
         h = 0.0 if t_prev < 0.0 else t - t_prev
         t_prev = t
@@ -110,7 +114,7 @@ def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, enc_args,
         rec_tau[k, :] = tau
         rec_sat[k, 0] = out[OUT_SAT] != 0.0
         rec_sat[k, 1] = out[OUT_SAT + 1] != 0.0
-        # True LOS error (rot is the base memo's array: used before the plant step reuses it).
+        # True LOS error (rot is the stage table's row: used before the plant step refills it).
         u_true = np.empty(3)
         lv = los_vector(x[:2])
         for i in range(3):
@@ -180,7 +184,7 @@ def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseM
         raise CompiledLoopError(f'gravity_compensation must be one of {GRAVITY_COMPENSATION}')
     n = int(round(duration_s / dt_s))
     law.reset()
-    plant_params = CompiledPlant(truth_params, motion, joint_world).params
+    plant_params = CompiledPlant(truth_params, motion, joint_world, substeps).params
     enc = Encoder(encoder or EncoderConfig())
     imu_z = imu.rng.standard_normal((n, imu.cfg.draws_per_sample))
     imu_args = imu.kernel_args

@@ -167,9 +167,15 @@ def gravity_kernel(m, q, gb) -> np.ndarray:
 @jitable
 def solve_mass_matrix(m, q2: float, rhs) -> np.ndarray:
     """``D(q)^-1 rhs`` by the closed-form 2x2 inverse (``D`` is SPD)."""
+    return np.array(solve_mass_matrix_tuple(m, q2, rhs[0], rhs[1]))
+
+
+@jitable
+def solve_mass_matrix_tuple(m, q2: float, r1: float, r2: float) -> tuple:
+    """:func:`solve_mass_matrix` of ``rhs = (r1, r2)``, as a tuple (no allocation)."""
     d11, d12, d22 = mass_matrix_entries(m, q2)
     det = d11 * d22 - d12 * d12
-    return np.array([(d22 * rhs[0] - d12 * rhs[1]) / det, (d11 * rhs[1] - d12 * rhs[0]) / det])
+    return (d22 * r1 - d12 * r2) / det, (d11 * r2 - d12 * r1) / det
 
 
 @jitable

@@ -14,7 +14,7 @@ import numpy as np
 
 from .errors import SingularityError
 from .jit import jitable
-from .vec3 import mat3_mat3
+from .vec3 import mat3_from_tuple, mat3_mat3_tuple
 
 TWO_PI = 2.0 * math.pi
 
@@ -61,23 +61,33 @@ def link_transforms(q_rad) -> tuple[np.ndarray, np.ndarray]:
 
 
 @jitable
-def dh_rotation(theta_rad: float, alpha_rad: float) -> np.ndarray:
-    """Rotation part of :func:`dh_transform`, ``Rz(theta) Rx(alpha)`` (3x3)."""
+def dh_rotation_tuple(theta_rad: float, alpha_rad: float) -> tuple:
+    """Rotation part of :func:`dh_transform`, ``Rz(theta) Rx(alpha)``, as a row-major 9-tuple
+    (no allocation in compiled code)."""
     ct, st = math.cos(theta_rad), math.sin(theta_rad)
     ca, sa = math.cos(alpha_rad), math.sin(alpha_rad)
-    out = np.empty((3, 3))
-    out[0, 0], out[0, 1], out[0, 2] = ct, -st * ca, st * sa
-    out[1, 0], out[1, 1], out[1, 2] = st, ct * ca, -ct * sa
-    out[2, 0], out[2, 1], out[2, 2] = 0.0, sa, ca
-    return out
+    return ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca
+
+
+@jitable
+def dh_rotation(theta_rad: float, alpha_rad: float) -> np.ndarray:
+    """Rotation part of :func:`dh_transform`, ``Rz(theta) Rx(alpha)`` (3x3)."""
+    return mat3_from_tuple(dh_rotation_tuple(theta_rad, alpha_rad))
+
+
+@jitable
+def link_rotation_tuples(q1_rad: float, q2_rad: float) -> tuple:
+    """:func:`link_rotations` as two row-major 9-tuples (the per-stage plant's form)."""
+    r01 = dh_rotation_tuple(q1_rad, DH_TABLE[0][1])
+    return r01, mat3_mat3_tuple(r01, dh_rotation_tuple(q2_rad, DH_TABLE[1][1]))
 
 
 @jitable
 def link_rotations(q_rad) -> tuple:
     """Rotations ``(R_0^1, R_0^2)`` of the link frames in the base frame (rotation part of
     :func:`link_transforms`; the D-H offsets are zero, so this is the whole pose)."""
-    r01 = dh_rotation(q_rad[0], DH_TABLE[0][1])
-    return r01, mat3_mat3(r01, dh_rotation(q_rad[1], DH_TABLE[1][1]))
+    r01, r02 = link_rotation_tuples(q_rad[0], q_rad[1])
+    return mat3_from_tuple(r01), mat3_from_tuple(r02)
 
 
 def forward_kinematics(q_rad) -> np.ndarray:

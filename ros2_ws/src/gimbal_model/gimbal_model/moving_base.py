@@ -12,20 +12,21 @@ from __future__ import annotations
 import numpy as np
 
 from .dynamics import (MODEL_G, MODEL_H1, MODEL_H2, MODEL_J1, MODEL_J2, MODEL_VS, friction_kernel,
-                       solve_mass_matrix)
+                       solve_mass_matrix_tuple)
 from .jit import jitable
-from .kinematics import link_rotations
-from .vec3 import cross_tuple, mat3_vec_tuple, mat3t_vec_tuple
+from .kinematics import link_rotation_tuples
+from .vec3 import cross_tuple, mat3t_vec_tuple, mat9_vec_tuple, mat9t_vec_tuple
 
 
 @jitable
 def _link_torque(m, j_off: int, h_off: int, r, w, a, lin) -> tuple:
     """Torque about the centre that link ``i`` needs, in its own frame ``i``:
     ``n = J a + w x J w + h x lin`` with ``w``, ``a``, ``lin`` (tuples, base coordinates)
-    rotated into the link frame by ``r = R_0^i`` (``J``, ``h`` at offsets of the model array)."""
-    w0, w1, w2 = mat3t_vec_tuple(r, w[0], w[1], w[2])
-    a0, a1, a2 = mat3t_vec_tuple(r, a[0], a[1], a[2])
-    l0, l1, l2 = mat3t_vec_tuple(r, lin[0], lin[1], lin[2])
+    rotated into the link frame by ``r = R_0^i`` (a row-major 9-tuple; ``J``, ``h`` at offsets
+    of the model array)."""
+    w0, w1, w2 = mat9t_vec_tuple(r, w[0], w[1], w[2])
+    a0, a1, a2 = mat9t_vec_tuple(r, a[0], a[1], a[2])
+    l0, l1, l2 = mat9t_vec_tuple(r, lin[0], lin[1], lin[2])
     j = j_off
     jw0 = m[j] * w0 + m[j + 1] * w1 + m[j + 2] * w2
     jw1 = m[j + 3] * w0 + m[j + 4] * w1 + m[j + 5] * w2
@@ -35,6 +36,27 @@ def _link_torque(m, j_off: int, h_off: int, r, w, a, lin) -> tuple:
     return (m[j] * a0 + m[j + 1] * a1 + m[j + 2] * a2 + c0 + g0,
             m[j + 3] * a0 + m[j + 4] * a1 + m[j + 5] * a2 + c1 + g1,
             m[j + 6] * a0 + m[j + 7] * a1 + m[j + 8] * a2 + c2 + g2)
+
+
+@jitable
+def moving_base_bias_tuple(m, q1: float, q2: float, q1d: float, q2d: float,
+                           rotation_world_from_base, omega_b, alpha_b, accel_world) -> tuple:
+    """:func:`moving_base_bias` on scalars, as a tuple (no allocation: the plant's per-stage
+    form)."""
+    r01, r02 = link_rotation_tuples(q1, q2)
+    z1 = (r01[2], r01[5], r01[8])
+    lin = mat3t_vec_tuple(rotation_world_from_base, accel_world[0], accel_world[1],
+                          accel_world[2] + m[MODEL_G])
+    w1 = (omega_b[0], omega_b[1], omega_b[2] + q1d)
+    a1 = (alpha_b[0] + q1d * omega_b[1], alpha_b[1] - q1d * omega_b[0], alpha_b[2])  # w_B x z0
+    w2 = (w1[0] + q2d * z1[0], w1[1] + q2d * z1[1], w1[2] + q2d * z1[2])
+    c = cross_tuple(w1[0], w1[1], w1[2], z1[0], z1[1], z1[2])
+    a2 = (a1[0] + q2d * c[0], a1[1] + q2d * c[1], a1[2] + q2d * c[2])
+    n2l = _link_torque(m, MODEL_J2, MODEL_H2, r02, w2, a2, lin)   # frame 2
+    n1l = _link_torque(m, MODEL_J1, MODEL_H1, r01, w1, a1, lin)   # frame 1
+    n2 = mat9_vec_tuple(r02, n2l[0], n2l[1], n2l[2])
+    n1z = r01[6] * n1l[0] + r01[7] * n1l[1] + r01[8] * n1l[2]
+    return n1z + n2[2], z1[0] * n2[0] + z1[1] * n2[1] + z1[2] * n2[2]
 
 
 @jitable
@@ -61,21 +83,18 @@ def moving_base_bias(m, q, qd, rotation_world_from_base, omega_b, alpha_b, accel
     accel_world : array (3,)
         Acceleration of the gimbal centre (m/s^2), world frame, gravity excluded.
     """
-    r01, r02 = link_rotations(q)
-    z1 = (r01[0, 2], r01[1, 2], r01[2, 2])
-    lin = mat3t_vec_tuple(rotation_world_from_base, accel_world[0], accel_world[1],
-               accel_world[2] + m[MODEL_G])
-    q1d, q2d = qd[0], qd[1]
-    w1 = (omega_b[0], omega_b[1], omega_b[2] + q1d)
-    a1 = (alpha_b[0] + q1d * omega_b[1], alpha_b[1] - q1d * omega_b[0], alpha_b[2])  # w_B x z0
-    w2 = (w1[0] + q2d * z1[0], w1[1] + q2d * z1[1], w1[2] + q2d * z1[2])
-    c = cross_tuple(w1[0], w1[1], w1[2], z1[0], z1[1], z1[2])
-    a2 = (a1[0] + q2d * c[0], a1[1] + q2d * c[1], a1[2] + q2d * c[2])
-    n2l = _link_torque(m, MODEL_J2, MODEL_H2, r02, w2, a2, lin)   # frame 2
-    n1l = _link_torque(m, MODEL_J1, MODEL_H1, r01, w1, a1, lin)   # frame 1
-    n2 = mat3_vec_tuple(r02, n2l[0], n2l[1], n2l[2])
-    n1z = r01[2, 0] * n1l[0] + r01[2, 1] * n1l[1] + r01[2, 2] * n1l[2]
-    return np.array([n1z + n2[2], z1[0] * n2[0] + z1[1] * n2[1] + z1[2] * n2[2]])
+    return np.array(moving_base_bias_tuple(m, q[0], q[1], qd[0], qd[1], rotation_world_from_base,
+                                           omega_b, alpha_b, accel_world))
+
+
+@jitable
+def moving_base_accel_tuple(m, q1: float, q2: float, q1d: float, q2d: float, tau1: float,
+                            tau2: float, rotation_world_from_base, omega_b, alpha_b,
+                            accel_world) -> tuple:
+    """:func:`moving_base_joint_dynamics` on scalars, as a tuple (the plant's per-stage form)."""
+    b1, b2 = moving_base_bias_tuple(m, q1, q2, q1d, q2d, rotation_world_from_base, omega_b,
+                                    alpha_b, accel_world)
+    return solve_mass_matrix_tuple(m, q2, tau1 - b1, tau2 - b2)
 
 
 @jitable
@@ -87,9 +106,9 @@ def moving_base_joint_dynamics(m, q, qd, tau_joint, rotation_world_from_base, om
     ``bias`` is :func:`moving_base_bias`; ``D`` does not depend on the base motion (both axes
     pass through the centre).
     """
-    bias = moving_base_bias(m, q, qd, rotation_world_from_base, omega_b, alpha_b, accel_world)
-    return solve_mass_matrix(m, q[1], np.array([tau_joint[0] - bias[0],
-                                                tau_joint[1] - bias[1]]))
+    return np.array(moving_base_accel_tuple(m, q[0], q[1], qd[0], qd[1], tau_joint[0],
+                                            tau_joint[1], rotation_world_from_base, omega_b,
+                                            alpha_b, accel_world))
 
 
 @jitable

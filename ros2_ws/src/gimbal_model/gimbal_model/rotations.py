@@ -65,8 +65,16 @@ def quaternion_matrices(q) -> np.ndarray:
 @jitable
 def euler_zyx_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
     """``R_WB = Rz(yaw) Ry(pitch) Rx(roll)``."""
+    out = np.empty((3, 3))
+    euler_zyx_into(out, roll, pitch, yaw)
+    return out
+
+
+@jitable
+def euler_zyx_into(out, roll: float, pitch: float, yaw: float) -> None:
+    """:func:`euler_zyx_matrix` written into the (3, 3) array ``out`` (no allocation)."""
     cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch),
                               math.cos(yaw), math.sin(yaw))
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
+    out[0, 0], out[0, 1], out[0, 2] = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
+    out[1, 0], out[1, 1], out[1, 2] = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
+    out[2, 0], out[2, 1], out[2, 2] = -sp, cp * sr, cp * cr

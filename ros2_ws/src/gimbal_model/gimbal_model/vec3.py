@@ -61,6 +61,41 @@ def mat3t_vec(r, v) -> np.ndarray:
 
 
 @jitable
+def mat3_mat3_tuple(a, b) -> tuple:
+    """``a @ b`` for two 3x3 matrices given as row-major 9-tuples, as a 9-tuple."""
+    return (a[0] * b[0] + a[1] * b[3] + a[2] * b[6], a[0] * b[1] + a[1] * b[4] + a[2] * b[7],
+            a[0] * b[2] + a[1] * b[5] + a[2] * b[8],
+            a[3] * b[0] + a[4] * b[3] + a[5] * b[6], a[3] * b[1] + a[4] * b[4] + a[5] * b[7],
+            a[3] * b[2] + a[4] * b[5] + a[5] * b[8],
+            a[6] * b[0] + a[7] * b[3] + a[8] * b[6], a[6] * b[1] + a[7] * b[4] + a[8] * b[7],
+            a[6] * b[2] + a[7] * b[5] + a[8] * b[8])
+
+
+@jitable
+def mat3_from_tuple(r) -> np.ndarray:
+    """The 3x3 array of a row-major 9-tuple."""
+    out = np.empty((3, 3))
+    out[0, 0], out[0, 1], out[0, 2] = r[0], r[1], r[2]
+    out[1, 0], out[1, 1], out[1, 2] = r[3], r[4], r[5]
+    out[2, 0], out[2, 1], out[2, 2] = r[6], r[7], r[8]
+    return out
+
+
+@jitable
+def mat9_vec_tuple(r, x, y, z) -> tuple:
+    """``r @ [x, y, z]`` for a row-major 9-tuple ``r``, as a tuple."""
+    return (r[0] * x + r[1] * y + r[2] * z, r[3] * x + r[4] * y + r[5] * z,
+            r[6] * x + r[7] * y + r[8] * z)
+
+
+@jitable
+def mat9t_vec_tuple(r, x, y, z) -> tuple:
+    """``r.T @ [x, y, z]`` for a row-major 9-tuple ``r``, as a tuple."""
+    return (r[0] * x + r[3] * y + r[6] * z, r[1] * x + r[4] * y + r[7] * z,
+            r[2] * x + r[5] * y + r[8] * z)
+
+
+@jitable
 def mat3_mat3(a, b) -> np.ndarray:
     """``a @ b`` for two 3x3 matrices."""
     out = np.empty((3, 3))

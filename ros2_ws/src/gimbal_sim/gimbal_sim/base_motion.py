@@ -15,7 +15,7 @@ import numpy as np
 
 from gimbal_model.base_state import BaseState
 from gimbal_model.jit import jitable, kernel
-from gimbal_model.rotations import euler_zyx_matrix
+from gimbal_model.rotations import euler_zyx_into, euler_zyx_matrix
 
 from .flight_path import FlightPathConfig, flight_path_kernel, path_attitude_kernel
 
@@ -32,8 +32,9 @@ class BaseMotionError(ValueError):
 
 
 @jitable
-def body_rate_and_acceleration(e, e_dot, e_ddot) -> tuple[np.ndarray, np.ndarray]:
-    """``omega_B = E(e) e_dot`` and its exact time derivative ``E_dot e_dot + E e_ddot``.
+def body_rate_and_acceleration(e, e_dot, e_ddot) -> tuple:
+    """``omega_B = E(e) e_dot`` and its exact time derivative ``E_dot e_dot + E e_ddot``, as
+    two 3-tuples.
 
     ZYX Euler angles: ``E = [[1, 0, -sp], [0, cr, sr cp], [0, -sr, cr cp]]`` (rows give
     ``p, q, r`` of the body rate); written out in scalars (called at every integrator stage).
@@ -42,11 +43,11 @@ def body_rate_and_acceleration(e, e_dot, e_ddot) -> tuple[np.ndarray, np.ndarray
     rd, pd, yd = float(e_dot[0]), float(e_dot[1]), float(e_dot[2])
     rdd, pdd, ydd = float(e_ddot[0]), float(e_ddot[1]), float(e_ddot[2])
     cr, sr, cp, sp = math.cos(r), math.sin(r), math.cos(p), math.sin(p)
-    omega = np.array([rd - sp * yd, cr * pd + sr * cp * yd, -sr * pd + cr * cp * yd])
-    omega_dot = np.array([
+    omega = (rd - sp * yd, cr * pd + sr * cp * yd, -sr * pd + cr * cp * yd)
+    omega_dot = (
         rdd - sp * ydd - cp * pd * yd,
         cr * pdd + sr * cp * ydd - sr * rd * pd + (cr * rd * cp - sr * sp * pd) * yd,
-        -sr * pdd + cr * cp * ydd - cr * rd * pd + (-sr * rd * cp - cr * sp * pd) * yd])
+        -sr * pdd + cr * cp * ydd - cr * rd * pd + (-sr * rd * cp - cr * sp * pd) * yd)
     return omega, omega_dot
 
 
@@ -115,37 +116,44 @@ def sum_of_sines(t: float, amplitude, omega, amp_omega, amp_omega2, phase) -> tu
             -np.sum(amp_omega2 * s, axis=1))
 
 
-#: Offsets in the ``window`` array of :func:`euler_kernel`.
+#: Offsets in the ``window`` array of :func:`shaped_euler`.
 _W_START, _W_STOP, _W_RAMP, _W_BANK, _W_HEADING, _W_M_START, _W_M_DURATION, _W_GRAVITY = \
     range(8)
 
+#: Rows of the ``sums`` array of :func:`motion_sums` and :func:`base_state_from_sums`.
+SUM_E, SUM_E_DOT, SUM_E_DDOT, SUM_VIBRATION = range(4)
+
 
 @jitable
-def euler_kernel(t: float, profile_code: int, amplitude, omega, amp_omega, amp_omega2, phase,
-                 window) -> tuple:
-    """``(e, e_dot, e_ddot)`` of a profile (:data:`PROFILE_CODES`), ZYX Euler angles (rad).
+def shaped_euler(t: float, profile_code: int, sums, window) -> tuple:
+    """``(e, e_dot, e_ddot)`` of a profile (:data:`PROFILE_CODES`), ZYX Euler angles (rad), each
+    a 3-tuple, from the raw sums of its attitude sines at ``t`` (rows :data:`SUM_E`,
+    :data:`SUM_E_DOT`, :data:`SUM_E_DDOT` of ``sums``).
 
     ``shake``: the sines under a quintic window; ``aircraft``: the sines plus a bank pulse and a
     heading change (smooth windows); ``window`` holds start, stop, ramp, bank, heading change,
     manoeuvre start and duration (s, rad).
     """
+    e = (sums[SUM_E, 0], sums[SUM_E, 1], sums[SUM_E, 2])
+    ed = (sums[SUM_E_DOT, 0], sums[SUM_E_DOT, 1], sums[SUM_E_DOT, 2])
+    edd = (sums[SUM_E_DDOT, 0], sums[SUM_E_DDOT, 1], sums[SUM_E_DDOT, 2])
     if profile_code == PROFILE_NONE:
-        return np.zeros(3), np.zeros(3), np.zeros(3)
-    e, ed, edd = sum_of_sines(t, amplitude, omega, amp_omega, amp_omega2, phase)
+        z = (0.0, 0.0, 0.0)
+        return z, z, z
     if profile_code == PROFILE_SHAKE:
         w, wd, wdd = smooth_window(t, window[_W_START], window[_W_STOP], window[_W_RAMP])
-        return w * e, wd * e + w * ed, wdd * e + 2 * wd * ed + w * edd
+        return ((w * e[0], w * e[1], w * e[2]),
+                (wd * e[0] + w * ed[0], wd * e[1] + w * ed[1], wd * e[2] + w * ed[2]),
+                (wdd * e[0] + 2 * wd * ed[0] + w * edd[0], wdd * e[1] + 2 * wd * ed[1]
+                 + w * edd[1], wdd * e[2] + 2 * wd * ed[2] + w * edd[2]))
     if profile_code == PROFILE_AIRCRAFT:
         m_start, m_dur = window[_W_M_START], window[_W_M_DURATION]
         m, md, mdd = smooth_window(t, m_start, m_start + m_dur, 0.25 * m_dur)
         h, hd, hdd = smooth_window(t, m_start, 1e12, m_dur)
         bank, heading = window[_W_BANK], window[_W_HEADING]
-        e[0] += bank * m
-        ed[0] += bank * md
-        edd[0] += bank * mdd
-        e[2] += heading * h
-        ed[2] += heading * hd
-        edd[2] += heading * hdd
+        return ((e[0] + bank * m, e[1], e[2] + heading * h),
+                (ed[0] + bank * md, ed[1], ed[2] + heading * hd),
+                (edd[0] + bank * mdd, edd[1], edd[2] + heading * hdd))
     return e, ed, edd
 
 
@@ -153,8 +161,8 @@ class BaseMotionArgs(NamedTuple):
     """The arguments after ``t`` of :func:`base_state_kernel` (numba takes named tuples).
 
     ``amplitude .. phase``: the attitude sines of :func:`sum_of_sines`, each (3, K); ``window``:
-    see :func:`euler_kernel`; ``vib_*``: the translational vibration sines (3, K_v) of
-    :func:`vibration_kernel` (m/s^2, rad/s, rad; base frame); ``rec_*``: the table of a
+    see :func:`shaped_euler`; ``vib_*``: the translational vibration sines (3, K_v) of
+    :func:`motion_sums` (m/s^2, rad/s, rad; base frame); ``rec_*``: the table of a
     ``recorded`` profile (:mod:`gimbal_sim.recorded_motion`): its step (s, (1,)), ``R_WB``
     (M, 3, 3), ``omega_B``, ``omega_dot_B`` and ``a_W`` (M, 3); empty for the other profiles;
     ``path``: the flight path (:meth:`gimbal_sim.flight_path.FlightPathConfig.as_array`), whose
@@ -206,64 +214,113 @@ def recorded_state_kernel(t: float, args) -> tuple:
 
 
 @jitable
-def vibration_kernel(t: float, amplitude, omega, phase) -> np.ndarray:
-    """Base vibration acceleration ``a_i = sum_k A_ik sin(w_ik t + phi_ik)`` (m/s^2, base frame).
+def motion_sums(t: float, args, sums) -> None:
+    """The sums of sines of :class:`BaseMotionArgs` at ``t`` (s), written into ``sums`` (4, 3).
 
-    Written as loops: no temporary arrays (called at every integrator stage)."""
-    out = np.zeros(3)
+    Rows (:data:`SUM_E` ...): the attitude sines ``e_i = sum_k A_ik sin(w_ik t + phi_ik)``
+    (rad), their first and second derivatives, and the translational vibration
+    ``a_i = sum_k V_ik sin(v_ik t + psi_ik)`` (m/s^2, base frame). Loops, no temporaries (called
+    at every integrator stage that :mod:`gimbal_sim.base_stages` does not serve).
+    """
     for i in range(3):
+        e = ed = edd = 0.0
+        for k in range(args.amplitude.shape[1]):
+            th = args.omega[i, k] * t + args.phase[i, k]
+            s, c = math.sin(th), math.cos(th)
+            e += args.amplitude[i, k] * s
+            ed += args.amp_omega[i, k] * c
+            edd -= args.amp_omega2[i, k] * s
         acc = 0.0
-        for k in range(amplitude.shape[1]):
-            acc += amplitude[i, k] * math.sin(omega[i, k] * t + phase[i, k])
-        out[i] = acc
-    return out
+        for k in range(args.vib_amplitude.shape[1]):
+            acc += args.vib_amplitude[i, k] * math.sin(args.vib_omega[i, k] * t
+                                                       + args.vib_phase[i, k])
+        sums[SUM_E, i], sums[SUM_E_DOT, i], sums[SUM_E_DDOT, i] = e, ed, edd
+        sums[SUM_VIBRATION, i] = acc
+
+
+@jitable
+def base_state_from_sums(t: float, args, sums, rot, omega, omega_dot) -> tuple:
+    """:func:`base_state_kernel` at ``t`` (s) from the sums of sines at ``t``
+    (:func:`motion_sums`, or the stage table's rotated sums): ``R_WB``, ``omega_B`` and
+    ``omega_dot_B`` are written into ``rot`` (3, 3), ``omega`` and ``omega_dot`` (3,), ``a_W`` is
+    returned as a 3-tuple (no allocation but on a coordinated flight path)."""
+    if args.code == PROFILE_RECORDED:
+        r, w, wd, rec_a = recorded_state_kernel(t, args)
+        rot[:, :] = r
+        omega[:] = w
+        omega_dot[:] = wd
+        return translation_from_sums(t, args.code, args.window, args.path,
+                                     args.vib_amplitude.shape[1] > 0, sums, rot, 0.0,
+                                     rec_a[0], rec_a[1], rec_a[2])
+    return state_from_sums(t, args.code, args.window, args.path, args.vib_amplitude.shape[1] > 0,
+                           sums, rot, omega, omega_dot)
+
+
+@jitable
+def state_from_sums(t: float, code: int, window, path, vibrates: bool, sums, rot, omega,
+                    omega_dot) -> tuple:
+    """:func:`base_state_from_sums` of a profile other than ``recorded``, on the few arrays it
+    reads (the per-stage form: numba reference-counts each array of a tuple it passes on)."""
+    e, ed, edd = shaped_euler(t, code, sums, window)
+    w, wd = body_rate_and_acceleration(e, ed, edd)
+    euler_zyx_into(rot, e[0], e[1], e[2])
+    omega[0], omega[1], omega[2] = w
+    omega_dot[0], omega_dot[1], omega_dot[2] = wd
+    if path[7] != 0.0:  # a coordinated path: the profile rides on its attitude
+        psi, phi, turn = path_attitude_kernel(t, path, window[_W_GRAVITY])
+        c = np.array([0.0, math.sin(phi) * turn, math.cos(phi) * turn])  # Rx(phi)^T W e3
+        c_b = rot.T @ c
+        w_p = omega.copy()
+        omega += c_b
+        omega_dot -= np.cross(w_p, c_b)
+        rot[:, :] = euler_zyx_matrix(phi, 0.0, psi) @ rot
+    return translation_from_sums(t, code, window, path, vibrates, sums, rot, e[2], 0.0, 0.0, 0.0)
+
+
+@jitable
+def translation_from_sums(t: float, code: int, window, path, vibrates: bool, sums, rot,
+                          yaw: float, a0: float, a1: float, a2: float) -> tuple:
+    """``a_W`` (m/s^2, world, gravity excluded): ``(a0, a1, a2)`` (a ``recorded`` table's own,
+    else zero) plus the vibration (row :data:`SUM_VIBRATION` of ``sums``, base frame, rotated by
+    ``rot`` = ``R_WB``), the ``aircraft`` bank pulse's coordinated turn at the profile's ``yaw``
+    (rad) and the flight path's acceleration."""
+    if vibrates:
+        ab0, ab1, ab2 = sums[SUM_VIBRATION, 0], sums[SUM_VIBRATION, 1], sums[SUM_VIBRATION, 2]
+        a0 += rot[0, 0] * ab0 + rot[0, 1] * ab1 + rot[0, 2] * ab2
+        a1 += rot[1, 0] * ab0 + rot[1, 1] * ab1 + rot[1, 2] * ab2
+        a2 += rot[2, 0] * ab0 + rot[2, 1] * ab1 + rot[2, 2] * ab2
+    if code == PROFILE_AIRCRAFT:
+        m_start, m_dur = window[_W_M_START], window[_W_M_DURATION]
+        m, _, _ = smooth_window(t, m_start, m_start + m_dur, 0.25 * m_dur)
+        lateral = window[_W_GRAVITY] * math.tan(window[_W_BANK] * m)
+        a0 += lateral * math.sin(yaw)
+        a1 -= lateral * math.cos(yaw)
+    if path[0] != 0.0:
+        _, _, pa = flight_path_kernel(t, path)
+        a0, a1, a2 = a0 + pa[0], a1 + pa[1], a2 + pa[2]
+    return a0, a1, a2
 
 
 @jitable
 def base_state_kernel(t: float, args) -> tuple:
     """``(R_WB, omega_B, omega_dot_B, a_world)`` at ``t`` (s) of :class:`BaseMotionArgs`
-    (``a_world`` a tuple: no allocation per integrator stage); a ``recorded`` profile reads its
-    table (:func:`recorded_state_kernel`), the vibration adds to its acceleration.
+    (``a_world`` a tuple); a ``recorded`` profile reads its table
+    (:func:`recorded_state_kernel`), the vibration adds to its acceleration.
 
     ``a_world`` is the gimbal centre's acceleration, gravity excluded (m/s^2, world frame): the
     vibration (base frame, rotated into the world) plus, for ``aircraft``, the coordinated turn
     of the bank pulse, ``g tan(phi_m) R_z(psi) [0, -1, 0]`` (the lateral acceleration that
     keeps the specific force in the body x-z plane; world z up, positive roll turns right),
     plus the flight path's acceleration (:func:`gimbal_sim.flight_path.flight_path_kernel`).
+    The sines are evaluated at ``t`` (:func:`motion_sums`); the plant's integrator stages read
+    the same states from :mod:`gimbal_sim.base_stages`, which evaluates a whole control step's
+    stages at once.
     """
-    if args.code == PROFILE_RECORDED:
-        rot, w, wd, rec_a = recorded_state_kernel(t, args)
-        a0, a1, a2 = rec_a[0], rec_a[1], rec_a[2]
-        e = np.zeros(3)
-    else:
-        e, ed, edd = euler_kernel(t, args.code, args.amplitude, args.omega, args.amp_omega,
-                                  args.amp_omega2, args.phase, args.window)
-        w, wd = body_rate_and_acceleration(e, ed, edd)
-        rot = euler_zyx_matrix(e[0], e[1], e[2])
-        a0 = a1 = a2 = 0.0
-        if args.path[7] != 0.0:  # a coordinated path: the profile rides on its attitude
-            psi, phi, turn = path_attitude_kernel(t, args.path, args.window[_W_GRAVITY])
-            c = np.array([0.0, math.sin(phi) * turn, math.cos(phi) * turn])  # Rx(phi)^T W e3
-            c_b = rot.T @ c
-            w_p = w.copy()
-            w = w + c_b
-            wd = wd - np.cross(w_p, c_b)
-            rot = euler_zyx_matrix(phi, 0.0, psi) @ rot
-    if args.vib_amplitude.shape[1] > 0:
-        ab = vibration_kernel(t, args.vib_amplitude, args.vib_omega, args.vib_phase)
-        a0 += rot[0, 0] * ab[0] + rot[0, 1] * ab[1] + rot[0, 2] * ab[2]
-        a1 += rot[1, 0] * ab[0] + rot[1, 1] * ab[1] + rot[1, 2] * ab[2]
-        a2 += rot[2, 0] * ab[0] + rot[2, 1] * ab[1] + rot[2, 2] * ab[2]
-    if args.code == PROFILE_AIRCRAFT:
-        m_start, m_dur = args.window[_W_M_START], args.window[_W_M_DURATION]
-        m, _, _ = smooth_window(t, m_start, m_start + m_dur, 0.25 * m_dur)
-        lateral = args.window[_W_GRAVITY] * math.tan(args.window[_W_BANK] * m)
-        a0 += lateral * math.sin(e[2])
-        a1 -= lateral * math.cos(e[2])
-    if args.path[0] != 0.0:
-        _, _, pa = flight_path_kernel(t, args.path)
-        a0, a1, a2 = a0 + pa[0], a1 + pa[1], a2 + pa[2]
-    return rot, w, wd, (a0, a1, a2)
+    sums = np.empty((4, 3))
+    motion_sums(t, args, sums)
+    rot, omega, omega_dot = np.empty((3, 3)), np.empty(3), np.empty(3)
+    accel = base_state_from_sums(t, args, sums, rot, omega, omega_dot)
+    return rot, omega, omega_dot, accel
 
 
 @dataclass(frozen=True)

@@ -127,13 +127,13 @@ class PinocchioPlant:
 
 
 def make_plant(backend: str, params: GimbalParams, motion: BaseMotion | None,
-               world: JointWorld | None = None):
+               world: JointWorld | None = None, substeps: int = 2):
     """The plant step of ``backend`` (one of :data:`PLANT_BACKENDS`): an object with
-    ``step(t, x, u, dt, substeps) -> x_next``, on the joint elements ``world`` (default ideal).
-    Only the plant asked for is built."""
+    ``step(t, x, u, dt, substeps) -> x_next``, on the joint elements ``world`` (default ideal),
+    made for ``substeps`` RK4 steps per step. Only the plant asked for is built."""
     if backend == 'closed_form':
         from .compiled_plant import CompiledPlant
-        return CompiledPlant(params, motion, world)
+        return CompiledPlant(params, motion, world, substeps)
     if backend == 'pinocchio':
         return PinocchioPlant(params, motion, world)
     raise SimulatorConfigError(f'plant_backend must be one of {PLANT_BACKENDS}, got {backend!r}')
@@ -170,7 +170,8 @@ class Simulator:
                             max(1, int(round(cfg.rate_hz / cfg.flight_path.pose_rate_hz))))
         self._path_kernel = kernel(flight_path_kernel)
         self.joint_world = JointWorld(params, cfg.friction, cfg.cable, cfg.drive)
-        self.plant = make_plant(cfg.plant_backend, params, self.motion, self.joint_world)
+        self.plant = make_plant(cfg.plant_backend, params, self.motion, self.joint_world,
+                                cfg.substeps)
         self.imu = ImuModel(cfg.imu, params.gravity_m_s2)
         self.encoder = Encoder(cfg.encoder)
         self._static = BaseState.static()
