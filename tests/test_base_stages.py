@@ -135,3 +135,29 @@ def test_the_plant_step_on_the_table_follows_the_direct_one(world):
           f'max |dqd| {np.abs(runs[0][:, 2:] - runs[1][:, 2:]).max():.2e} rad/s')
     np.testing.assert_allclose(runs[0][:, :2], runs[1][:, :2], rtol=0, atol=1e-11)
     np.testing.assert_allclose(runs[0][:, 2:], runs[1][:, 2:], rtol=0, atol=1e-10)
+
+
+def test_consecutive_steps_rotate_the_anchor_and_stay_on_the_direct_evaluation():
+    """3000 consecutive steps (the anchor rotated by dt between exact evaluations every
+    ANCHOR_EVERY_STEPS): the rows of steps 1000 (1000 rotations), 1001 (exact again) and 2999
+    equal the direct evaluation; the phase drift stays far below 1e-11 rad."""
+    from gimbal_sim.base_stages import ANCHOR_EVERY_STEPS
+    motion = BaseMotion(MOTIONS['aircraft+vibration'])
+    args, dt = motion.kernel_args, 1e-3
+    stages = make_base_stages(args, 2)
+    checked = 0
+    for k in range(3000):
+        fill_base_stages(k * dt, dt, 2, stages, args)
+        assert stages.carried[0] == k % (ANCHOR_EVERY_STEPS + 1)
+        if k in (ANCHOR_EVERY_STEPS, ANCHOR_EVERY_STEPS + 1, 2999):
+            for j in range(int(stages.count[0])):
+                rot, w, wd, a = _direct(stages.times[j], args)
+                np.testing.assert_allclose(stages.rot[j], rot, rtol=0, atol=1e-12)
+                np.testing.assert_allclose(stages.omega[j], w, rtol=1e-10, atol=1e-13)
+                np.testing.assert_allclose(stages.alpha[j], wd, rtol=1e-10, atol=1e-11)
+                np.testing.assert_allclose(stages.accel[j], a, rtol=1e-10, atol=1e-11)
+                checked += 1
+    assert checked == 15
+    # A step that does not follow the one held is anchored exactly.
+    fill_base_stages(5.0, dt, 2, stages, args)
+    assert stages.carried[0] == 0

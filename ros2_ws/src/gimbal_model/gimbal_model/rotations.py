@@ -73,8 +73,15 @@ def euler_zyx_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
 @jitable
 def euler_zyx_into(out, roll: float, pitch: float, yaw: float) -> None:
     """:func:`euler_zyx_matrix` written into the (3, 3) array ``out`` (no allocation)."""
-    cr, sr, cp, sp, cy, sy = (math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch),
-                              math.cos(yaw), math.sin(yaw))
+    zyx_from_trig_into(out, math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch),
+                       math.cos(yaw), math.sin(yaw))
+
+
+@jitable
+def zyx_from_trig_into(out, cr: float, sr: float, cp: float, sp: float, cy: float,
+                       sy: float) -> None:
+    """:func:`euler_zyx_into` from the cosines and sines of roll, pitch and yaw (for callers
+    that need them too)."""
     out[0, 0], out[0, 1], out[0, 2] = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
     out[1, 0], out[1, 1], out[1, 2] = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
     out[2, 0], out[2, 1], out[2, 2] = -sp, cp * sr, cp * cr

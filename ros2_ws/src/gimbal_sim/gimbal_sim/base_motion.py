@@ -15,7 +15,7 @@ import numpy as np
 
 from gimbal_model.base_state import BaseState
 from gimbal_model.jit import jitable, kernel
-from gimbal_model.rotations import euler_zyx_into, euler_zyx_matrix
+from gimbal_model.rotations import euler_zyx_matrix, zyx_from_trig_into
 
 from .flight_path import FlightPathConfig, flight_path_kernel, path_attitude_kernel
 
@@ -40,9 +40,15 @@ def body_rate_and_acceleration(e, e_dot, e_ddot) -> tuple:
     ``p, q, r`` of the body rate); written out in scalars (called at every integrator stage).
     """
     r, p = float(e[0]), float(e[1])
+    return body_rate_from_trig(math.cos(r), math.sin(r), math.cos(p), math.sin(p), e_dot,
+                               e_ddot)
+
+
+@jitable
+def body_rate_from_trig(cr: float, sr: float, cp: float, sp: float, e_dot, e_ddot) -> tuple:
+    """:func:`body_rate_and_acceleration` from the cosines and sines of roll and pitch."""
     rd, pd, yd = float(e_dot[0]), float(e_dot[1]), float(e_dot[2])
     rdd, pdd, ydd = float(e_ddot[0]), float(e_ddot[1]), float(e_ddot[2])
-    cr, sr, cp, sp = math.cos(r), math.sin(r), math.cos(p), math.sin(p)
     omega = (rd - sp * yd, cr * pd + sr * cp * yd, -sr * pd + cr * cp * yd)
     omega_dot = (
         rdd - sp * ydd - cp * pd * yd,
@@ -262,8 +268,9 @@ def state_from_sums(t: float, code: int, window, path, vibrates: bool, sums, rot
     """:func:`base_state_from_sums` of a profile other than ``recorded``, on the few arrays it
     reads (the per-stage form: numba reference-counts each array of a tuple it passes on)."""
     e, ed, edd = shaped_euler(t, code, sums, window)
-    w, wd = body_rate_and_acceleration(e, ed, edd)
-    euler_zyx_into(rot, e[0], e[1], e[2])
+    cr, sr, cp, sp = math.cos(e[0]), math.sin(e[0]), math.cos(e[1]), math.sin(e[1])
+    w, wd = body_rate_from_trig(cr, sr, cp, sp, ed, edd)
+    zyx_from_trig_into(rot, cr, sr, cp, sp, math.cos(e[2]), math.sin(e[2]))
     omega[0], omega[1], omega[2] = w
     omega_dot[0], omega_dot[1], omega_dot[2] = wd
     if path[7] != 0.0:  # a coordinated path: the profile rides on its attitude

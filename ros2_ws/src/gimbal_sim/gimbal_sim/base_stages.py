@@ -4,19 +4,20 @@ A control step of ``dt`` held torque is ``substeps`` RK4 steps of ``h = dt / sub
 (:func:`gimbal_sim.joint_world.integrate_with_joint_world`), whose stages ask the base motion at
 ``t + j h / 2``, ``j = 0 .. 2 substeps``: ``2 substeps + 1`` instants per step, each a sum of
 sines over every attitude and vibration component (16 per axis for the realistic world's
-vibration). :func:`fill_base_stages` evaluates the sines once at the step's start ``t`` and
-reaches the other instants by the angle-addition theorem,
+vibration). :func:`fill_base_stages` holds every component's sine and cosine at the step's start
+``t`` (the anchor) and reaches the other instants by the angle-addition theorem,
 
     sin(theta + w delta_j) = sin(theta) cos(w delta_j) + cos(theta) sin(w delta_j),
     cos(theta + w delta_j) = cos(theta) cos(w delta_j) - sin(theta) sin(w delta_j),
 
-with ``cos(w delta_j)``, ``sin(w delta_j)`` computed once per ``(dt, substeps)``: one sine and
-cosine per component per step instead of ``2 substeps + 1`` sines, and the rest of the base
-state (windows, body rate, rotation, flight path) from the shared
-:func:`gimbal_sim.base_motion.base_state_from_sums`. The rounding differs from evaluating each
-instant directly (:func:`gimbal_sim.base_motion.base_state_kernel`) by a few ulp of the phase
-``w t``, the size of the direct evaluation's own rounding at ``t`` of tens of seconds
-(``tests/test_base_stages.py``).
+with ``cos(w delta_j)``, ``sin(w delta_j)`` computed once per ``(dt, substeps)``. When steps
+follow each other the anchor is the previous one rotated by ``dt`` the same way, evaluated
+exactly again every :data:`ANCHOR_EVERY_STEPS` steps: a few multiplications per component and
+instant instead of a sine. The rest of the base state (windows, body rate, rotation, flight
+path) comes from the shared :func:`gimbal_sim.base_motion.state_from_sums`. The result differs
+from evaluating each instant directly (:func:`gimbal_sim.base_motion.base_state_kernel`) by
+about 1e-13 rad of phase, below the direct evaluation's own rounding of ``w t`` at tens of
+seconds (``tests/test_base_stages.py``).
 
 :func:`base_stage_row` serves an instant from the table by its exact float time (the stage
 times are formed by the integrator's own expressions), and any other instant directly, in a
@@ -65,6 +66,7 @@ class BaseStages(NamedTuple):
     anchor_vib_sin: np.ndarray
     anchor_vib_cos: np.ndarray
     sums: np.ndarray
+    carried: np.ndarray
 
 
 def make_base_stages(args: BaseMotionArgs, substeps: int) -> BaseStages:
@@ -81,7 +83,7 @@ def make_base_stages(args: BaseMotionArgs, substeps: int) -> BaseStages:
                       np.zeros((offsets, 3, k)), np.zeros((offsets, 3, k)),
                       np.zeros((offsets, 3, kv)), np.zeros((offsets, 3, kv)),
                       np.zeros((3, k)), np.zeros((3, k)), np.zeros((3, kv)), np.zeros((3, kv)),
-                      np.zeros((4, 3)))
+                      np.zeros((4, 3)), np.zeros(1))
 
 
 @jitable
@@ -123,6 +125,38 @@ def _stage_sums(j: int, sums, att_cos, att_sin, vib_cos, vib_sin, s_att, c_att, 
         sums[SUM_VIBRATION, i] = acc
 
 
+#: Consecutive steps whose anchor is the previous one rotated by ``dt`` (the sines and cosines
+#: then cost nothing per step) before it is evaluated exactly again: 1000 rotations move the
+#: phase by about 1e-13 rad (``tests/test_base_stages.py``).
+ANCHOR_EVERY_STEPS = 1000
+
+
+@jitable
+def _exact_anchor(t: float, stages, args) -> None:
+    """The sines and cosines of every component's phase at ``t``."""
+    for i in range(3):
+        for k in range(stages.att_cos.shape[2]):
+            th = args.omega[i, k] * t + args.phase[i, k]
+            stages.anchor_att_sin[i, k], stages.anchor_att_cos[i, k] = math.sin(th), math.cos(th)
+        for k in range(stages.vib_cos.shape[2]):
+            th = args.vib_omega[i, k] * t + args.vib_phase[i, k]
+            stages.anchor_vib_sin[i, k], stages.anchor_vib_cos[i, k] = math.sin(th), math.cos(th)
+
+
+@jitable
+def _advance_anchor(j: int, att_cos, att_sin, vib_cos, vib_sin, s_att, c_att, s_vib,
+                    c_vib) -> None:
+    """The anchor (sines ``s_*``, cosines ``c_*``) moved by the offset ``delta_j`` (angle
+    addition, as for the stages)."""
+    for i in range(3):
+        for k in range(att_cos.shape[2]):
+            s0, c0, cj, sj = s_att[i, k], c_att[i, k], att_cos[j, i, k], att_sin[j, i, k]
+            s_att[i, k], c_att[i, k] = s0 * cj + c0 * sj, c0 * cj - s0 * sj
+        for k in range(vib_cos.shape[2]):
+            s0, c0, cj, sj = s_vib[i, k], c_vib[i, k], vib_cos[j, i, k], vib_sin[j, i, k]
+            s_vib[i, k], c_vib[i, k] = s0 * cj + c0 * sj, c0 * cj - s0 * sj
+
+
 @jitable
 def fill_base_stages(t: float, dt: float, substeps: int, stages, args) -> bool:
     """Evaluate the base state at every stage instant of the control step ``[t, t + dt]``
@@ -144,13 +178,16 @@ def fill_base_stages(t: float, dt: float, substeps: int, stages, args) -> bool:
     if stages.coef_key[0] != dt or stages.coef_key[1] != substeps:
         _rotation_coefficients(dt, substeps, stages, args)
     recorded, vibrates = args.code == PROFILE_RECORDED, args.vib_amplitude.shape[1] > 0
-    for i in range(3):
-        for k in range(stages.att_cos.shape[2]):
-            th = args.omega[i, k] * t + args.phase[i, k]
-            stages.anchor_att_sin[i, k], stages.anchor_att_cos[i, k] = math.sin(th), math.cos(th)
-        for k in range(stages.vib_cos.shape[2]):
-            th = args.vib_omega[i, k] * t + args.vib_phase[i, k]
-            stages.anchor_vib_sin[i, k], stages.anchor_vib_cos[i, k] = math.sin(th), math.cos(th)
+    if (stages.carried[0] < ANCHOR_EVERY_STEPS and key[1] == dt and key[2] == substeps
+            and abs(t - (key[0] + dt)) <= 1e-9 * dt):
+        # The step after the one held: its anchor is the last one rotated by dt.
+        _advance_anchor(2 * substeps, stages.att_cos, stages.att_sin, stages.vib_cos,
+                        stages.vib_sin, stages.anchor_att_sin, stages.anchor_att_cos,
+                        stages.anchor_vib_sin, stages.anchor_vib_cos)
+        stages.carried[0] += 1.0
+    else:
+        _exact_anchor(t, stages, args)
+        stages.carried[0] = 0.0
     h = dt / substeps
     n = 0
     for i in range(substeps):
