@@ -8,10 +8,10 @@ Run: scripts/bench_offline.sh [--engine compiled|python|both] [--world NAME]
   kernels compiled with numba; its first call, compile or cache load, is timed separately, and
   the scenario set-up is split off); ``python`` is :func:`gimbal_loop.closed_loop.simulate`
   with the Pinocchio plant, with the split between plant, law and outer loop from a profile;
-* Monte Carlo (``--monte-carlo N``): N runs per law with perturbed inertia (+-20 %), Coulomb
-  friction (0.02-0.06 N m), imbalance (CoM offsets +-3 mm) and IMU noise (x0.5-2), seeded;
-  spread of tracking and LOS error per law, and the wall cost per run as N grows (2 workers,
-  ``--mc-engine``, default compiled).
+* Monte Carlo (``--monte-carlo N``): N runs per law of :mod:`gimbal_loop.monte_carlo`
+  (perturbed inertia, friction, imbalance and IMU noise, seeded), on a local process pool or
+  ``--mc-executor dask``; the LOS spread per law and the wall cost per run as N grows (2
+  workers).
 """
 import argparse
 import cProfile
@@ -21,14 +21,13 @@ import pstats
 import statistics
 import sys
 import time
-from multiprocessing import Pool
 
 import numba
 import numpy as np
 
-from gimbal_analysis.metrics import rms
 from gimbal_model.jit import kernel_cache_dir
 from gimbal_loop.experiments import shake_scenario
+from gimbal_loop.monte_carlo import draws, run_campaign, summarize, table
 from gimbal_control.laws import LAW_NAMES
 from gimbal_model.params import GimbalParams
 from gimbal_sim.imu import ImuConfig
@@ -40,26 +39,6 @@ WORLD = None  # --world: every model of a world preset on (gimbal_sim.worlds)
 def shake_run(law_name, truth, imu_cfg, duration_s=10.0, engine='python'):
     return shake_scenario(law_name, 'tuned', True, duration_s, truth=truth,
                           imu_cfg=None if WORLD else imu_cfg, engine=engine, world=WORLD)
-
-
-def perturbed(seed):
-    rng = np.random.default_rng(seed)
-    p = GimbalParams.from_urdf().scaled_inertia(rng.uniform(0.8, 1.2))
-    for i in range(2):
-        p = p.with_link(i, com_m=rng.uniform(-0.003, 0.003, 3))
-        p = p.with_joint(i, coulomb_friction_nm=rng.uniform(0.02, 0.06))
-    imu = ImuConfig(gyro_noise_density_rad_s_sqrt_hz=1e-4 * rng.uniform(0.5, 2.0), seed=seed)
-    return p, imu
-
-
-def mc_job(args):
-    law, seed, duration, engine = args
-    truth, imu = perturbed(seed)
-    t0 = time.perf_counter()
-    r = shake_run(law, truth, imu, duration, engine)
-    wall = time.perf_counter() - t0
-    return law, float(np.max(rms(r.error_rad))), float(rms(r.los_error_rad)), \
-        bool(r.saturated.any()), wall
 
 
 def timed(fn, repeat):
@@ -138,7 +117,8 @@ def main():
     ap.add_argument('--monte-carlo', type=int, nargs='*', default=[],
                     help='Monte Carlo sizes N (e.g. 4 8 16)')
     ap.add_argument('--mc-duration', type=float, default=4.0)
-    ap.add_argument('--mc-engine', choices=('compiled', 'python'), default='compiled')
+    ap.add_argument('--mc-executor', choices=('local', 'dask'), default='local',
+                    help='Monte Carlo on a local process pool or a dask LocalCluster')
     ap.add_argument('--world', default=None,
                     help='world preset (ideal, realistic, harsh): its friction, cable, drive, '
                          'vibration, IMU grade and encoder on (default: the ideal models)')
@@ -155,25 +135,16 @@ def main():
         print(f'machine floor after: {machine_floor():.1f} ns')
     if args.engine in ('python', 'both'):
         bench_python(truth, args.repeat)
-    if args.monte_carlo and args.mc_engine == 'compiled':
-        shake_run('robust', truth, ImuConfig(), 0.01, 'compiled')  # compile once, not per worker
     for n in args.monte_carlo:
-        jobs = [(law, 1000 + i, args.mc_duration, args.mc_engine) for law in LAW_NAMES
-                for i in range(n)]
+        campaign = draws(LAW_NAMES, WORLD or 'ideal', n)
         t0 = time.perf_counter()
-        with Pool(2) as pool:
-            res = pool.map(mc_job, jobs)
+        results = run_campaign(campaign, args.mc_duration, executor=args.mc_executor,
+                               workers=2, progress=False)
         wall = time.perf_counter() - t0
-        print(f'\nMonte Carlo N={n} per law ({len(jobs)} runs of {args.mc_duration} s, '
-              f'{args.mc_engine}, 2 workers): {wall:.1f} s wall, {wall / len(jobs):.3f} s per run')
-        for law in LAW_NAMES:
-            trk = np.array([r[1] for r in res if r[0] == law]) * 1e3
-            los = np.array([r[2] for r in res if r[0] == law]) * 1e3
-            sat = sum(r[3] for r in res if r[0] == law)
-            print(f'  {law:17s} tracking RMS (worse axis) mrad median/p90/max '
-                  f'{np.median(trk):.3f}/{np.percentile(trk, 90):.3f}/{trk.max():.3f}; LOS RMS '
-                  f'mrad {np.median(los):.3f}/{np.percentile(los, 90):.3f}/{los.max():.3f}; '
-                  f'runs saturating {sat}/{n}')
+        print(f'\nMonte Carlo N={n} per law ({len(campaign)} runs of {args.mc_duration} s, '
+              f'{args.mc_executor}, 2 workers, gimbal_loop.monte_carlo): {wall:.1f} s wall, '
+              f'{wall / len(campaign):.3f} s per run')
+        print(table(summarize(results)))
     return 0
 
 

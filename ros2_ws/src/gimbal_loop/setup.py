@@ -22,6 +22,7 @@ setup(
     license='Apache-2.0',
     entry_points={'console_scripts': [
         'paper_experiments_offline = gimbal_loop.experiments:main',
+        'monte_carlo = gimbal_loop.monte_carlo:main',
         'warm_kernels = gimbal_loop.warm_kernels:main',
     ]},
 )
