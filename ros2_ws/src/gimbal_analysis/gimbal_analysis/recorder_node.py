@@ -56,6 +56,7 @@ STACK_TOPICS = {
     '/gimbal/controller_state': 'std_msgs/msg/Float64MultiArray',
     '/gimbal/base_imu': 'sensor_msgs/msg/Imu',
     '/sim/base_truth': 'sensor_msgs/msg/Imu',
+    '/gimbal/payload_imu': 'sensor_msgs/msg/Imu',
     '/sim/base_pose': 'geometry_msgs/msg/PoseStamped',
     '/los/error': 'std_msgs/msg/Float64MultiArray',
     '/gimbal/joint_target': 'std_msgs/msg/Float64MultiArray',

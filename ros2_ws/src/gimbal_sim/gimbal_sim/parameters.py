@@ -11,6 +11,7 @@ from .base_motion import PROFILES, BaseMotionConfig
 from .encoder import EncoderConfig
 from .flight_path import FLIGHT_PATHS, PATH_ATTITUDES, FlightPathConfig
 from .imu import ATTITUDE_OUTPUTS, IMU_GRADES, ImuConfig
+from .payload_imu import PayloadImuConfig
 from .joint_world import FRICTION_MODELS, CableConfig, DriveConfig, FrictionConfig
 from .simulator import PLANT_BACKENDS, SimulatorConfig
 
@@ -180,6 +181,14 @@ SIM_SCHEMA = Schema('gimbal_sim', {
                                    {'read_only': True, 'minimum': 0.0, 'maximum': 100.0}),
     'imu.latency_s': ('IMU sample latency (s)', 0.0, READ_ONLY),
     'imu.seed': ('IMU noise seed', 7, READ_ONLY),
+    'payload_imu.enabled': ('Simulate and publish /gimbal/payload_imu: a rate gyro and '
+                            'accelerometer on the camera (frame camera_link), for direct '
+                            'stabilization', False, READ_ONLY),
+    'payload_imu.grade': ('Payload IMU grade preset (datasheet-class, see imu.grade)', 'tactical',
+                          {'read_only': True, 'choices': IMU_GRADES[1:]}),
+    'payload_imu.rate_hz': ('Payload IMU sample rate (Hz); must divide rate_hz', 1000.0,
+                            {'read_only': True, 'minimum': 1.0, 'maximum': 10000.0}),
+    'payload_imu.seed': ('Payload IMU noise seed', 17, READ_ONLY),
     'encoder.resolution_bits': ('Joint encoder counts per revolution 2^bits; 0 = ideal (true '
                                 'angles and rates in the joint states)', 0,
                                 {'read_only': True, 'minimum': 0, 'maximum': 32}),
@@ -242,6 +251,7 @@ def simulator_config(values) -> SimulatorConfig:
                     base_motion=s.config(BaseMotionConfig, values, 'base_motion.'),
                     flight_path=s.config(FlightPathConfig, values, 'flight_path.'),
                     imu=s.config(ImuConfig, values, 'imu.'),
+                    payload_imu=s.config(PayloadImuConfig, values, 'payload_imu.'),
                     encoder=s.config(EncoderConfig, values, 'encoder.'),
                     friction=s.config(FrictionConfig, values, 'friction.'),
                     cable=s.config(CableConfig, values, 'cable.'),

@@ -3,7 +3,8 @@
 Steps :class:`gimbal_sim.simulator.Simulator` (the plant of ``plant_backend`` on its base, the
 IMU and encoder models, the torque hold) at ``rate_hz`` with the latest
 ``/gimbal/torque_command``, and publishes ``/gimbal/joint_states``, ``/gimbal/base_imu``,
-``/sim/base_truth``, ``/diagnostics`` (and ``/clock`` in lockstep). The node holds transport
+``/sim/base_truth``, ``/diagnostics`` (``/clock`` in lockstep, ``/gimbal/payload_imu`` with
+``payload_imu.enabled``). The node holds transport
 only: parameters (:mod:`gimbal_sim.parameters`), messages, the stepping of ``mode``
 (:mod:`gimbal_sim.stepping`) and diagnostics.
 
@@ -69,7 +70,8 @@ class GimbalSimNode(LockstepStepping, RealtimeStepping, Node):
         self.step_period, self.last_step_wall = RollingStats(5000), None
         self.invalid_logged = False
         self.out = SimOutputs(self, self.sim.imu, with_clock=self.lockstep,
-                              with_pose=self.sim.cfg.flight_path.profile != 'none')
+                              with_pose=self.sim.cfg.flight_path.profile != 'none',
+                              payload_imu=self.sim.payload_imu)
         self.published = self.out.published
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(Float64MultiArray, '/gimbal/torque_command', self._on_torque,
@@ -154,6 +156,7 @@ class GimbalSimNode(LockstepStepping, RealtimeStepping, Node):
         if self.lockstep:
             self.awaiting, self.await_since = True, time.monotonic()
         self.out.joint_state(self.stamp_ns, q, qd, self.sim.applied_nm)
+        self.out.payload_imu(self.sim, self.sim.k)  # a function of this state: after it
 
     def _peers_ready(self) -> bool:
         return (self.out.js.get_subscription_count() >= self.values['min_subscribers'] and

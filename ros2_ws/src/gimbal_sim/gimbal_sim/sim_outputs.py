@@ -14,21 +14,23 @@ from gimbal_ros.cdr import ClockCodec, ImuCodec, JointStateCodec
 from gimbal_ros.messages import JOINT_NAMES, s_to_ns
 from gimbal_ros.qos import STREAM_QOS
 
+from .payload_imu import PAYLOAD_FRAME, PAYLOAD_IMU_TOPIC
+
 STREAMS = ('/gimbal/joint_states', '/gimbal/base_imu', '/sim/base_truth')
 #: The vehicle's pose on its flight path (``flight_path.pose_rate_hz``; with a flight path).
 POSE_TOPIC = '/sim/base_pose'
 
 
-def _imu_codec(imu, truth: bool) -> ImuCodec:
+def _imu_codec(imu, truth: bool, frame: str = 'base_link') -> ImuCodec:
     """Codec with the covariances of ``imu`` (an :class:`ImuModel`; zero for the truth): the
     attitude output's per-axis variance (:meth:`ImuModel.orientation_variance_rad2`) and the
     gyro and accelerometer white noise per sample."""
     if truth:
-        return ImuCodec('base_link', *([0.0] * 9 for _ in range(3)))
+        return ImuCodec(frame, *([0.0] * 9 for _ in range(3)))
     cfg = imu.cfg
     o = imu.orientation_variance_rad2()
     diag = lambda a, b, c: [a, 0.0, 0.0, 0.0, b, 0.0, 0.0, 0.0, c]  # noqa: E731
-    return ImuCodec('base_link', diag(*o), diag(*[cfg.gyro_sigma_rad_s ** 2] * 3),
+    return ImuCodec(frame, diag(*o), diag(*[cfg.gyro_sigma_rad_s ** 2] * 3),
                     diag(*[cfg.accel_sigma_m_s2 ** 2] * 3))
 
 
@@ -42,7 +44,7 @@ def _encode_imu(codec: ImuCodec, sample) -> bytes:
 class SimOutputs:
     """Publishers of the simulator node and what each has published."""
 
-    def __init__(self, node, imu, with_clock: bool, with_pose: bool = False):
+    def __init__(self, node, imu, with_clock: bool, with_pose: bool = False, payload_imu=None):
         self.js = node.create_publisher(JointState, STREAMS[0], STREAM_QOS)
         self.imu = node.create_publisher(Imu, STREAMS[1], STREAM_QOS)
         self.truth = node.create_publisher(Imu, STREAMS[2], STREAM_QOS)
@@ -54,6 +56,11 @@ class SimOutputs:
                                        ((POSE_TOPIC,) if with_pose else ()), 0)
         self.js_codec, self.clock_codec = JointStateCodec(JOINT_NAMES), ClockCodec()
         self.imu_codec, self.truth_codec = _imu_codec(imu, False), _imu_codec(imu, True)
+        self.payload = None
+        if payload_imu is not None:  # a PayloadImu: /gimbal/payload_imu in camera_link
+            self.payload = node.create_publisher(Imu, PAYLOAD_IMU_TOPIC, STREAM_QOS)
+            self.payload_codec = _imu_codec(payload_imu.model, False, PAYLOAD_FRAME)
+            self.published[PAYLOAD_IMU_TOPIC] = 0
 
     def exogenous(self, sim, k: int) -> None:
         """IMU sample(s) due at step ``k`` and the base truth: functions of the base motion only."""
@@ -80,6 +87,14 @@ class SimOutputs:
         o.x, o.y, o.z, o.w = quaternion_xyzw(sim.base_state(t).rotation_world_from_base)
         self.pose.publish(msg)
         self.published[POSE_TOPIC] += 1
+
+    def payload_imu(self, sim, k: int) -> None:
+        """The payload IMU sample(s) due at step ``k`` (of the state of step ``k``)."""
+        if self.payload is None:
+            return
+        for sample in sim.payload_imu_ready(k):
+            self.payload.publish(_encode_imu(self.payload_codec, sample))
+            self.published[PAYLOAD_IMU_TOPIC] += 1
 
     def joint_state(self, stamp_ns: int, q, qd, effort) -> None:
         """The joint state (effort = the torque applied over the last step), then ``/clock``."""

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gimbal_model.base_state import BaseState
+from gimbal_model.frames import GimbalFrames
 from gimbal_model.jit import kernel
 from gimbal_model.params import GimbalParams
 
@@ -28,6 +29,7 @@ from .base_motion import BaseMotion, BaseMotionConfig, make_base_motion
 from .flight_path import FlightPathConfig, flight_path_kernel
 from .encoder import Encoder, EncoderConfig
 from .imu import ImuConfig, ImuModel, ImuSample
+from .payload_imu import PayloadImu, PayloadImuConfig
 from .joint_world import (CableConfig, DriveConfig, FrictionConfig, JointWorld,
                           integrate_with_joint_world, joint_torque)
 
@@ -62,6 +64,8 @@ class SimulatorConfig:
     friction, cable, drive
         The truth's joint elements (:mod:`gimbal_sim.joint_world`; defaults ideal: the URDF's
         friction, no cable, an ideal drive).
+    payload_imu
+        The IMU on the camera (:mod:`gimbal_sim.payload_imu`; default off).
     """
 
     rate_hz: float = 1000.0
@@ -77,6 +81,7 @@ class SimulatorConfig:
     friction: FrictionConfig = field(default_factory=FrictionConfig)
     cable: CableConfig = field(default_factory=CableConfig)
     drive: DriveConfig = field(default_factory=DriveConfig)
+    payload_imu: PayloadImuConfig = field(default_factory=PayloadImuConfig)
 
     def __post_init__(self):
         if self.plant_backend not in PLANT_BACKENDS:
@@ -91,6 +96,10 @@ class SimulatorConfig:
         if abs(ratio - round(ratio)) > 1e-9 or ratio < 1:
             raise SimulatorConfigError(f'imu.rate_hz ({self.imu.rate_hz}) must divide rate_hz '
                                        f'({self.rate_hz})')
+        ratio = self.rate_hz / self.payload_imu.rate_hz
+        if self.payload_imu.enabled and (abs(ratio - round(ratio)) > 1e-9 or ratio < 1):
+            raise SimulatorConfigError(f'payload_imu.rate_hz ({self.payload_imu.rate_hz}) must '
+                                       f'divide rate_hz ({self.rate_hz})')
 
     @property
     def dt_s(self) -> float:
@@ -173,6 +182,11 @@ class Simulator:
         self.plant = make_plant(cfg.plant_backend, params, self.motion, self.joint_world,
                                 cfg.substeps)
         self.imu = ImuModel(cfg.imu, params.gravity_m_s2)
+        self.payload_imu = None
+        if cfg.payload_imu.enabled:
+            self.payload_imu = PayloadImu(cfg.payload_imu, GimbalFrames.from_urdf().camera.rotation,
+                                          params.gravity_m_s2)
+            self._payload_every = int(round(cfg.rate_hz / cfg.payload_imu.rate_hz))
         self.encoder = Encoder(cfg.encoder)
         self._static = BaseState.static()
         self.limit_nm = np.asarray(params.effort_limit_nm, dtype=float)
@@ -263,6 +277,17 @@ class Simulator:
     def imu_ready(self, k: int) -> list[ImuSample]:
         """IMU samples whose output time (validity plus latency) has come at step ``k``."""
         return self.imu.pop_ready(k * self.dt)
+
+    def payload_imu_ready(self, k: int) -> list[ImuSample]:
+        """Payload IMU samples at step ``k`` (call with the state of step ``k``): sampled if
+        ``k`` is one of its instants, and those whose output time has come (none when
+        ``payload_imu.enabled`` is false)."""
+        if self.payload_imu is None:
+            return []
+        t = k * self.dt
+        if k % self._payload_every == 0:
+            self.payload_imu.measure(t, self.x[:2], self.x[2:], self.base_state(t))
+        return self.payload_imu.pop_ready(t)
 
     def base_truth(self, k: int, base: BaseState) -> ImuSample:
         """The true base motion as an ideal IMU sample (analysis only)."""

@@ -1,0 +1,92 @@
+"""The payload IMU: a rate gyro and accelerometer on the camera (``camera_link``), for direct
+LOS stabilization (issue #15).
+
+Its motion is the elevation link's: attitude ``R_W,cam = R_WB R_0^2(q) R_2,cam`` and inertial
+rate ``omega_cam = R_2,cam^T omega_2`` with ``omega_2`` of
+:func:`gimbal_model.kinematics.elevation_link_angular_velocity` (``R_2,cam`` the URDF's fixed
+``camera`` joint, :class:`gimbal_model.frames.GimbalFrames`). The sensor sits at the gimbal
+centre: the accelerometer sees the centre's acceleration, not the lever arm of the lens offset
+(a few centimetres; its centripetal term is below 1e-3 m/s^2 at the base rates here). The
+errors are those of an :class:`gimbal_sim.imu.ImuModel` of the chosen grade, its own seed.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from gimbal_model.base_state import BaseState
+from gimbal_model.kinematics import elevation_link_angular_velocity, link_rotations
+
+from .imu import IMU_GRADES, ImuConfig, ImuModel
+
+#: The topic and frame of the payload IMU.
+PAYLOAD_IMU_TOPIC = '/gimbal/payload_imu'
+PAYLOAD_FRAME = 'camera_link'
+
+
+class PayloadImuError(ValueError):
+    """Invalid payload IMU settings."""
+
+
+@dataclass(frozen=True)
+class PayloadImuConfig:
+    """The simulator's ``payload_imu.*`` parameters.
+
+    Attributes
+    ----------
+    enabled : bool
+        Simulate and publish the payload IMU.
+    grade : str
+        One of :data:`gimbal_sim.imu.IMU_GRADES` but ``custom`` (datasheet-class presets).
+    rate_hz : float
+        Sample rate (Hz); must divide the simulator's rate.
+    seed : int
+        Its noise seed (independent of the base IMU's).
+    """
+
+    enabled: bool = False
+    grade: str = 'tactical'
+    rate_hz: float = 1000.0
+    seed: int = 17
+
+    def __post_init__(self):
+        if self.grade not in IMU_GRADES[1:]:
+            raise PayloadImuError(f'payload_imu.grade must be one of {IMU_GRADES[1:]}, got '
+                                  f'{self.grade!r}')
+        if not self.rate_hz > 0:
+            raise PayloadImuError(f'payload_imu.rate_hz must be > 0, got {self.rate_hz}')
+
+    def imu_config(self) -> ImuConfig:
+        """The error model of this grade (:class:`gimbal_sim.imu.ImuConfig`)."""
+        return ImuConfig(rate_hz=self.rate_hz, grade=self.grade, seed=self.seed)
+
+
+def payload_state(q_rad, qd_rad_s, base: BaseState, camera_rotation) -> BaseState:
+    """The camera frame's motion as a :class:`BaseState` (what an IMU on it senses):
+    ``R_W,cam``, ``omega_cam`` (camera frame, rad/s) and the centre's acceleration (world). The
+    angular acceleration is NaN: no IMU reads it, and it would need the joint accelerations."""
+    _, r02 = link_rotations(np.asarray(q_rad, dtype=float))
+    cam = np.asarray(camera_rotation, dtype=float)
+    omega_2 = elevation_link_angular_velocity(q_rad, qd_rad_s, base.angular_velocity_base_rad_s)
+    return BaseState(base.rotation_world_from_base @ r02 @ cam, cam.T @ omega_2,
+                     np.full(3, np.nan), base.linear_acceleration_world_m_s2)
+
+
+class PayloadImu:
+    """The payload IMU model: samples of :func:`payload_state` through an :class:`ImuModel`."""
+
+    def __init__(self, cfg: PayloadImuConfig, camera_rotation, gravity_m_s2: float):
+        self.cfg = cfg
+        self.camera_rotation = np.asarray(camera_rotation, dtype=float)
+        self.model = ImuModel(cfg.imu_config(), gravity_m_s2)
+
+    def measure(self, t_s: float, q_rad, qd_rad_s, base: BaseState):
+        """A sample valid at ``t_s`` (queued by the model; read with :meth:`pop_ready`) and the
+        true payload motion it was taken of."""
+        truth = payload_state(q_rad, qd_rad_s, base, self.camera_rotation)
+        return self.model.measure(t_s, truth), truth
+
+    def pop_ready(self, t_s: float):
+        """Samples whose output time has come."""
+        return self.model.pop_ready(t_s)
