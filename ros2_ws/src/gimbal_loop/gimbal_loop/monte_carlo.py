@@ -253,7 +253,7 @@ def write_outputs(results: list[dict], rows: list[dict], out_dir: str, meta: dic
     for law in dict.fromkeys(r['law'] for r in results):
         v = [r['los_rms_mrad'] for r in results if r['law'] == law and not r['error']]
         if v:
-            ax.hist(v, bins=30, alpha=0.5, label=law)
+            ax.hist(v, bins=30, histtype='step', linewidth=1.5, label=law)
     ax.set_xlabel('LOS error RMS (mrad)')
     ax.set_ylabel('runs')
     ax.set_title(f"Monte Carlo, {meta['world']} world, {meta['runs_per_law']} runs x "

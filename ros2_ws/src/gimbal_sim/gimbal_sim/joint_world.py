@@ -226,7 +226,12 @@ def bristle_deflection(w, i: int, z0: float, d: float, v: float) -> float:
     rate ``v``: ``s g / sigma0 + (z0 - s g / sigma0) exp(-sigma0 |d| / g)``, ``s = sgn(d)``."""
     if d == 0.0:
         return z0
-    g = stribeck_level(w, i, v)
+    return _bristle_deflection_at(w, i, z0, d, stribeck_level(w, i, v))
+
+
+@jitable
+def _bristle_deflection_at(w, i: int, z0: float, d: float, g: float) -> float:
+    """:func:`bristle_deflection` for the Stribeck level ``g`` at the rate (``d != 0``)."""
     sigma0 = w[W_SIGMA0 + i]
     zs = math.copysign(g / sigma0, d)
     return zs + (z0 - zs) * math.exp(-sigma0 * abs(d) / g)
@@ -238,11 +243,13 @@ def joint_friction(w, state, i: int, q_i: float, v: float) -> float:
     model = w[W_MODEL]
     if model == FRICTION_NOMINAL:
         return w[W_FC + i] * math.tanh(v / w[W_VS]) + w[W_B + i] * v
+    g = stribeck_level(w, i, v)
     if model == FRICTION_STRIBECK:
-        return stribeck_level(w, i, v) * math.tanh(v / w[W_VS]) + w[W_B + i] * v
+        return g * math.tanh(v / w[W_VS]) + w[W_B + i] * v
     sigma0 = w[W_SIGMA0 + i]
-    z = bristle_deflection(w, i, state[S_Z0 + i], q_i - state[S_Q0 + i], v)
-    z_dot = v - sigma0 * abs(v) * z / stribeck_level(w, i, v)
+    d = q_i - state[S_Q0 + i]
+    z = state[S_Z0 + i] if d == 0.0 else _bristle_deflection_at(w, i, state[S_Z0 + i], d, g)
+    z_dot = v - sigma0 * abs(v) * z / g
     return sigma0 * z + w[W_SIGMA1 + i] * z_dot + w[W_B + i] * v
 
 
@@ -269,22 +276,31 @@ def cable_torque(w, state, q_az: float) -> float:
 
 
 @jitable
-def drive_current(w, state, i: int, t: float, u: float) -> float:
-    """Current-loop output of joint ``i`` at ``t`` (torque units, N m) for the held command
-    ``u`` (N m, clipped at the effort limit) through the DAC."""
-    uq = quantize_command(w, i, u)
+def drive_decay(w, state, t: float) -> float:
+    """``exp(-(t - t0) / tau)`` of the current loop at ``t`` since the substep's start ``t0``
+    (0 for an ideal drive, ``tau = 0``): one factor for both joints."""
     tau = w[W_DRIVE_TAU]
-    if tau == 0.0:
-        return uq
-    return uq + (state[S_CURRENT + i] - uq) * math.exp(-(t - state[S_T0]) / tau)
+    return 0.0 if tau == 0.0 else math.exp(-(t - state[S_T0]) / tau)
 
 
 @jitable
-def joint_drive(w, state, i: int, t: float, q_i: float, u_i: float) -> float:
-    """Motor torque of joint ``i`` (N m) at ``t`` for the held command ``u_i``: the current loop,
-    the current limit, the torque constant and the ripple at angle ``q_i``."""
+def drive_current(w, state, i: int, u: float, decay: float) -> float:
+    """Current-loop output of joint ``i`` (torque units, N m) for the held command ``u`` (N m,
+    clipped at the effort limit) through the DAC, ``decay`` (:func:`drive_decay`) after the
+    substep's start: the first-order lag ``u_q + (i_0 - u_q) exp(-(t - t0) / tau)``."""
+    uq = quantize_command(w, i, u)
+    if decay == 0.0:
+        return uq
+    return uq + (state[S_CURRENT + i] - uq) * decay
+
+
+@jitable
+def joint_drive(w, state, i: int, decay: float, q_i: float, u_i: float) -> float:
+    """Motor torque of joint ``i`` (N m) for the held command ``u_i``, ``decay``
+    (:func:`drive_decay`) after the substep's start: the current loop, the current limit, the
+    torque constant and the ripple at angle ``q_i``."""
     lim = w[W_I_LIMIT + i]
-    cur = min(max(drive_current(w, state, i, t, u_i), -lim), lim)
+    cur = min(max(drive_current(w, state, i, u_i, decay), -lim), lim)
     amp = w[W_RIPPLE_A + i]
     if amp == 0.0:
         return cur * w[W_KT + i]
@@ -295,9 +311,10 @@ def joint_drive(w, state, i: int, t: float, q_i: float, u_i: float) -> float:
 def joint_torque(w, state, t: float, q, qd, u) -> tuple:
     """Net joint torque ``tau_drive - F - tau_cable`` (N m) at one integrator stage, for the
     held command ``u`` (N m, clipped at the effort limit)."""
-    az = (joint_drive(w, state, 0, t, q[0], u[0]) - joint_friction(w, state, 0, q[0], qd[0])
+    decay = drive_decay(w, state, t)
+    az = (joint_drive(w, state, 0, decay, q[0], u[0]) - joint_friction(w, state, 0, q[0], qd[0])
           - cable_torque(w, state, q[0]))
-    el = joint_drive(w, state, 1, t, q[1], u[1]) - joint_friction(w, state, 1, q[1], qd[1])
+    el = joint_drive(w, state, 1, decay, q[1], u[1]) - joint_friction(w, state, 1, q[1], qd[1])
     return az, el
 
 
@@ -319,8 +336,9 @@ def begin_substep(state, t: float, x) -> None:
 @jitable
 def end_substep(w, state, t: float, x, u) -> None:
     """Carry the elements' memory to the substep's end (time ``t``, state ``x``, command ``u``)."""
+    decay = drive_decay(w, state, t)
     for i in range(2):
-        state[S_CURRENT + i] = drive_current(w, state, i, t, u[i])
+        state[S_CURRENT + i] = drive_current(w, state, i, u[i], decay)
         if w[W_MODEL] == FRICTION_LUGRE:
             state[S_Z0 + i] = bristle_deflection(w, i, state[S_Z0 + i], x[i] - state[S_Q0 + i],
                                                  x[2 + i])
