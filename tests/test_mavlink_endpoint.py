@@ -4,7 +4,8 @@ takes primary control, points the gimbal with GIMBAL_MANAGER_SET_PITCHYAW and
 DO_GIMBAL_MANAGER_PITCHYAW, sees GIMBAL_DEVICE_ATTITUDE_STATUS and GIMBAL_MANAGER_STATUS
 report it, then with GIMBAL_MANAGER_SET_ATTITUDE and DO_SET_ROI_LOCATION (the vehicle's
 pose at the world origin, published by the test); a second system's command is denied and its
-setpoint ignored."""
+setpoint ignored until the ground station makes it the secondary control, when its
+GIMBAL_MANAGER_SET_MANUAL_CONTROL points the gimbal; a third system's stick is ignored."""
 import math
 import os
 import socket
@@ -57,7 +58,10 @@ class Station:
     def command(self, cmd, *params):
         p = list(params) + [0.0] * (7 - len(params))
         self.conn.mav.command_long_send(1, 154, cmd, 0, *p)
-        return self.wait('COMMAND_ACK', lambda m: m.command == cmd).result
+        # the endpoint answers the last sender: an acknowledgement for another system may
+        # arrive here too
+        return self.wait('COMMAND_ACK', lambda m: m.command == cmd and
+                         m.target_system == self.sysid).result
 
 
 def pointing(station, pitch_deg, yaw_deg, tol_deg=0.2, timeout=60.0):
@@ -147,6 +151,22 @@ def test_ground_station_takes_control_points_the_gimbal_and_others_are_denied():
             math.radians(80), math.nan, math.nan)
         time.sleep(1.0)
         pointing(other, roi_pitch, 45.0, tol_deg=0.3, timeout=5.0)  # still where it was
+        # the ground station makes it the secondary control: its stick now points the gimbal
+        # (pitch -0.25 -> -22.5 deg, yaw 0.5 -> 90 deg east of north), a third one's does not
+        assert gcs.command(mav.MAV_CMD_DO_GIMBAL_MANAGER_CONFIGURE, -1, -1, 42, 190) == \
+            mav.MAV_RESULT_ACCEPTED
+        status = gcs.wait('GIMBAL_MANAGER_STATUS', lambda m: m.secondary_control_sysid == 42)
+        assert (status.primary_control_sysid, status.secondary_control_compid) == (255, 190)
+        other.conn.mav.gimbal_manager_set_manual_control_send(
+            1, 154, mav.GIMBAL_MANAGER_FLAGS_YAW_LOCK | mav.GIMBAL_MANAGER_FLAGS_YAW_IN_EARTH_FRAME,
+            0, -0.25, 0.5, math.nan, math.nan)
+        pointing(other, -22.5, 90.0)
+        third = Station(port, 9)
+        third.heartbeat()
+        third.conn.mav.gimbal_manager_set_manual_control_send(
+            1, 154, mav.GIMBAL_MANAGER_FLAGS_YAW_IN_EARTH_FRAME, 0, 0.0, -0.5, math.nan, math.nan)
+        time.sleep(1.0)
+        pointing(third, -22.5, 90.0, timeout=5.0)  # still where the secondary put it
         assert endpoint.alive() and stab.alive()
     finally:
         gimbal.stop()
@@ -155,4 +175,5 @@ def test_ground_station_takes_control_points_the_gimbal_and_others_are_denied():
         probe.close()
     out = endpoint.output()
     assert rc_e == 0 and rc_s == 0, out
-    assert "'accepted': 5" in out and "'denied': 3" in out and 'ignored: the primary control is (255, 190)' in out
+    assert "'accepted': 6" in out and "'denied': 4" in out, out[-3000:]
+    assert 'ignored: the primary control is (255, 190), the secondary None' in out

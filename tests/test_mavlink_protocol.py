@@ -93,6 +93,37 @@ def test_primary_control():
     assert p.configure(b, 7, 9) == F.MAV_RESULT_ACCEPTED and p.primary == (7, 9)
 
 
+def test_secondary_control():
+    """The secondary (params 3, 4) may command beside the primary; a third system may not;
+    an invalid field changes neither."""
+    p = GimbalManagerProtocol()
+    gcs, pilot, other = (255, 190), (42, 1), (7, 7)
+    assert p.configure(gcs, -2, -2, 42, 1) == F.MAV_RESULT_ACCEPTED
+    assert (p.primary, p.secondary) == (gcs, pilot)
+    assert p.in_control(gcs) and p.in_control(pilot) and not p.in_control(other)
+    assert p.configure(other, -2, -2, -2, -2) == F.MAV_RESULT_DENIED
+    assert p.configure(pilot, -1, -1, -3, -3) == F.MAV_RESULT_ACCEPTED  # the pilot lets go
+    assert (p.primary, p.secondary) == (gcs, None) and not p.in_control(pilot)
+    assert p.configure(gcs, -1, -1, -5, 0) == F.MAV_RESULT_DENIED
+    assert (p.primary, p.secondary) == (gcs, None)
+
+
+def test_manual_control_scales_the_stick():
+    p = GimbalManagerProtocol(manual_max_rate_rad_s=0.4)
+    (a,) = p.manual_control(0, math.nan, math.nan, 0.5, -1.0)  # half up, full left
+    assert a.kind == 'rate' and a.value[1:] == pytest.approx((-0.2, 0.4))
+    (a,) = p.manual_control(F.GIMBAL_MANAGER_FLAGS_YAW_IN_EARTH_FRAME, -0.5, 0.25, math.nan,
+                            math.nan)  # pitch -45 deg, yaw 45 deg (east of north)
+    assert (a.kind, a.frame) == ('attitude', 'world')
+    los = los_of(a.value)
+    assert math.degrees(math.asin(los[2])) == pytest.approx(-45.0, abs=1e-9)
+    assert math.degrees(math.atan2(los[0], los[1])) == pytest.approx(45.0, abs=1e-9)  # ENU
+    with pytest.raises(ValueError, match='-1..1'):
+        p.manual_control(0, math.nan, math.nan, 1.5, 0.0)
+    with pytest.raises(ValueError, match='both be set'):
+        p.manual_control(0, 0.2, math.nan, math.nan, math.nan)
+
+
 def test_roi_location_on_the_local_tangent_plane():
     north = geodetic_to_enu(0.001, 0.0, 0.0, (0.0, 0.0, 0.0))
     assert north[1] == pytest.approx(6378137.0 * (1 - 6.69437999014e-3) * math.radians(1e-3),

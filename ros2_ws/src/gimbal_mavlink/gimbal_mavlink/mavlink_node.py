@@ -5,15 +5,17 @@ A MAVLink component (``system_id``, ``component_id`` 154 MAV_COMP_ID_GIMBAL) on 
 sender) in front of the stack's gimbal manager (:mod:`los_stabilizer.pointing`):
 
 accepted
-    GIMBAL_MANAGER_SET_ATTITUDE, GIMBAL_MANAGER_SET_PITCHYAW, COMMAND_LONG
-    DO_GIMBAL_MANAGER_PITCHYAW, DO_GIMBAL_MANAGER_CONFIGURE (primary control; commands from
-    another system are then denied with COMMAND_ACK), DO_SET_ROI_LOCATION (COMMAND_LONG or
+    GIMBAL_MANAGER_SET_ATTITUDE, GIMBAL_MANAGER_SET_PITCHYAW, GIMBAL_MANAGER_SET_MANUAL_CONTROL
+    (a stick's -1..1, rates scaled by ``manual_max_rate_rad_s``), COMMAND_LONG
+    DO_GIMBAL_MANAGER_PITCHYAW, DO_GIMBAL_MANAGER_CONFIGURE (primary and secondary control;
+    commands from any other system are then denied with COMMAND_ACK), DO_SET_ROI_LOCATION (COMMAND_LONG or
     COMMAND_INT; converted to the stack's ENU world about ``home_lat_lon_alt``),
     DO_SET_ROI_NONE, REQUEST_MESSAGE for GIMBAL_MANAGER_INFORMATION;
 sent
     HEARTBEAT, GIMBAL_MANAGER_INFORMATION (capability flags of what the stack does: pitch and
     yaw, lock and follow, neutral, retract, global ROI, yaw in the earth frame; the URDF's
-    limits), GIMBAL_MANAGER_STATUS (flags from ``/gimbal/status``, the primary control) and
+    limits), GIMBAL_MANAGER_STATUS (flags from ``/gimbal/status``, the primary and secondary
+    control) and
     GIMBAL_DEVICE_ATTITUDE_STATUS (the camera's attitude in NED from ``/gimbal/base_imu`` and
     ``/gimbal/joint_states``: what the stack measures), each at its rate.
 
@@ -74,6 +76,9 @@ PARAMETERS = Schema('mavlink_gimbal', {
                          [0.0, 0.0, 0.0], {'read_only': True}),
     'model.params_file': ('YAML overrides of the URDF (the limits reported)', '',
                           {'read_only': True}),
+    'manual_max_rate_rad_s': ('LOS rate of a full GIMBAL_MANAGER_SET_MANUAL_CONTROL stick '
+                              '(rad/s)', 0.5, {'read_only': True, 'minimum': 0.01,
+                                               'maximum': 10.0}),
     'min_command_subscribers': ('Matched subscriptions /gimbal/attitude_target, '
                                 '/gimbal/rate_command and /gimbal/roi must each have before '
                                 'MAVLink commands are taken (the stabilizer)', 1,
@@ -95,7 +100,7 @@ class MavlinkGimbal(Node):
         home = v['home_lat_lon_alt']
         if len(home) != 3 or not all(math.isfinite(x) for x in home):
             raise SystemExit('mavlink_gimbal: home_lat_lon_alt needs [lat, lon, alt]')
-        self.protocol = GimbalManagerProtocol(tuple(home))
+        self.protocol = GimbalManagerProtocol(tuple(home), self.v['manual_max_rate_rad_s'])
         params = load_params(v['model.params_file'] or None)
         self.limits = list(zip(params.lower_limit_rad, params.upper_limit_rad))
         self.frames = GimbalFrames.from_urdf()
@@ -198,7 +203,8 @@ class MavlinkGimbal(Node):
     def _handle(self, msg) -> None:
         kind = msg.get_type()
         sender = (msg.get_srcSystem(), msg.get_srcComponent())
-        if kind in ('GIMBAL_MANAGER_SET_ATTITUDE', 'GIMBAL_MANAGER_SET_PITCHYAW', 'COMMAND_LONG',
+        if kind in ('GIMBAL_MANAGER_SET_ATTITUDE', 'GIMBAL_MANAGER_SET_PITCHYAW',
+                    'GIMBAL_MANAGER_SET_MANUAL_CONTROL', 'COMMAND_LONG',
                     'COMMAND_INT') and not self.ready():
             self.throttle.warn('ready', f'{kind} from {sender} not taken: the stack has not '
                                'matched the command topics yet (HEARTBEAT: standby)')
@@ -212,10 +218,11 @@ class MavlinkGimbal(Node):
                     msg.flags, msg.q, (msg.angular_velocity_x, msg.angular_velocity_y,
                                        msg.angular_velocity_z)))
                 self.counts['accepted'] += 1
-        elif kind == 'GIMBAL_MANAGER_SET_PITCHYAW':
+        elif kind in ('GIMBAL_MANAGER_SET_PITCHYAW', 'GIMBAL_MANAGER_SET_MANUAL_CONTROL'):
             if self._for_me(msg) and self._allowed(sender, kind):
-                self._act(self.protocol.set_pitch_yaw(msg.flags, msg.pitch, msg.yaw,
-                                                      msg.pitch_rate, msg.yaw_rate))
+                handle = self.protocol.set_pitch_yaw if kind.endswith('PITCHYAW') else \
+                    self.protocol.manual_control
+                self._act(handle(msg.flags, msg.pitch, msg.yaw, msg.pitch_rate, msg.yaw_rate))
                 self.counts['accepted'] += 1
         elif kind in ('COMMAND_LONG', 'COMMAND_INT'):
             if getattr(msg, 'target_system', 0) not in (0, self.v['system_id']) or \
@@ -229,7 +236,8 @@ class MavlinkGimbal(Node):
             return True
         self.counts['denied'] += 1
         self.throttle.warn('denied', f'{kind} from {sender[0]}/{sender[1]} ignored: the primary '
-                           f'control is {self.protocol.primary}')
+                           f'control is {self.protocol.primary}, the secondary '
+                           f'{self.protocol.secondary}')
         return False
 
     def _command(self, msg, sender, is_int: bool) -> int:
@@ -244,10 +252,12 @@ class MavlinkGimbal(Node):
         if c not in known:
             return mav.MAV_RESULT_UNSUPPORTED
         if c == mav.MAV_CMD_DO_GIMBAL_MANAGER_CONFIGURE:
-            result = self.protocol.configure(sender, msg.param1, msg.param2)
+            result = self.protocol.configure(sender, msg.param1, msg.param2, msg.param3,
+                                             msg.param4)
             self.get_logger().info(f'DO_GIMBAL_MANAGER_CONFIGURE from {sender}: '
                                    f'{"accepted" if result == mav.MAV_RESULT_ACCEPTED else "denied"}'
-                                   f'; primary control {self.protocol.primary}')
+                                   f'; primary control {self.protocol.primary}, secondary '
+                                   f'{self.protocol.secondary}')
             if result != mav.MAV_RESULT_ACCEPTED:
                 self.counts['denied'] += 1
             return result
@@ -294,9 +304,10 @@ class MavlinkGimbal(Node):
 
     def _manager_status(self) -> None:
         primary = self.protocol.primary or (0, 0)
+        secondary = self.protocol.secondary or (0, 0)
         self.conn.mav.gimbal_manager_status_send(self._ms(), manager_flags(self.status),
                                                  self.v['gimbal_device_id'], primary[0],
-                                                 primary[1], 0, 0)
+                                                 primary[1], secondary[0], secondary[1])
 
     def _attitude_status(self) -> None:
         if self.raw_state is None or self.raw_imu is None:

@@ -9,10 +9,15 @@ a MAVLink attitude ``R_NED_FRD`` of the camera is ``R_ENU_FLU = R_ENU_NED R_NED_
 in ROS; a MAVLink body rate ``(x, y, z)`` is ``(x, -y, -z)`` in FLU. The LOS is the camera's
 x axis in both.
 
-Control (GIMBAL_MANAGER_CONFIGURE / DO_GIMBAL_MANAGER_CONFIGURE): until a primary control is
-configured every sender is accepted; once one is, commands and setpoints from any other
-system are denied (COMMAND_ACK DENIED, or ignored for the setpoint messages, which have no
-acknowledgement) until the primary releases control (``-3``).
+Control (DO_GIMBAL_MANAGER_CONFIGURE): until a primary control is configured every sender is
+accepted; once one is, only the primary and the secondary control (e.g. a pilot's station
+beside the autopilot or ground station) are: commands and setpoints from any other system are
+denied (COMMAND_ACK DENIED, or ignored for the setpoint messages, which have no
+acknowledgement) until the primary is released (``-3``).
+
+Manual control (GIMBAL_MANAGER_SET_MANUAL_CONTROL, a stick's unitless -1..1): angles scale to
+pitch +-90 deg and yaw +-180 deg, rates to +-``manual_max_rate_rad_s``; NaN leaves a value
+unset, as in GIMBAL_MANAGER_SET_PITCHYAW.
 """
 from __future__ import annotations
 
@@ -122,32 +127,44 @@ class Action:
 class GimbalManagerProtocol:
     """Primary control and the translation of accepted messages into :class:`Action` s."""
 
-    def __init__(self, home_lat_lon_alt=(0.0, 0.0, 0.0)):
-        self.primary = None  # (sysid, compid) or None
+    def __init__(self, home_lat_lon_alt=(0.0, 0.0, 0.0), manual_max_rate_rad_s: float = 0.5):
+        self.primary = None    # (sysid, compid) or None
+        self.secondary = None  # (sysid, compid) or None
         self.home = tuple(home_lat_lon_alt)
+        self.manual_max_rate_rad_s = float(manual_max_rate_rad_s)
         self.denied = 0
 
     def in_control(self, sender) -> bool:
-        """Whether ``sender`` (sysid, compid) may command: no primary yet, or the primary."""
-        return self.primary is None or tuple(sender) == self.primary
+        """Whether ``sender`` (sysid, compid) may command: no primary yet, or the primary or
+        the secondary control."""
+        return self.primary is None or tuple(sender) in (self.primary, self.secondary)
 
-    def configure(self, sender, sysid_primary: float, compid_primary: float) -> int:
-        """DO_GIMBAL_MANAGER_CONFIGURE's primary fields: ``-1`` leave, ``-2`` the sender,
-        ``-3`` release, else that system. Returns the MAV_RESULT."""
+    def configure(self, sender, sysid_primary: float, compid_primary: float,
+                  sysid_secondary: float = -1.0, compid_secondary: float = -1.0) -> int:
+        """DO_GIMBAL_MANAGER_CONFIGURE: for the primary (params 1, 2) and the secondary control
+        (params 3, 4) each, ``-1`` leave, ``-2`` the sender, ``-3`` release, else that system.
+        Both are checked before either changes. Returns the MAV_RESULT."""
         if not self.in_control(sender):
             self.denied += 1
             return F.MAV_RESULT_DENIED
-        s = int(sysid_primary)
-        if s == -1:
-            return F.MAV_RESULT_ACCEPTED
-        if s == -3:
-            self.primary = None
-        elif s == -2:
-            self.primary = tuple(sender)
-        elif s >= 0:
-            self.primary = (s, int(compid_primary))
-        else:
+        keep = object()
+        new = []
+        for sysid, compid, old in ((sysid_primary, compid_primary, self.primary),
+                                   (sysid_secondary, compid_secondary, self.secondary)):
+            s = int(sysid)
+            if s == -1:
+                new.append(old)
+            elif s == -3:
+                new.append(None)
+            elif s == -2:
+                new.append(tuple(sender))
+            elif s >= 0:
+                new.append((s, int(compid)))
+            else:
+                new.append(keep)
+        if keep in new:
             return F.MAV_RESULT_DENIED
+        self.primary, self.secondary = new
         return F.MAV_RESULT_ACCEPTED
 
     def set_attitude(self, flags: int, q_wxyz, rates_frd) -> list[Action]:
@@ -175,6 +192,19 @@ class GimbalManagerProtocol:
         if math.isnan(pitch) or math.isnan(yaw):
             raise ValueError('pitch and yaw must both be set, or both NaN (rate control)')
         return [Action('attitude', pitch_yaw_quaternion(pitch, yaw, frame), frame)]
+
+    def manual_control(self, flags: int, pitch: float, yaw: float, pitch_rate: float,
+                       yaw_rate: float) -> list[Action]:
+        """GIMBAL_MANAGER_SET_MANUAL_CONTROL (unitless -1..1, NaN unset): :meth:`set_pitch_yaw`
+        of pitch x 90 deg, yaw x 180 deg and the rates x ``manual_max_rate_rad_s``. A value
+        outside -1..1 is refused (ValueError)."""
+        for name, v in (('pitch', pitch), ('yaw', yaw), ('pitch_rate', pitch_rate),
+                        ('yaw_rate', yaw_rate)):
+            if not (math.isnan(v) or -1.0 <= v <= 1.0):
+                raise ValueError(f'manual control {name} must be in -1..1 or NaN, got {v}')
+        r = self.manual_max_rate_rad_s
+        return self.set_pitch_yaw(flags, pitch * (0.5 * math.pi), yaw * math.pi,
+                                  pitch_rate * r, yaw_rate * r)
 
     def roi_location(self, lat_deg: float, lon_deg: float, alt_m: float) -> list[Action]:
         """DO_SET_ROI_LOCATION: the point in the stack's world frame (ENU about ``home``)."""
