@@ -23,6 +23,7 @@ setup(
     entry_points={'console_scripts': [
         'paper_experiments_offline = gimbal_loop.experiments:main',
         'monte_carlo = gimbal_loop.monte_carlo:main',
+        'isolation = gimbal_loop.isolation:main',
         'warm_kernels = gimbal_loop.warm_kernels:main',
     ]},
 )

@@ -1,0 +1,189 @@
+"""Isolation versus frequency: the stabilization ratio of the LOS against a stepped-sine base
+rate, per law and stabilization mode, on the compiled offline loop (issue #15, item 3).
+
+At each frequency ``f`` the base turns about one axis with the rate ``Omega sin(2 pi f t)``
+(the ZYX angle ``Omega / (2 pi f) sin(2 pi f t)`` of the ``sinusoid`` profile) while the
+stabilizer holds the world LOS target of the standard shake. The **stabilization ratio** is
+
+    S(f) = |omega_LOS(f)| / |omega_B(f)|,    in dB: 20 log10 S,
+
+the amplitude at ``f`` of the LOS's inertial rate (``d u_W / dt`` of the true LOS, rad/s) over
+that of the base rate, each from a least-squares fit of ``a cos + b sin + c`` at ``f`` over
+whole periods after the settling time (:func:`sine_amplitude`; for a vector, the root sum of
+its components' amplitudes, the amplitude of a linearly polarized sinusoid). A gimbal that
+holds its joints (``stabilization`` off) carries the LOS with the base: ``S`` is the share of
+the base rate that moves the LOS, 0 dB at most; the indirect scheme's isolation is how far it
+gets below that.
+
+``python -m gimbal_loop.isolation`` (``ros2 run gimbal_loop isolation``) writes
+``isolation.csv``, ``isolation.json``, a Bode-style ``isolation.png`` and prints the table at
+1, 5, 10 and 20 Hz.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import os
+import sys
+
+import numpy as np
+
+#: The frequencies of the default sweep (Hz): 0.1-50, log-spaced, with the table's 1, 5, 10, 20.
+DEFAULT_FREQUENCIES_HZ = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 30.0, 50.0)
+TABLE_FREQUENCIES_HZ = (1.0, 5.0, 10.0, 20.0)
+AXES = ('roll', 'pitch', 'yaw')
+#: Modes this stack has (the direct and hybrid modes of issue #15 are not built yet).
+MODES = ('off', 'indirect')
+
+
+class IsolationError(ValueError):
+    """Invalid sweep settings."""
+
+
+def sine_amplitude(t_s, y, frequency_hz: float) -> np.ndarray:
+    """Amplitude at ``frequency_hz`` of each column of ``y`` (n, m) sampled at ``t_s`` (n,): the
+    least-squares fit ``y ~ a cos(w t) + b sin(w t) + c`` gives ``sqrt(a^2 + b^2)`` (exact for a
+    sinusoid of that frequency plus a constant, when ``t_s`` spans whole periods)."""
+    t = np.asarray(t_s, dtype=float)
+    y = np.asarray(y, dtype=float).reshape(len(t), -1)
+    w = 2.0 * math.pi * frequency_hz
+    basis = np.column_stack((np.cos(w * t), np.sin(w * t), np.ones_like(t)))
+    coef, *_ = np.linalg.lstsq(basis, y, rcond=None)
+    return np.hypot(coef[0], coef[1])
+
+
+def stabilization_ratio(t_s, los_rate, base_rate, frequency_hz: float) -> float:
+    """``|omega_LOS(f)| / |omega_B(f)|``: the vector amplitudes (root sum of the components'
+    :func:`sine_amplitude`) of the LOS's inertial rate and the base rate, each (n, 3)."""
+    a_los = float(np.sqrt(np.sum(sine_amplitude(t_s, los_rate, frequency_hz) ** 2)))
+    a_base = float(np.sqrt(np.sum(sine_amplitude(t_s, base_rate, frequency_hz) ** 2)))
+    if a_base <= 0.0:
+        raise IsolationError('the base does not move at this frequency')
+    return a_los / a_base
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepPoint:
+    """One stepped-sine run's result."""
+
+    law: str
+    mode: str
+    axis: str
+    frequency_hz: float
+    ratio_db: float
+    los_rms_mrad: float
+    saturated_fraction: float
+
+
+def run_point(law: str, mode: str, axis: str, frequency_hz: float, *,
+              rate_amplitude_rad_s: float = 0.05, periods: int = 4, world: str = 'ideal',
+              gains: str = 'tuned') -> SweepPoint:
+    """One stepped-sine run (compiled loop): settle for ``max(1, 2 periods)`` s, then measure
+    over ``periods`` whole periods (at least 1 s)."""
+    from gimbal_loop.experiments import STANDARD_SHAKE, shake_scenario
+    from gimbal_sim.base_motion import BaseMotion
+    if mode not in MODES or axis not in AXES or not frequency_hz > 0:
+        raise IsolationError(f'mode in {MODES}, axis in {AXES}, frequency > 0 required')
+    period = 1.0 / frequency_hz
+    settle = max(1.0, 2.0 * period)
+    measure = period * max(periods, math.ceil(1.0 / period))
+    amplitude = [0.0, 0.0, 0.0]
+    amplitude[AXES.index(axis)] = rate_amplitude_rad_s / (2.0 * math.pi * frequency_hz)
+    motion = dataclasses.replace(STANDARD_SHAKE, amplitude_rad=tuple(amplitude),
+                                 frequency_hz=(frequency_hz,) * 3, phase_rad=(0.0, 0.0, 0.0))
+    run = shake_scenario(law, gains, mode == 'indirect', settle + measure, motion_cfg=motion,
+                         engine='compiled', world=world)
+    dt = run.t_s[1] - run.t_s[0]
+    keep = run.t_s >= settle - 1e-9
+    t = run.t_s[keep]
+    los_rate = np.gradient(run.los_error_vector, dt, axis=0)[keep]
+    base = BaseMotion(motion)
+    base_rate = np.array([base(float(tk)).angular_velocity_base_rad_s for tk in t])
+    ratio = stabilization_ratio(t, los_rate, base_rate, frequency_hz)
+    los = np.asarray(run.los_error_rad)[keep]
+    return SweepPoint(law, mode, axis, float(frequency_hz), 20.0 * math.log10(ratio),
+                      1e3 * float(np.sqrt(np.mean(los ** 2))),
+                      float(np.mean(np.any(run.saturated[keep], axis=1))))
+
+
+def sweep(laws, modes, axes, frequencies_hz, **kwargs) -> list[SweepPoint]:
+    """:func:`run_point` over every combination."""
+    return [run_point(law, mode, axis, f, **kwargs) for law in laws for mode in modes
+            for axis in axes for f in frequencies_hz]
+
+
+def table(points: list[SweepPoint], frequencies_hz=TABLE_FREQUENCIES_HZ) -> str:
+    """Markdown: the stabilization ratio (dB) per law, mode and axis at ``frequencies_hz``."""
+    keys = list(dict.fromkeys((p.law, p.mode, p.axis) for p in points))
+    head = '| law | mode | axis | ' + ' | '.join(f'{f:g} Hz' for f in frequencies_hz) + ' |'
+    lines = [head, '|---|---|---|' + '---:|' * len(frequencies_hz)]
+    for law, mode, axis in keys:
+        cells = []
+        for f in frequencies_hz:
+            p = [q for q in points if (q.law, q.mode, q.axis) == (law, mode, axis)
+                 and abs(q.frequency_hz - f) < 1e-9]
+            cells.append(f'{p[0].ratio_db:.1f} dB' if p else '-')
+        lines.append(f'| {law} | {mode} | {axis} | ' + ' | '.join(cells) + ' |')
+    return '\n'.join(lines)
+
+
+def plot(points: list[SweepPoint], path: str) -> None:
+    """Bode-style magnitude plot of the stabilization ratio, one line per law, mode and axis."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for law, mode, axis in dict.fromkeys((p.law, p.mode, p.axis) for p in points):
+        pts = sorted((p for p in points if (p.law, p.mode, p.axis) == (law, mode, axis)),
+                     key=lambda p: p.frequency_hz)
+        ax.semilogx([p.frequency_hz for p in pts], [p.ratio_db for p in pts], marker='o',
+                    linestyle='--' if mode == 'off' else '-', label=f'{law}, {mode}, {axis}')
+    ax.set_xlabel('base rate frequency (Hz)')
+    ax.set_ylabel('stabilization ratio |w_LOS| / |w_base| (dB)')
+    ax.grid(True, which='both', alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    from gimbal_control.laws import LAW_NAMES
+    from gimbal_sim.worlds import WORLDS
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--laws', nargs='+', default=list(LAW_NAMES), choices=LAW_NAMES)
+    ap.add_argument('--modes', nargs='+', default=list(MODES), choices=MODES)
+    ap.add_argument('--axes', nargs='+', default=['pitch'], choices=AXES)
+    ap.add_argument('--frequencies', nargs='+', type=float, default=list(DEFAULT_FREQUENCIES_HZ),
+                    help='Hz (default 0.1-50)')
+    ap.add_argument('--rate-amplitude', type=float, default=0.05,
+                    help='base rate amplitude (rad/s)')
+    ap.add_argument('--world', default='ideal', choices=WORLDS)
+    ap.add_argument('--gains', default='tuned')
+    ap.add_argument('--out', default='analysis/isolation')
+    args = ap.parse_args(argv)
+    if args.rate_amplitude <= 0 or any(f <= 0 for f in args.frequencies):
+        ap.error('--rate-amplitude and every frequency must be > 0')
+    points = sweep(args.laws, args.modes, args.axes, args.frequencies,
+                   rate_amplitude_rad_s=args.rate_amplitude, world=args.world, gains=args.gains)
+    os.makedirs(args.out, exist_ok=True)
+    rows = [dataclasses.asdict(p) for p in points]
+    with open(os.path.join(args.out, 'isolation.json'), 'w') as f:
+        json.dump(dict(world=args.world, gains=args.gains,
+                       rate_amplitude_rad_s=args.rate_amplitude, points=rows), f, indent=2)
+    with open(os.path.join(args.out, 'isolation.csv'), 'w') as f:
+        f.write(','.join(rows[0]) + '\n')
+        for r in rows:
+            f.write(','.join(str(v) for v in r.values()) + '\n')
+    plot(points, os.path.join(args.out, 'isolation.png'))
+    print(table(points, [f for f in TABLE_FREQUENCIES_HZ if f in args.frequencies]
+                or args.frequencies))
+    print(f'{len(points)} runs ({args.world} world, base rate amplitude {args.rate_amplitude} '
+          f'rad/s); outputs in {args.out}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

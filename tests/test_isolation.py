@@ -1,0 +1,51 @@
+"""Isolation versus frequency (gimbal_loop.isolation): the sinusoid-fit estimator on synthetic
+signals of known amplitude and attenuation, and the stepped-sine run against the closed form of
+a LOS carried by the base."""
+import math
+
+import numpy as np
+import pytest
+
+from gimbal_loop.isolation import (IsolationError, run_point, sine_amplitude,
+                                   stabilization_ratio)
+
+
+def test_the_fit_gives_the_amplitude_of_a_sinusoid_with_an_offset():
+    t = np.arange(0, 3.0, 1e-3)  # 3 whole periods at 1 Hz
+    y = np.column_stack((0.3 * np.cos(2 * math.pi * t + 0.4) + 2.0,
+                         0.02 * np.sin(2 * math.pi * t - 1.0),
+                         0.05 * np.sin(2 * math.pi * 3 * t)))  # another frequency: rejected
+    np.testing.assert_allclose(sine_amplitude(t, y, 1.0), [0.3, 0.02, 0.0], atol=1e-12)
+
+
+def test_the_ratio_of_a_synthetic_sinusoid_of_known_attenuation():
+    """A LOS rate 40 dB below the base rate, phase-shifted and on other axes, with white noise
+    at 10 % of its amplitude: -40 dB within 0.1 dB."""
+    rng = np.random.default_rng(3)
+    t = np.arange(0, 4.0, 1e-3)
+    w = 2 * math.pi * 2.0
+    base = np.column_stack((np.zeros_like(t), 0.05 * np.sin(w * t), np.zeros_like(t)))
+    a = 0.05 * 1e-2
+    los = np.column_stack((a * 0.6 * np.sin(w * t + 1.0), np.zeros_like(t),
+                           a * 0.8 * np.sin(w * t + 1.0)))
+    los += 0.1 * a * rng.standard_normal(los.shape)
+    ratio = stabilization_ratio(t, los, base, 2.0)
+    assert 20 * math.log10(ratio) == pytest.approx(-40.0, abs=0.1)
+    with pytest.raises(IsolationError):
+        stabilization_ratio(t, los, np.zeros_like(base), 2.0)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize('axis, unit', [('pitch', (0.0, 1.0, 0.0)), ('yaw', (0.0, 0.0, 1.0))])
+def test_without_stabilization_the_los_moves_with_the_base(axis, unit):
+    """Stabilization off at 1 Hz (the servo holds its joints): the LOS turns with the base, so
+    its rate is the base rate's part across the LOS, |e_axis x u_B| (u_B the LOS of the
+    standard target, az 0.3, polar 1.2, in the base frame): the closed form within 0.15 dB. The
+    indirect scheme holds it at least 30 dB below."""
+    u = np.array([math.cos(0.3) * math.sin(1.2), math.sin(0.3) * math.sin(1.2), math.cos(1.2)])
+    want_db = 20 * math.log10(np.linalg.norm(np.cross(unit, u)))
+    off = run_point('robust', 'off', axis, 1.0)
+    assert off.ratio_db == pytest.approx(want_db, abs=0.15)
+    indirect = run_point('robust', 'indirect', axis, 1.0)
+    assert indirect.ratio_db < want_db - 30.0
+    assert indirect.saturated_fraction == 0.0
