@@ -49,3 +49,34 @@ def test_without_stabilization_the_los_moves_with_the_base(axis, unit):
     indirect = run_point('robust', 'indirect', axis, 1.0)
     assert indirect.ratio_db < want_db - 30.0
     assert indirect.saturated_fraction == 0.0
+
+
+def test_the_frequency_response_of_a_known_first_order_lag():
+    """A discrete first-order lag (pole at 5 Hz) driven by a chirp: the estimate's magnitude is
+    the exact discrete response within 0.3 dB over 1-40 Hz."""
+    from scipy.signal import freqz, lfilter
+
+    from gimbal_loop.isolation import chirp, frequency_response
+    rate, T = 1000.0, 30.0
+    x = np.array([chirp(k / rate, 0.5, 60.0, T)[0] for k in range(int(T * rate))])
+    alpha = 1.0 - math.exp(-2 * math.pi * 5.0 / rate)
+    y = lfilter([alpha], [1.0, alpha - 1.0], x)
+    f, h = frequency_response(x, y, rate)
+    band = (f >= 1.0) & (f <= 40.0)
+    _, want = freqz([alpha], [1.0, alpha - 1.0], worN=f[band], fs=rate)
+    np.testing.assert_allclose(20 * np.log10(np.abs(h[band])), 20 * np.log10(np.abs(want)),
+                               atol=0.3)
+
+
+@pytest.mark.slow
+def test_the_inner_loop_tracks_at_low_frequency():
+    """Tuned robust law, elevation, model 30 % off, 0.2 mrad chirp: |H| within 0.1 dB of 0 dB
+    at 1 Hz and within 1 dB at 5 Hz (the reference's acceleration is fed forward), no
+    saturation; the response is finite over the band."""
+    from gimbal_loop.isolation import inner_loop_response
+    r = inner_loop_response('robust', duration_s=20.0)
+    f, mag = np.array(r['frequency_hz']), np.array(r['magnitude_db'])
+    assert np.all(np.isfinite(mag)) and f.max() > 40.0
+    assert abs(np.interp(1.0, f, mag)) < 0.1
+    assert abs(np.interp(5.0, f, mag)) < 1.0
+    assert r['saturated_fraction'] == 0.0

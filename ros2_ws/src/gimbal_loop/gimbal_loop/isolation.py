@@ -15,9 +15,18 @@ holds its joints (``stabilization`` off) carries the LOS with the base: ``S`` is
 the base rate that moves the LOS, 0 dB at most; the indirect scheme's isolation is how far it
 gets below that.
 
+The **inner loop's closed-loop response** (:func:`inner_loop_response`) is measured from a
+chirp: on a static base the law tracks ``q_d(t) = q_0 + A sin(phi(t))`` on one joint, ``phi``
+an exponential sweep from ``f0`` to ``f1`` (:func:`chirp`), and ``H(f) = P_xy(f) / P_xx(f)`` (Welch cross- and
+auto-spectra of reference ``x`` and position ``y``, :func:`scipy.signal.csd`) gives its
+magnitude and phase; the bandwidth is the lowest frequency where ``|H|`` falls 3 dB below
+its low-frequency value (NaN if it stays within 3 dB over the band: a computed-torque law
+with the reference's acceleration fed forward tracks the reference to well above its
+feedback bandwidth, as long as its model holds).
+
 ``python -m gimbal_loop.isolation`` (``ros2 run gimbal_loop isolation``) writes
 ``isolation.csv``, ``isolation.json``, a Bode-style ``isolation.png`` and prints the table at
-1, 5, 10 and 20 Hz.
+1, 5, 10 and 20 Hz; ``--inner-loop`` adds ``inner_loop.png`` and its table.
 """
 from __future__ import annotations
 
@@ -149,6 +158,99 @@ def plot(points: list[SweepPoint], path: str) -> None:
     plt.close(fig)
 
 
+def chirp(t_s: float, f0_hz: float, f1_hz: float, duration_s: float) -> tuple:
+    """``(sin phi, cos phi, phi_dot, phi_ddot)`` of the exponential chirp from ``f0`` to ``f1``
+    over ``T`` (equal time per octave, so the low frequencies get their share):
+    ``phi(t) = 2 pi f0 T / ln(k) (k^(t/T) - 1)``, ``k = f1 / f0``; ``phi_dot = 2 pi f0 k^(t/T)``,
+    ``phi_ddot = phi_dot ln(k) / T``."""
+    lk = math.log(f1_hz / f0_hz)
+    g = math.exp(lk * t_s / duration_s)
+    phi = 2.0 * math.pi * f0_hz * duration_s / lk * (g - 1.0)
+    phi_dot = 2.0 * math.pi * f0_hz * g
+    return math.sin(phi), math.cos(phi), phi_dot, phi_dot * lk / duration_s
+
+
+def frequency_response(x, y, rate_hz: float, nperseg: int = 4096):
+    """``(f, H)``: the transfer function estimate ``P_xy / P_xx`` from input ``x`` to output
+    ``y`` (Welch, Hann windows of ``nperseg`` samples, half overlap)."""
+    from scipy.signal import csd, welch
+    f, pxy = csd(x, y, fs=rate_hz, nperseg=nperseg)
+    _, pxx = welch(x, fs=rate_hz, nperseg=nperseg)
+    return f, pxy / pxx
+
+
+def inner_loop_response(law_name: str, joint: int = 1, *, f0_hz: float = 0.5,
+                        f1_hz: float = 50.0, duration_s: float = 30.0,
+                        amplitude_rad: float = 2e-4, gains: str = 'tuned') -> dict:
+    """The law's closed-loop response from joint reference to joint position (static base,
+    the controller's model 30 % off, the Python loop on the closed-form plant): frequencies
+    in the chirp's band, ``|H|`` (dB), phase (deg), the -3 dB bandwidth (Hz) and the share of
+    saturated steps."""
+    from gimbal_control.laws import make_law
+    from gimbal_control.laws.settings import load_gain_set
+    from gimbal_loop.closed_loop import simulate
+    from gimbal_loop.experiments import plant_and_model
+    truth, nominal = plant_and_model()
+    q0 = np.array([0.3, 1.2])
+    a = amplitude_rad
+
+    def reference(t, _x):
+        s, c, pd, pdd = chirp(t, f0_hz, f1_hz, duration_s)
+        q, qd, qdd = q0.copy(), np.zeros(2), np.zeros(2)
+        q[joint] += a * s
+        qd[joint] = a * c * pd
+        qdd[joint] = -a * s * pd * pd + a * c * pdd
+        return q, qd, qdd
+
+    law = make_law(law_name, nominal, load_gain_set(gains))
+    run = simulate(truth, law, reference, duration_s, plant_backend='closed_form')
+    rate = 1.0 / (run.t_s[1] - run.t_s[0])
+    f, h = frequency_response(run.q_ref_rad[:, joint] - q0[joint],
+                              run.q_rad[:, joint] - q0[joint], rate)
+    band = (f >= 1.5 * f0_hz) & (f <= 0.9 * f1_hz)
+    mag = 20.0 * np.log10(np.abs(h[band]))
+    low = float(np.median(mag[f[band] <= max(2.0 * f0_hz, 1.0)]))
+    below = np.nonzero(mag < low - 3.0)[0]
+    return dict(law=law_name, joint=joint, frequency_hz=f[band].tolist(), magnitude_db=mag.tolist(),
+                phase_deg=np.degrees(np.unwrap(np.angle(h[band]))).tolist(),
+                bandwidth_hz=float(f[band][below[0]]) if len(below) else math.nan,
+                saturated_fraction=float(np.mean(np.any(run.saturated, axis=1))))
+
+
+def inner_loop_table(responses: list[dict], frequencies_hz=TABLE_FREQUENCIES_HZ) -> str:
+    """Markdown: -3 dB bandwidth and ``|H|`` at ``frequencies_hz`` per law."""
+    lines = ['| law | joint | -3 dB bandwidth | ' + ' | '.join(f'|H| {f:g} Hz'
+                                                          for f in frequencies_hz) + ' |',
+             '|---|---|---:|' + '---:|' * len(frequencies_hz)]
+    for r in responses:
+        f = np.array(r['frequency_hz'])
+        cells = [f"{np.interp(q, f, r['magnitude_db']):+.1f} dB" for q in frequencies_hz]
+        lines.append(f"| {r['law']} | {('azimuth', 'elevation')[r['joint']]} | "
+                     f"{r['bandwidth_hz']:.1f} Hz | " + ' | '.join(cells) + ' |')
+    return '\n'.join(lines)
+
+
+def plot_inner_loop(responses: list[dict], path: str) -> None:
+    """Bode plot (magnitude and phase) of each law's closed-loop response."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    fig, (am, ap) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
+    for r in responses:
+        am.semilogx(r['frequency_hz'], r['magnitude_db'], label=r['law'])
+        ap.semilogx(r['frequency_hz'], r['phase_deg'], label=r['law'])
+    am.set_ylabel('|q / q_d| (dB)')
+    ap.set_ylabel('phase (deg)')
+    ap.set_xlabel('frequency (Hz)')
+    for ax in (am, ap):
+        ax.grid(True, which='both', alpha=0.3)
+    am.legend(fontsize=8)
+    am.set_title('inner loop, joint reference to position (chirp, static base)')
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def main(argv=None) -> int:
     from gimbal_control.laws import LAW_NAMES
     from gimbal_sim.worlds import WORLDS
@@ -163,6 +265,8 @@ def main(argv=None) -> int:
     ap.add_argument('--world', default='ideal', choices=WORLDS)
     ap.add_argument('--gains', default='tuned')
     ap.add_argument('--out', default='analysis/isolation')
+    ap.add_argument('--inner-loop', action='store_true',
+                    help="also each law's closed-loop response from a chirp (elevation joint)")
     args = ap.parse_args(argv)
     if args.rate_amplitude <= 0 or any(f <= 0 for f in args.frequencies):
         ap.error('--rate-amplitude and every frequency must be > 0')
@@ -182,6 +286,12 @@ def main(argv=None) -> int:
                 or args.frequencies))
     print(f'{len(points)} runs ({args.world} world, base rate amplitude {args.rate_amplitude} '
           f'rad/s); outputs in {args.out}')
+    if args.inner_loop:
+        responses = [inner_loop_response(law, gains=args.gains) for law in args.laws]
+        with open(os.path.join(args.out, 'inner_loop.json'), 'w') as f:
+            json.dump(responses, f)
+        plot_inner_loop(responses, os.path.join(args.out, 'inner_loop.png'))
+        print(inner_loop_table(responses))
     return 0
 
 
