@@ -144,10 +144,13 @@ def plot(points: list[SweepPoint], path: str) -> None:
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(8, 4.5))
+    laws = list(dict.fromkeys(p.law for p in points))
+    markers = dict(zip(AXES, ('o', 's', '^')))
     for law, mode, axis in dict.fromkeys((p.law, p.mode, p.axis) for p in points):
         pts = sorted((p for p in points if (p.law, p.mode, p.axis) == (law, mode, axis)),
                      key=lambda p: p.frequency_hz)
-        ax.semilogx([p.frequency_hz for p in pts], [p.ratio_db for p in pts], marker='o',
+        ax.semilogx([p.frequency_hz for p in pts], [p.ratio_db for p in pts],
+                    color=f'C{laws.index(law)}', marker=markers[axis],
                     linestyle='--' if mode == 'off' else '-', label=f'{law}, {mode}, {axis}')
     ax.set_xlabel('base rate frequency (Hz)')
     ax.set_ylabel('stabilization ratio |w_LOS| / |w_base| (dB)')
