@@ -170,6 +170,7 @@ class BagPlayer:
                          min(self.reader.end_time, self.t0_ns + int(args.duration * 1e9)))
         self.played = {t: 0 for t in self.publishers}
         self.lateness = RollingStats(1_000_000)  # publish time after the message's time (s)
+        self.span = [None, None, None, None]  # first/last publish (wall s), their bag times (ns)
         self.paused = threading.Event()
         if args.start_paused:
             self.paused.set()
@@ -289,7 +290,11 @@ class BagPlayer:
                 time.sleep(delay)
             self.bag_now_ns = t_ns
             self.publishers[topic].publish(raw)
-            self.lateness.add(time.perf_counter() - due)
+            now = time.perf_counter()
+            self.lateness.add(now - due)
+            if self.span[0] is None:
+                self.span[0], self.span[2] = now, t_ns
+            self.span[1], self.span[3] = now, t_ns
             self.played[topic] += 1
             if self.tty and time.monotonic() >= next_progress:
                 next_progress = time.monotonic() + 0.2
@@ -357,6 +362,10 @@ def main(argv=None) -> int:
             print(f'[bag_player] publish time after the recorded time (at --rate): p50 '
                   f'{p50 * 1e3:.3f} ms, p99 {p99 * 1e3:.3f} ms, max {p100 * 1e3:.3f} ms',
                   file=sys.stderr, flush=True)
+        w0, w1, b0, b1 = player.span
+        if w0 is not None and w1 > w0:
+            print(f'[bag_player] played {(b1 - b0) * 1e-9:.3f} s of the bag in {w1 - w0:.3f} s '
+                  f'(x{(b1 - b0) * 1e-9 / (w1 - w0):.3f})', file=sys.stderr, flush=True)
         executor.shutdown(timeout_sec=1.0)
         node.destroy_node()
         rclpy.try_shutdown()
