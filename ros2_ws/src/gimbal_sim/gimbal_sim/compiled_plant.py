@@ -3,7 +3,8 @@
 The truth dynamics in closed form (:func:`gimbal_model.moving_base.moving_base_joint_dynamics`,
 Newton-Euler about the gimbal centre, tested against Pinocchio to 1e-10) with the joint elements of
 :mod:`gimbal_sim.joint_world`, on the base motion of
-:func:`gimbal_sim.base_motion.base_state_kernel`, integrated by :mod:`gimbal_model.integrators`.
+:func:`gimbal_sim.base_motion.base_state_kernel` (a control step's stages read from
+:mod:`gimbal_sim.base_stages`), integrated by :mod:`gimbal_model.integrators`.
 The simulator node steps with :class:`CompiledPlant` (``plant_backend: closed_form``) and the
 offline compiled loop inlines the same functions. ``plant_backend: pinocchio`` keeps
 :class:`gimbal_model.plant.GimbalPlant`.
