@@ -31,6 +31,7 @@ feedback bandwidth, as long as its model holds).
 from __future__ import annotations
 
 import argparse
+import csv
 import dataclasses
 import json
 import math
@@ -280,10 +281,10 @@ def main(argv=None) -> int:
     with open(os.path.join(args.out, 'isolation.json'), 'w') as f:
         json.dump(dict(world=args.world, gains=args.gains,
                        rate_amplitude_rad_s=args.rate_amplitude, points=rows), f, indent=2)
-    with open(os.path.join(args.out, 'isolation.csv'), 'w') as f:
-        f.write(','.join(rows[0]) + '\n')
-        for r in rows:
-            f.write(','.join(str(v) for v in r.values()) + '\n')
+    with open(os.path.join(args.out, 'isolation.csv'), 'w', newline='') as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
     plot(points, os.path.join(args.out, 'isolation.png'))
     print(table(points, [f for f in TABLE_FREQUENCIES_HZ if f in args.frequencies]
                 or args.frequencies))

@@ -82,10 +82,9 @@ class PayloadImu:
         self.model = ImuModel(cfg.imu_config(), gravity_m_s2)
 
     def measure(self, t_s: float, q_rad, qd_rad_s, base: BaseState):
-        """A sample valid at ``t_s`` (queued by the model; read with :meth:`pop_ready`) and the
-        true payload motion it was taken of."""
-        truth = payload_state(q_rad, qd_rad_s, base, self.camera_rotation)
-        return self.model.measure(t_s, truth), truth
+        """A sample valid at ``t_s`` (queued by the model; read with :meth:`pop_ready`)."""
+        return self.model.measure(t_s, payload_state(q_rad, qd_rad_s, base,
+                                                     self.camera_rotation))
 
     def pop_ready(self, t_s: float):
         """Samples whose output time has come."""
