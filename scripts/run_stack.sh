@@ -2,7 +2,7 @@
 # Run the whole stack for one scenario and record it to an MCAP bag.
 #
 #   scripts/run_stack.sh --scenario shake_hold [--law robust] [--gains tuned]
-#                        [--mode lockstep|realtime] [--duration S] [--stabilization true|false]
+#                        [--mode lockstep|realtime] [--duration S] [--stabilization off|indirect|direct|hybrid]
 #                        [--out DIR] [--rt-priority N] [--overlay NAME] [--world NAME|FILE]
 #                        [--recorder-param NAME:=VALUE ...] [--composed] [--view PORT]
 #                        [--mavlink URL]
@@ -112,6 +112,9 @@ if [ -n "$duration" ]; then
   sim_args+=(-p "duration_s:=$duration")
 fi
 [ -n "$stabilization" ] && stab_args+=(-p "stabilization:=$stabilization")
+case "$stabilization" in  # the payload modes read the payload gyro: the simulator makes it
+  direct|hybrid) sim_args+=(-p payload_imu.enabled:=true);;
+esac
 
 declare -A pids
 rt() {  # rt OFFSET|- : the chrt prefix for a node; empty without --rt-priority or for -

@@ -63,13 +63,23 @@ def assert_same_run(a, b, tol=1e-9):
 
 
 @pytest.mark.parametrize('law', LAW_NAMES)
-@pytest.mark.parametrize('stabilize', [True, False])
+@pytest.mark.parametrize('stabilize', [True, False, 'direct', 'hybrid'])
 def test_compiled_run_equals_python_run(law, stabilize):
-    """2 s of the standard shake: every recorded signal equal to 1e-9 (rad, rad/s, N m)."""
+    """2 s of the standard shake: every recorded signal equal to 1e-9 (rad, rad/s, N m), in
+    every stabilization mode (the payload modes with the tactical payload gyro's errors)."""
     compiled = shake_scenario(law, 'tuned', stabilize, 2.0, engine='compiled')
     python = shake_scenario(law, 'tuned', stabilize, 2.0, engine='python')
     assert_same_run(compiled, python)
     assert compiled.los_error_rad.max() > 0.0  # the comparison is not between two empty runs
+
+
+def test_compiled_payload_modes_on_the_realistic_world_equal_the_python_loop():
+    """direct and hybrid with every model of the realistic world on (friction, drive, encoder,
+    the estimated base attitude the hybrid correction follows): 1e-9 after 1.5 s."""
+    for mode in ('direct', 'hybrid'):
+        runs = [shake_scenario('adaptive', 'tuned', mode, 1.5, engine=e, world='realistic')
+                for e in ('compiled', 'python')]
+        assert_same_run(*runs)
 
 
 def test_compiled_run_equals_python_run_aircraft_motion_and_imu_errors():

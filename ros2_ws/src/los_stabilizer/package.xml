@@ -3,7 +3,7 @@
 <package format="3">
   <name>los_stabilizer</name>
   <version>0.1.0</version>
-  <description>Outer loop: slew trajectories (trapezoid, Ruckig s-curve) and indirect LOS stabilization from the base IMU.</description>
+  <description>Outer loop: slew trajectories (trapezoid, Ruckig s-curve), the gimbal manager, and LOS stabilization: indirect from the base IMU, direct and hybrid from the payload gyro.</description>
   <maintainer email="founding.engineer@gimbal-stack.dev">Founding Engineer</maintainer>
   <license>Apache-2.0</license>
 

@@ -20,6 +20,7 @@ from gimbal_model.vec3 import angle_between
 from gimbal_sim.base_motion import BaseMotionConfig
 from gimbal_sim.encoder import EncoderConfig
 from gimbal_sim.imu import ImuConfig
+from gimbal_sim.payload_imu import PayloadImuConfig
 from gimbal_sim.simulator import Simulator, SimulatorConfig
 from gimbal_sim.worlds import apply_world, world_config
 from los_stabilizer.outer_loop import OuterLoop
@@ -52,7 +53,8 @@ def simulate(truth_params, law, reference, duration_s: float, *, dt_s: float = 1
              plant_backend: str = 'pinocchio', world: str | SimulatorConfig | None = None,
              gravity_compensation: str = 'upright',
              los_target_world: Callable[[float], np.ndarray] | None = None,
-             step_hook: Callable | None = None) -> ClosedLoopRun:
+             step_hook: Callable | None = None,
+             payload_imu: PayloadImuConfig | None = None) -> ClosedLoopRun:
     """Run ``law`` on the truth model for ``duration_s``, wired as :mod:`gimbal_loop.wiring`.
 
     Parameters
@@ -87,6 +89,9 @@ def simulate(truth_params, law, reference, duration_s: float, *, dt_s: float = 1
         ``OuterLoop``: its target), the true LOS error angle is recorded.
     step_hook : callable, optional
         ``step_hook(k, t, x, output)`` after each control step (for Lyapunov checks etc.).
+    payload_imu : PayloadImuConfig, optional
+        The simulator's payload IMU (``direct``/``hybrid`` stabilization read it); default the
+        world's (off).
     """
     outer = reference if isinstance(reference, OuterLoop) else None
     if outer is not None:
@@ -115,6 +120,8 @@ def simulate(truth_params, law, reference, duration_s: float, *, dt_s: float = 1
         cfg = replace(cfg, imu=imu)
     if encoder is not None:
         cfg = replace(cfg, encoder=encoder)
+    if payload_imu is not None:
+        cfg = replace(cfg, payload_imu=payload_imu)
     sim = Simulator(cfg, truth_params)
     gravity = None if gravity_compensation == 'upright' else GravityCompensation(
         gravity_compensation, law.nominal.gravity_m_s2)

@@ -12,9 +12,10 @@ stays the oracle it is tested against (``tests/test_compiled_loop.py``: the same
 as the Python loop on Pinocchio to 1e-9).
 
 Scope: the LOS-hold scenario of :func:`gimbal_loop.experiments.shake_scenario` (world LOS
-target fixed, IMU-driven outer loop with or without stabilization, on the IMU's attitude or its
-own estimate (:mod:`los_stabilizer.attitude_source`), the encoder model, the truth's joint
-elements and base vibration; no IMU latency). The first call in a fresh cache compiles (about 20 s); later processes load it from
+target fixed, IMU-driven outer loop in any ``stabilization`` mode, on the IMU's attitude or its
+own estimate (:mod:`los_stabilizer.attitude_source`); in ``direct`` and ``hybrid`` the payload
+gyro of :mod:`gimbal_sim.payload_imu` every step (:mod:`los_stabilizer.payload_reference`);
+the encoder model, the truth's joint elements and base vibration; no IMU latency). The first call in a fresh cache compiles (about 20 s); later processes load it from
 :func:`gimbal_model.jit.kernel_cache_dir`.
 """
 from __future__ import annotations
@@ -28,6 +29,7 @@ from gimbal_control.laws.base import ComputedTorqueLaw
 from gimbal_control.laws.kernels import (OUT_NORM, OUT_SAT, OUT_SIZE, OUT_TAU, OUT_W,
                                          AdaptiveArgs, ComputedTorqueArgs, adaptive_kernel,
                                          computed_torque_kernel)
+from gimbal_model.frames import GimbalFrames
 from gimbal_model.jit import compiled
 from gimbal_model.kinematics import los_vector
 from gimbal_model.params import GimbalParams
@@ -40,9 +42,19 @@ from gimbal_sim.imu import ImuModel, imu_measure_kernel
 from gimbal_sim.joint_world import JointWorld
 from los_stabilizer.attitude_source import (AttitudeSource, AttitudeSourceConfig,
                                             attitude_estimate_kernel)
-from los_stabilizer.stabilization import StabilizerConfig, los_reference_kernel
+from gimbal_model.kinematics import camera_motion
+from gimbal_sim.payload_imu import PayloadImu, PayloadImuConfig
+from los_stabilizer.payload_reference import (PAYLOAD_MODES, camera_attitude,
+                                              payload_attitude_kernel, payload_reference_kernel,
+                                              stabilization_mode)
+from los_stabilizer.stabilization import (StabilizerConfig, dirty_derivative_kernel,
+                                          los_reference_kernel)
 
 from .closed_loop import ClosedLoopRun
+
+
+#: ``payload_mode`` codes of the loop: no payload gyro, ``direct``, ``hybrid``.
+PAYLOAD_NONE, PAYLOAD_DIRECT, PAYLOAD_HYBRID = 0, 1, 2
 
 
 class CompiledLoopError(ValueError):
@@ -52,7 +64,8 @@ class CompiledLoopError(ValueError):
 def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, enc_args, att_args,
                    u_w, u_w_dot, u_w_ddot, stab_args, stabilize, gravity_mode, gravity, law_code,
                    law_model,
-                   ct_args, ad_args,
+                   ct_args, ad_args, payload_mode, payload_z, payload_imu_args, r_2c, r_wc,
+                   hybrid_gain,
                    rec_q, rec_qd, rec_qr, rec_qdr, rec_tau, rec_sat, rec_extra, rec_los,
                    rec_los_err):
     """The loop of :func:`simulate_los_hold` (compiled by it); fills the ``rec_*`` arrays and
@@ -79,17 +92,32 @@ def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, enc_args,
             attitude_estimate_kernel(est_rot, est_bias, est_state, gyro, f_meas, h, est_kp,
                                      est_ki, est_heading)
             rot_hat = est_rot.copy()
-        q_d, qd_d, qdd_d = los_reference_kernel(u_w, u_w_dot, u_w_ddot, rot_hat, gyro, h,
-                                                stabilize, tau_filter, omega_f, filter_state,
-                                                previous_azimuth, el_lo, el_hi, max_rate,
-                                                max_acc, damping0, region)
+        q_m, qd_m = encoder_kernel(x[:2], x[2:], dt, enc_args[0], enc_args[1], enc_args[2])
+        if payload_mode == PAYLOAD_NONE:
+            q_d, qd_d, qdd_d = los_reference_kernel(u_w, u_w_dot, u_w_ddot, rot_hat, gyro, h,
+                                                    stabilize, tau_filter, omega_f, filter_state,
+                                                    previous_azimuth, el_lo, el_hi, max_rate,
+                                                    max_acc, damping0, region)
+        else:  # direct / hybrid: the payload gyro of this step and the encoders
+            rot_c, omega_c = camera_motion(rot, omega, x[:2], x[2:], r_2c)
+            _, gyro_c, _ = imu_measure_kernel(rot_c, omega_c, accel, payload_z[k],
+                                              payload_imu_args)
+            if k == 0:
+                r_wc[:, :] = camera_attitude(rot_hat, q_m, r_2c)
+            else:
+                payload_attitude_kernel(r_wc, gyro_c, h, camera_attitude(rot_hat, q_m, r_2c),
+                                        hybrid_gain)
+            dirty_derivative_kernel(gyro, h, tau_filter, omega_f, filter_state)
+            q_d, qd_d, qdd_d = payload_reference_kernel(u_w, u_w_dot, u_w_ddot, r_wc, gyro_c,
+                                                        q_m, qd_m, r_2c, previous_azimuth,
+                                                        el_lo, el_hi, max_rate, max_acc,
+                                                        damping0, region)
         previous_azimuth = q_d[0]
         # The model's gravity from this IMU sample, then the inner loop on the joint state
         # through the encoder model.
         if gravity_mode != GRAVITY_UPRIGHT:
             gravity_base_kernel(gravity_mode, rot_hat, f_meas, gravity, ct_args.gravity_base)
             gravity_base_kernel(gravity_mode, rot_hat, f_meas, gravity, ad_args.gravity_base)
-        q_m, qd_m = encoder_kernel(x[:2], x[2:], dt, enc_args[0], enc_args[1], enc_args[2])
         law_dt = dt if k > 0 else 0.0
         if law_code == LAW_CODE_ADAPTIVE:
             adaptive_kernel(q_m, qd_m, q_d, qd_d, qdd_d, law_dt, ad_args, out)
@@ -130,12 +158,13 @@ def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, enc_args,
 
 def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseMotion,
                       imu: ImuModel, stabilizer_cfg: StabilizerConfig, u_w, u_w_dot, u_w_ddot,
-                      duration_s: float, *, stabilize: bool = True, x0=None, dt_s: float = 1e-3,
+                      duration_s: float, *, stabilize=True, x0=None, dt_s: float = 1e-3,
                       substeps: int = 2, initial_azimuth_rad: float = 0.0,
                       encoder: EncoderConfig | None = None,
                       joint_world: JointWorld | None = None,
                       gravity_compensation: str = 'upright',
-                      attitude: AttitudeSourceConfig | None = None) -> ClosedLoopRun:
+                      attitude: AttitudeSourceConfig | None = None,
+                      payload_imu: PayloadImuConfig | None = None) -> ClosedLoopRun:
     """Compiled LOS-hold run: the law holds the world LOS ``u_w`` from IMU samples.
 
     Same timing and semantics as :func:`gimbal_loop.closed_loop.simulate` driven by
@@ -160,14 +189,18 @@ def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseM
         World LOS target and its derivatives (1, 1/s, 1/s^2).
     duration_s, dt_s, substeps
         Run length, control period (s) and RK4 substeps.
-    stabilize : bool
-        Compensate the base motion (else the target is taken as base-frame).
+    stabilize : bool or str
+        The ``stabilization`` mode (:data:`los_stabilizer.payload_reference.STABILIZATION_MODES`;
+        ``True``/``False``: ``indirect``/``off``). ``direct`` and ``hybrid`` take the payload
+        gyro of ``payload_imu`` (sampled every step, no latency) from the first step on.
     x0 : array (4,), optional
         Initial ``[q, q_dot]``; default the reference at ``t = 0`` at rest.
     initial_azimuth_rad : float
         Azimuth the IK starts continuous with.
     attitude : AttitudeSourceConfig, optional
         The outer loop's ``attitude.*`` (default: the IMU's attitude).
+    payload_imu : PayloadImuConfig, optional
+        The payload IMU of ``direct``/``hybrid`` (default ``PayloadImuConfig()``: tactical).
 
     Raises
     ------
@@ -176,6 +209,13 @@ def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseM
     FloatingPointError
         If the plant state becomes non-finite.
     """
+    mode = stabilization_mode(stabilize)
+    payload = PayloadImu(payload_imu or PayloadImuConfig(enabled=True),
+                         GimbalFrames.from_urdf().camera.rotation, truth_params.gravity_m_s2)
+    if mode in PAYLOAD_MODES and (payload.model.cfg.latency_s != 0.0 or
+                                  abs(payload.model.cfg.rate_hz * dt_s - 1.0) > 1e-9):
+        raise CompiledLoopError('the compiled loop samples the payload IMU every step without '
+                                'latency: payload_imu.rate_hz = 1 / dt_s, latency 0')
     if imu.cfg.latency_s != 0.0:
         raise CompiledLoopError('the compiled loop has no IMU latency queue; use latency_s = 0')
     if law.name not in LAWS:
@@ -204,11 +244,19 @@ def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseM
     extra = np.zeros((n, len(law.extra_names)))
     los, los_err = np.zeros(n), np.zeros((n, 3))
     att_args = AttitudeSource(attitude or AttitudeSourceConfig()).kernel_args()
+    payload_code = PAYLOAD_HYBRID if mode == 'hybrid' else (
+        PAYLOAD_DIRECT if mode == 'direct' else PAYLOAD_NONE)
+    payload_z = (payload.model.rng.standard_normal((n, payload.model.cfg.draws_per_sample))
+                 if payload_code != PAYLOAD_NONE else np.zeros((1, imu_z.shape[1])))
+    hybrid_gain = (1.0 / stabilizer_cfg.hybrid_time_constant_s if mode == 'hybrid' else 0.0)
     done = compiled(_los_hold_loop)(n, float(dt_s), int(substeps), f(x0), plant_params, imu_z,
                           imu_args, enc.kernel_args, att_args, f(u_w), f(u_w_dot), f(u_w_ddot),
-                          stab_args, bool(stabilize), GRAVITY_COMPENSATION.index(gravity_compensation),
+                          stab_args, mode == 'indirect',
+                          GRAVITY_COMPENSATION.index(gravity_compensation),
                           float(law.nominal.gravity_m_s2),
-                          LAWS[law.name].code, law.model.packed, ct_args, ad_args, rec['q'],
+                          LAWS[law.name].code, law.model.packed, ct_args, ad_args, payload_code,
+                          payload_z, payload.model.kernel_args, f(payload.camera_rotation),
+                          np.eye(3), float(hybrid_gain), rec['q'],
                           rec['qd'], rec['qr'], rec['qdr'], rec['tau'], sat, extra, los, los_err)
     if done < n:
         raise FloatingPointError(f'plant state became non-finite at t = {done * dt_s:.4f} s')

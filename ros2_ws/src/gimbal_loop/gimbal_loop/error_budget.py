@@ -28,6 +28,8 @@ from gimbal_sim.worlds import apply_world, world_values
 
 from los_stabilizer.attitude_source import AttitudeSourceConfig
 
+from los_stabilizer.payload_reference import STABILIZATION_MODES
+
 from .experiments import metrics, shake_scenario
 
 LAWS = ('inverse_dynamics', 'robust', 'adaptive')
@@ -80,12 +82,17 @@ def sources(world: dict) -> dict[str, dict]:
     return {k: v for k, v in out.items() if v}
 
 
-def run_budget(world_name: str = 'realistic', duration_s: float = 10.0, laws=LAWS) -> list[dict]:
+def run_budget(world_name: str = 'realistic', duration_s: float = 10.0, laws=LAWS,
+               stabilization: str = 'indirect') -> list[dict]:
     """One row per (source, law): ``none`` (the ideal world), each source alone, ``all``, and
     ``all`` with the stabilizer estimating the attitude itself from the raw gyro and
-    accelerometer (``attitude.source: estimate``) instead of taking the IMU's."""
+    accelerometer (``attitude.source: estimate``) instead of taking the IMU's. In the
+    ``direct`` and ``hybrid`` modes the payload gyro of the world is one more source."""
     world = world_values(world_name)
-    cases = {'none (ideal world)': {}, **sources(world), f'all ({world_name})': world}
+    extra = {}
+    if stabilization in ('direct', 'hybrid'):
+        extra['payload gyro'] = {'payload_imu.grade': world.get('payload_imu.grade', 'tactical')}
+    cases = {'none (ideal world)': {}, **sources(world), **extra, f'all ({world_name})': world}
     own = f"all ({world_name}), the stabilizer's own attitude estimate"
     rows = []
     for name, flat in {**cases, own: world}.items():
@@ -93,7 +100,7 @@ def run_budget(world_name: str = 'realistic', duration_s: float = 10.0, laws=LAW
         attitude = AttitudeSourceConfig('estimate' if name == own else 'imu')
         for law in laws:
             t0 = time.perf_counter()
-            m = metrics(shake_scenario(law, 'tuned', True, duration_s, engine='compiled',
+            m = metrics(shake_scenario(law, 'tuned', stabilization, duration_s, engine='compiled',
                                        world=cfg, attitude=attitude))
             rows.append(dict(source=name, law=law, wall_s=time.perf_counter() - t0,
                              parameters=flat,
@@ -142,14 +149,16 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--world', default='realistic', help='world preset or file (default realistic)')
     ap.add_argument('--duration', type=float, default=10.0, help='sim seconds per run (10)')
+    ap.add_argument('--stabilization', default='indirect', choices=STABILIZATION_MODES[1:],
+                    help='the stabilizer mode (default indirect, the paper\'s)')
     ap.add_argument('--out', default=os.path.join('runs', time.strftime('%Y%m%d-%H%M%S')),
                     help='output folder (default runs/<timestamp>)')
     args = ap.parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
     t0 = time.perf_counter()
-    rows = run_budget(args.world, args.duration)
+    rows = run_budget(args.world, args.duration, stabilization=args.stabilization)
     text = (f'# LOS error budget: world {args.world}, standard shake, {args.duration:g} s, tuned '
-            f'gains\n\nEach source of the world alone on the ideal world, then all of them '
+            f'gains, stabilization {args.stabilization}\n\nEach source of the world alone on the ideal world, then all of them '
             f'(compiled offline loop; `python -m gimbal_loop.error_budget --world '
             f'{args.world}`). LOS RMS: the true LOS against the world target; jitter: the same '
             f'error about its mean (the constant pointing offset removed).\n\n'

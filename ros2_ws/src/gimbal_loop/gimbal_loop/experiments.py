@@ -23,10 +23,12 @@ from gimbal_sim.base_motion import BaseMotion, BaseMotionConfig
 from gimbal_sim.encoder import EncoderConfig
 from gimbal_sim.imu import ImuConfig, ImuModel
 from gimbal_sim.joint_world import JointWorld
+from gimbal_sim.payload_imu import PayloadImuConfig
 from gimbal_sim.simulator import SimulatorConfig
 from gimbal_sim.worlds import apply_world, world_config
 from los_stabilizer.attitude_source import AttitudeSourceConfig
 from los_stabilizer.outer_loop import OuterLoop
+from los_stabilizer.payload_reference import PAYLOAD_MODES, stabilization_mode
 from los_stabilizer.stabilization import LosStabilizer, StabilizerConfig, world_target_derivatives
 from los_stabilizer.trajectories import MultiAxisTrapezoid
 
@@ -57,14 +59,20 @@ def trapezoid_scenario(law_name: str, gains: str, duration_s: float = 4.0,
                     world=world, plant_backend='closed_form' if world else 'pinocchio')
 
 
-def shake_scenario(law_name: str, gains: str, stabilize: bool, duration_s: float = 10.0,
+def shake_scenario(law_name: str, gains: str, stabilize, duration_s: float = 10.0,
                    motion_cfg: BaseMotionConfig = STANDARD_SHAKE, truth=None,
                    imu_cfg: ImuConfig | None = None,
                    stabilizer_cfg: StabilizerConfig | None = None, engine: str = 'python',
                    world: str | SimulatorConfig | None = None,
                    gravity_compensation: str = 'upright',
-                   attitude: AttitudeSourceConfig | None = None):
+                   attitude: AttitudeSourceConfig | None = None,
+                   payload_imu: PayloadImuConfig | None = None):
     """LOS held at ``LOS_TARGET`` (world frame) while the base moves; IMU-driven outer loop.
+
+    ``stabilize``: the ``stabilization`` mode (``off``, ``indirect``, ``direct``, ``hybrid``;
+    ``True``/``False`` for ``indirect``/``off``). ``payload_imu``: the payload IMU of the
+    payload modes (default: the world's grade, enabled; the simulator's default grade,
+    tactical, without a world).
 
     ``truth`` (default: the URDF) and ``imu_cfg`` (default: ``ImuConfig()``) let the Monte Carlo
     benchmark perturb the plant; the controller's model is always the URDF 30 % off.
@@ -103,6 +111,10 @@ def shake_scenario(law_name: str, gains: str, stabilize: bool, duration_s: float
         r0 = base0.rotation_world_from_base
         attitude = dataclasses.replace(
             attitude, initial_heading_rad=float(math.atan2(r0[1, 0], r0[0, 0])))
+    mode = stabilization_mode(stabilize)
+    if payload_imu is None:
+        payload_imu = dataclasses.replace(sim_cfg.payload_imu if sim_cfg else
+                                          PayloadImuConfig(), enabled=True)
     if engine == 'compiled':
         from .compiled_loop import simulate_los_hold  # numba compiles on first use
         imu = ImuModel(imu_cfg or ImuConfig(), truth.gravity_m_s2)
@@ -110,19 +122,21 @@ def shake_scenario(law_name: str, gains: str, stabilize: bool, duration_s: float
             encoder=sim_cfg.encoder,
             joint_world=JointWorld(truth, sim_cfg.friction, sim_cfg.cable, sim_cfg.drive))
         return simulate_los_hold(truth, law, motion, imu, stabilizer_cfg, u_w, ud, udd,
-                                 duration_s, stabilize=stabilize, x0=x0,
+                                 duration_s, stabilize=mode, x0=x0,
                                  initial_azimuth_rad=LOS_TARGET[0],
                                  gravity_compensation=gravity_compensation,
-                                 attitude=attitude, **extra)
+                                 attitude=attitude, payload_imu=payload_imu, **extra)
     # The outer loop of the stabilizer node, holding the LOS target from the start.
-    outer = OuterLoop(stabilizer_cfg, stabilize=stabilize, attitude=attitude)
+    outer = OuterLoop(stabilizer_cfg, stabilization=mode, attitude=attitude)
     outer.initialize(0.0, q0, base0.rotation_world_from_base)
+    payload = payload_imu if mode in PAYLOAD_MODES else None
     if sim_cfg is None:
         return simulate(truth, law, outer, duration_s, x0=x0, base_motion=motion_cfg,
-                        imu=imu_cfg, gravity_compensation=gravity_compensation)
+                        imu=imu_cfg, gravity_compensation=gravity_compensation,
+                        payload_imu=payload)
     return simulate(truth, law, outer, duration_s, x0=x0, base_motion=motion_cfg, imu=imu_cfg,
                     plant_backend='closed_form', world=sim_cfg,
-                    gravity_compensation=gravity_compensation)
+                    gravity_compensation=gravity_compensation, payload_imu=payload)
 
 
 def metrics(run) -> dict:

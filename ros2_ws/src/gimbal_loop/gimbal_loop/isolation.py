@@ -44,8 +44,8 @@ import numpy as np
 DEFAULT_FREQUENCIES_HZ = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 30.0, 50.0)
 TABLE_FREQUENCIES_HZ = (1.0, 5.0, 10.0, 20.0)
 AXES = ('roll', 'pitch', 'yaw')
-#: Modes this stack has (the direct and hybrid modes of issue #15 are not built yet).
-MODES = ('off', 'indirect')
+#: The stabilizer's modes (:data:`los_stabilizer.payload_reference.STABILIZATION_MODES`).
+MODES = ('off', 'indirect', 'direct', 'hybrid')
 
 
 class IsolationError(ValueError):
@@ -103,7 +103,7 @@ def run_point(law: str, mode: str, axis: str, frequency_hz: float, *,
     amplitude[AXES.index(axis)] = rate_amplitude_rad_s / (2.0 * math.pi * frequency_hz)
     motion = dataclasses.replace(STANDARD_SHAKE, amplitude_rad=tuple(amplitude),
                                  frequency_hz=(frequency_hz,) * 3, phase_rad=(0.0, 0.0, 0.0))
-    run = shake_scenario(law, gains, mode == 'indirect', settle + measure, motion_cfg=motion,
+    run = shake_scenario(law, gains, mode, settle + measure, motion_cfg=motion,
                          engine='compiled', world=world)
     dt = run.t_s[1] - run.t_s[0]
     keep = run.t_s >= settle - 1e-9

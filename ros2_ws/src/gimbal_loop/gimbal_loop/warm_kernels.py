@@ -23,6 +23,9 @@ from gimbal_sim.base_motion import BaseMotion, BaseMotionConfig
 from gimbal_sim.compiled_plant import CompiledPlant
 from gimbal_sim.encoder import Encoder, EncoderConfig
 from gimbal_sim.imu import ImuConfig, ImuModel
+from gimbal_model.frames import GimbalFrames
+from gimbal_sim.payload_imu import PayloadImu, PayloadImuConfig
+from los_stabilizer.outer_loop import OuterLoop
 from los_stabilizer.stabilization import LosStabilizer, StabilizerConfig
 
 from .experiments import shake_scenario
@@ -48,11 +51,19 @@ def warm() -> list[tuple[str, float]]:
     timed('stabilizer', lambda: stabilizer.reference(u, np.zeros(3), np.zeros(3), np.eye(3),
                                                      np.zeros(3), 1e-3))
     timed('acceleration estimator', lambda: stabilizer.accel.update(np.zeros(3), 1e-3, 0.01))
+    outer = OuterLoop(StabilizerConfig(), stabilization='hybrid')
+    outer.initialize(0.0, state[0], np.eye(3))
+    payload = (np.zeros(3), state[0], state[1])
+    timed('stabilizer, payload modes', lambda: (outer.step(1e-3, np.eye(3), np.zeros(3), payload),
+                                                outer.step(2e-3, np.eye(3), np.zeros(3), payload)))
     motion = BaseMotion(BaseMotionConfig(profile='sinusoid'))
     timed('base motion', lambda: motion(0.001))
     imu = ImuModel(ImuConfig(), params.gravity_m_s2)
     timed('IMU', lambda: imu.measure(0.0, motion(0.0)))
     timed('IMU, static base', lambda: imu.measure(0.001, BaseState.static()))
+    payload_imu = PayloadImu(PayloadImuConfig(enabled=True), GimbalFrames.from_urdf().camera.rotation,
+                             params.gravity_m_s2)
+    timed('payload IMU', lambda: payload_imu.measure(0.0, state[0], state[1], motion(0.0)))
     encoder = Encoder(EncoderConfig(resolution_bits=18))
     timed('encoder', lambda: encoder.measure(state[0], state[1], 1e-3))
     plant = CompiledPlant(params, motion)

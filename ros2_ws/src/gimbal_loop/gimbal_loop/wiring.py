@@ -6,7 +6,9 @@ One control step ``k`` (``t_k = k dt``), the order every path follows:
    base truth through the IMU error model) and the joint state ``x(t_k)`` through the encoder
    model (:meth:`Simulator.joint_measurement`);
 2. **outer loop**: each IMU sample gives the base attitude (the IMU's or the loop's own estimate:
-   ``attitude.source``) and a joint reference ``(q_d, qd_d, qdd_d)``
+   ``attitude.source``) and a joint reference ``(q_d, qd_d, qdd_d)``; in the ``direct`` and
+   ``hybrid`` modes with the payload gyro sample and the joint state of the same stamp
+   (:meth:`Simulator.payload_imu_ready`)
    (:class:`los_stabilizer.outer_loop.OuterLoop`, initialized on the first sample with the first
    measured joint angles: it holds the LOS where the gimbal points); between samples the last
    reference holds;
@@ -61,13 +63,16 @@ class OuterLoopReference:
         self.loop = outer_loop
         self.last = None
 
-    def __call__(self, t_s: float, imu_samples, measured) -> Reference:
+    def __call__(self, t_s: float, imu_samples, measured, payload_samples=()) -> Reference:
+        payload = {p.t_s: p.angular_velocity_rad_s for p in payload_samples}
         for s in imu_samples:
             rot = self.loop.base_attitude(s.t_s, s.rotation_world_from_base,
                                           s.angular_velocity_rad_s, s.specific_force_m_s2)
             if not self.loop.initialized:
                 self.loop.initialize(s.t_s, measured[0], rot)
-            self.last = self.loop.step(s.t_s, rot, s.angular_velocity_rad_s)
+            gyro = payload.get(s.t_s) if s.t_s == t_s else None  # the joint state is t_s's
+            self.last = self.loop.step(s.t_s, rot, s.angular_velocity_rad_s,
+                                       None if gyro is None else (gyro, *measured))
         if self.last is None:
             raise RuntimeError(f'no IMU sample by t = {t_s} s: the outer loop has no reference')
         return self.last
@@ -80,7 +85,7 @@ class FunctionReference:
     def __init__(self, fn: Callable):
         self.fn = fn
 
-    def __call__(self, t_s: float, imu_samples, measured) -> Reference:
+    def __call__(self, t_s: float, imu_samples, measured, payload_samples=()) -> Reference:
         return self.fn(t_s, np.concatenate(measured))
 
 
@@ -111,7 +116,8 @@ class ClosedLoop:
         sim.imu_due(k)                                        # 1. sensors
         samples = sim.imu_ready(k)
         measured = sim.joint_measurement()
-        ref = self.reference(t, samples, measured)            # 2. outer loop
+        payload = sim.payload_imu_ready(k)
+        ref = self.reference(t, samples, measured, payload)   # 2. outer loop
         if samples and self.gravity is not None:
             s = samples[-1]
             self.gravity.update(self.controller, s.rotation_world_from_base,

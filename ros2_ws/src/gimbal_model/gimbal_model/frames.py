@@ -20,6 +20,9 @@ from .kinematics import DH_TABLE, dh_rotation
 from .urdf_io import FixedJoint, read_fixed_joint
 
 #: (parent, child) of every transform, root first.
+#: The camera frame (the LOS frame: x along the LOS), where a payload IMU's rates are taken.
+CAMERA_FRAME = 'camera_link'
+
 FRAME_TREE = (('world', 'base_link'), ('base_link', 'azimuth_link'),
               ('azimuth_link', 'elevation_link'), ('elevation_link', 'camera_link'))
 _ZERO = np.zeros(3)

@@ -97,6 +97,22 @@ def elevation_link_angular_velocity(q_rad, qd_rad_s, omega_base_rad_s) -> np.nda
 
 
 @jitable
+def camera_motion(rotation_world_from_base, omega_base_rad_s, q_rad, qd_rad_s,
+                  camera_rotation) -> tuple:
+    """``(R_WC, omega_C)``: attitude in the world and inertial rate (rad/s, camera frame) of
+    the camera frame ``C`` fixed on the elevation link (``R_2C``: ``camera_rotation``, the
+    URDF's camera joint). ``R_WC = R_WB R_0^2(q) R_2C`` and ``omega_C = R_2C^T omega_2``,
+    ``omega_2`` of :func:`elevation_link_angular_velocity`: what a payload gyro measures."""
+    r01, r02 = link_rotations(q_rad)
+    r0c = r02 @ camera_rotation
+    w = np.empty(3)
+    for i in range(3):
+        w[i] = omega_base_rad_s[i] + qd_rad_s[1] * r01[i, 2]
+    w[2] += qd_rad_s[0]
+    return rotation_world_from_base @ r0c, r0c.T @ w
+
+
+@jitable
 def link_rotations(q_rad) -> tuple:
     """Rotations ``(R_0^1, R_0^2)`` of the link frames in the base frame (rotation part of
     :func:`link_transforms`; the D-H offsets are zero, so this is the whole pose)."""

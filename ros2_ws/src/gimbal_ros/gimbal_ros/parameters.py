@@ -28,12 +28,17 @@ def _param_type(default: Any) -> int:
 
 def descriptor(description: str, default: Any, *, read_only: bool = False,
                minimum: float | None = None, maximum: float | None = None,
-               choices: tuple[str, ...] | None = None) -> ParameterDescriptor:
-    """A ParameterDescriptor whose description states units, and a numeric range if given."""
+               choices: tuple[str, ...] | None = None,
+               aliases: tuple | None = None) -> ParameterDescriptor:
+    """A ParameterDescriptor whose description states units, and a numeric range if given;
+    a parameter with ``aliases`` (values of another type it also accepts) is dynamically
+    typed, the schema checks its values."""
     d = ParameterDescriptor(description=description, type=_param_type(default),
-                            read_only=read_only)
+                            read_only=read_only, dynamic_typing=bool(aliases))
     if choices:
-        d.additional_constraints = 'one of: ' + ', '.join(choices)
+        d.additional_constraints = 'one of: ' + ', '.join(choices) + ''.join(
+            f'; {str(old).lower() if isinstance(old, bool) else old} (= {choice})'
+            for old, choice in aliases or ())
     if minimum is not None or maximum is not None:
         lo = -1e300 if minimum is None else minimum
         hi = 1e300 if maximum is None else maximum
@@ -59,7 +64,7 @@ def declare_all(node, schema: Schema, overrides: dict[str, Any] | None = None) -
         try:
             node.declare_parameter(p.name, default, descriptor(
                 p.description, default, read_only=p.read_only, minimum=p.minimum,
-                maximum=p.maximum, choices=p.choices))
+                maximum=p.maximum, choices=p.choices, aliases=p.aliases))
         except InvalidParameterTypeException as exc:
             raise SystemExit(f'{node.get_name()}: parameter {p.name!r} has the wrong type: {exc} '
                              f'(write 60.0, not 60, for a double)') from None

@@ -10,6 +10,10 @@ The idea of ``generate_parameter_library``, in Python: a node's table is a dict
     the allowed strings of a string parameter (enforced here: ROS has no such constraint);
 ``read_only``
     structural: set at start only;
+``aliases``
+    ``{old value: choice}`` a string parameter with choices also accepts (values of an older
+    type, e.g. ``true``/``false`` of a former bool); declared dynamically typed so that ROS
+    lets them through, mapped by :meth:`Param.normalize`;
 ``field``
     the config dataclass field the value maps to (default: the name after its prefix).
 
@@ -25,7 +29,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Iterable, Mapping
 
-OPTIONS = ('minimum', 'maximum', 'choices', 'read_only', 'field')
+OPTIONS = ('minimum', 'maximum', 'choices', 'read_only', 'field', 'aliases')
 
 #: The ``realtime_priority`` parameter every node of the loop declares.
 REALTIME_PRIORITY_PARAMETER = {
@@ -62,6 +66,15 @@ class Param:
     choices: tuple[str, ...] | None = None
     read_only: bool = False
     field: str | None = None
+    aliases: tuple | None = None      #: ((old value, choice), ...)
+
+    def normalize(self, value: Any) -> Any:
+        """``value``, or the choice an alias stands for (an alias is matched by type and
+        value: ``True`` is not ``1``)."""
+        for old, choice in self.aliases or ():
+            if type(value) is type(old) and value == old:
+                return choice
+        return value
 
     @property
     def type_name(self) -> str:
@@ -76,9 +89,13 @@ class Param:
 
     def check(self, value: Any) -> None:
         """Raise :class:`ParameterValueError` if ``value`` breaks a choice or range rule."""
-        if self.choices is not None and value not in self.choices:
+        value = self.normalize(value)
+        if self.choices is not None and (not isinstance(value, str) or
+                                         value not in self.choices):
+            also = ''.join(f', {_default_text(old)} (= {choice})'
+                           for old, choice in self.aliases or ())
             raise ParameterValueError(
-                f'{self.name} must be one of: {", ".join(self.choices)} (got {value!r})')
+                f'{self.name} must be one of: {", ".join(self.choices)}{also} (got {value!r})')
         if self.minimum is None and self.maximum is None or isinstance(value, (str, bool)):
             return
         values = list(value) if isinstance(value, (list, tuple)) or hasattr(value, 'tolist') \
@@ -113,6 +130,8 @@ class Schema:
                     raise ValueError(f'{node_name}.{name}: unknown schema options {unknown}')
                 if 'choices' in options:
                     options['choices'] = tuple(options['choices'])
+                if 'aliases' in options:
+                    options['aliases'] = tuple(dict(options['aliases']).items())
                 params.append(Param(name, entry[0], entry[1], **options))
         else:
             params = list(table)
@@ -176,7 +195,7 @@ class Schema:
             key = p.field or p.name[len(prefix):]
             if key not in fields:
                 continue
-            value = values.get(p.name, p.default)
+            value = p.normalize(values.get(p.name, p.default))
             if isinstance(value, list) or hasattr(value, 'tolist'):
                 value = tuple(value.tolist() if hasattr(value, 'tolist') else value)
             if fields[key].type in ('int', int) and not isinstance(value, bool):
@@ -191,6 +210,8 @@ class Schema:
         for p in self:
             rule = (', '.join(f'`{c}`' for c in p.choices) if p.choices else
                     _range_text(p.minimum, p.maximum))
+            rule += ''.join(f'; `{_default_text(old)}` = `{choice}`'
+                            for old, choice in p.aliases or ())
             flags = ' (read-only)' if p.read_only else ''
             description = p.description.replace('|', '\\|')
             lines.append(f'| `{p.name}` | {p.type_name} | `{_default_text(p.default)}` | '

@@ -16,13 +16,18 @@ from dataclasses import dataclass
 import numpy as np
 
 from gimbal_model.base_state import BaseState
-from gimbal_model.kinematics import elevation_link_angular_velocity, link_rotations
+from gimbal_model.frames import CAMERA_FRAME
+from gimbal_model.jit import kernel
+from gimbal_model.kinematics import camera_motion
 
 from .imu import IMU_GRADES, ImuConfig, ImuModel
 
 #: The topic and frame of the payload IMU.
 PAYLOAD_IMU_TOPIC = '/gimbal/payload_imu'
-PAYLOAD_FRAME = 'camera_link'
+PAYLOAD_FRAME = CAMERA_FRAME
+
+
+_camera_motion = kernel(camera_motion)
 
 
 class PayloadImuError(ValueError):
@@ -64,13 +69,14 @@ class PayloadImuConfig:
 
 def payload_state(q_rad, qd_rad_s, base: BaseState, camera_rotation) -> BaseState:
     """The camera frame's motion as a :class:`BaseState` (what an IMU on it senses):
-    ``R_W,cam``, ``omega_cam`` (camera frame, rad/s) and the centre's acceleration (world). The
-    angular acceleration is NaN: no IMU reads it, and it would need the joint accelerations."""
-    _, r02 = link_rotations(np.asarray(q_rad, dtype=float))
-    cam = np.asarray(camera_rotation, dtype=float)
-    omega_2 = elevation_link_angular_velocity(q_rad, qd_rad_s, base.angular_velocity_base_rad_s)
-    return BaseState(base.rotation_world_from_base @ r02 @ cam, cam.T @ omega_2,
-                     np.full(3, np.nan), base.linear_acceleration_world_m_s2)
+    ``R_W,cam``, ``omega_cam`` (camera frame, rad/s; :func:`gimbal_model.kinematics.camera_motion`)
+    and the centre's acceleration (world). The angular acceleration is NaN: no IMU reads it,
+    and it would need the joint accelerations."""
+    f = lambda v: np.ascontiguousarray(v, dtype=float)  # noqa: E731  (one kernel signature)
+    rot, omega = _camera_motion(f(base.rotation_world_from_base),
+                                f(base.angular_velocity_base_rad_s), f(q_rad), f(qd_rad_s),
+                                f(camera_rotation))
+    return BaseState(rot, omega, np.full(3, np.nan), base.linear_acceleration_world_m_s2)
 
 
 class PayloadImu:

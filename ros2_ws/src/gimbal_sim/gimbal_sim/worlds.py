@@ -83,8 +83,9 @@ VIBRATION_FIELDS = ('vibration_rms_m_s2', 'vibration_band_hz', 'vibration_seed')
 
 def apply_world(base: SimulatorConfig, world: SimulatorConfig) -> SimulatorConfig:
     """``base`` with the truth side of ``world`` (friction, cable, drive, IMU, encoder, base
-    vibration)."""
+    vibration, the payload IMU's grade; whether the payload IMU runs stays ``base``'s)."""
     vibration = {f: getattr(world.base_motion, f) for f in VIBRATION_FIELDS}
     return replace(base, friction=world.friction, cable=world.cable, drive=world.drive,
                    imu=world.imu, encoder=world.encoder,
+                   payload_imu=replace(world.payload_imu, enabled=base.payload_imu.enabled),
                    base_motion=replace(base.base_motion, **vibration))

@@ -12,7 +12,13 @@ Two command spaces (paper section 6):
 
 Per IMU sample: ``base_attitude(t, R_imu, omega, f)`` gives the attitude ``R_hat`` the loop
 uses (:mod:`los_stabilizer.attitude_source`: the IMU's, or the loop's own estimate), then
-``step(t, R_hat, omega)`` the joint reference.
+``step(t, R_hat, omega, payload)`` the joint reference, by the ``stabilization`` mode: ``off``
+(the target taken in the base frame), ``indirect`` (the paper's: from the base IMU,
+:mod:`los_stabilizer.stabilization`), ``direct`` or ``hybrid`` (from the payload gyro sample
+and the encoders of the same stamp, ``payload = (omega_C, q, q_dot)``,
+:mod:`los_stabilizer.payload_reference`). A change of mode blends the two references over
+``mode_transition_s``; a payload mode without payload samples for ``payload_timeout_s`` runs
+``indirect`` until they come back (:attr:`OuterLoop.active_mode` says which runs).
 """
 from __future__ import annotations
 
@@ -21,12 +27,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gimbal_model.jit import kernel
 from gimbal_model.kinematics import inverse_kinematics, los_vector, wrap_to_nearest
 from gimbal_model.vec3 import angle_between
 
 from .attitude_source import AttitudeSource, AttitudeSourceConfig
+from .payload_reference import (PAYLOAD_MODES, PayloadAttitude, payload_reference_kernel,
+                                stabilization_mode)
 from .pointing import PointingConfig, PointingError, PointingManager
-from .stabilization import LosStabilizer, StabilizerConfig, world_target_derivatives
+from .stabilization import (LosStabilizer, StabilizerConfig, stabilized_reference_kernel,
+                            world_target_derivatives)
 from .trajectories import Slew, SlewLimits, TrajectoryError
 
 
@@ -61,13 +71,23 @@ class OuterLoop:
 
     def __init__(self, stabilizer_cfg: StabilizerConfig, profile: str = 'trapezoid',
                  limits: SlewLimits = SlewLimits(), scan: ScanConfig = ScanConfig(),
-                 stabilize: bool = True, joint_limits_rad=((-2 * math.pi, 2 * math.pi),
-                                                           (0.0, 2.9)),
+                 stabilization='indirect', joint_limits_rad=((-2 * math.pi, 2 * math.pi),
+                                                             (0.0, 2.9)),
                  attitude: AttitudeSourceConfig = AttitudeSourceConfig(),
-                 pointing: PointingConfig = PointingConfig()):
+                 pointing: PointingConfig = PointingConfig(), camera_rotation=None):
         self.stabilizer = LosStabilizer(stabilizer_cfg)
         self.attitude = AttitudeSource(attitude)
-        self.profile, self.limits, self.scan, self.stabilize = profile, limits, scan, stabilize
+        self.profile, self.limits, self.scan = profile, limits, scan
+        self.stabilization = stabilization_mode(stabilization)
+        if camera_rotation is None:
+            from gimbal_model.frames import GimbalFrames
+            camera_rotation = GimbalFrames.from_urdf().camera.rotation
+        self.payload_attitude = PayloadAttitude(camera_rotation)
+        self.active_mode = None     # the mode the last step ran (None before the first)
+        self._blend_from = None     # (mode, t0) of a transition under way
+        self._payload_last = None   # (t, omega_C) of the last payload sample
+        self._payload_kernel = kernel(payload_reference_kernel)
+        self._mode_kernel = kernel(stabilized_reference_kernel)
         self.joint_limits = np.asarray(joint_limits_rad, dtype=float)
         self.pointing = PointingManager(pointing, joint_limits_rad)
         self.mode = None            # 'joint' | 'los' | 'pointing'
@@ -82,7 +102,7 @@ class OuterLoop:
         (mode, current slew, estimator, azimuth continuity). New slew limits apply to the next
         target."""
         self.profile, self.limits, self.scan = other.profile, other.limits, other.scan
-        self.stabilize = other.stabilize
+        self.stabilization = other.stabilization
         self.stabilizer.reconfigure(other.stabilizer.cfg)
         self.pointing.reconfigure(other.pointing.cfg)
 
@@ -177,18 +197,43 @@ class OuterLoop:
         stamp order, before :meth:`initialize` / :meth:`step` of that sample."""
         return self.attitude.update(t, rotation_imu, gyro_rad_s, specific_force_m_s2)
 
-    def step(self, t: float, rotation_world_from_base, omega_b_rad_s):
-        """Joint reference ``(q_d, qd_d, qdd_d)`` at IMU time ``t`` (s)."""
+    def step(self, t: float, rotation_world_from_base, omega_b_rad_s, payload=None):
+        """Joint reference ``(q_d, qd_d, qdd_d)`` at IMU time ``t`` (s).
+
+        ``payload``: ``(omega_C, q, q_dot)``, the payload gyro sample (rad/s, camera frame) and
+        the joint state (rad, rad/s) of this stamp, for ``direct`` and ``hybrid``; ``None`` when
+        there is none (a payload mode then holds the last gyro sample up to
+        ``payload_timeout_s``, and runs ``indirect`` after that)."""
         if not self.initialized:
             raise TargetError('not initialized')
         dt = 0.0 if self.t_last is None else t - self.t_last
         self.t_last = t
         self._last_rotation = np.asarray(rotation_world_from_base)
         self._last_omega = np.asarray(omega_b_rad_s, dtype=float)
+        if payload is not None:
+            omega_c = np.asarray(payload[0], dtype=float)
+            if omega_c.shape != (3,) or not np.all(np.isfinite(omega_c)):
+                raise TargetError(f'payload gyro needs 3 finite rates, got {omega_c.tolist()}')
+            self._payload_last = (t, omega_c, np.asarray(payload[1], dtype=float),
+                                  np.asarray(payload[2], dtype=float))
+        mode = self._effective_mode(t)
+        aligned = False
+        if mode != self.active_mode:
+            if self.active_mode is not None and self.stabilizer.cfg.mode_transition_s > 0:
+                self._blend_from = (self.active_mode, t)
+            if mode in PAYLOAD_MODES and self.active_mode not in PAYLOAD_MODES:
+                # The payload attitude starts where the base IMU and the encoders put the
+                # camera now: the reference does not jump.
+                self.payload_attitude.align(rotation_world_from_base, self._payload_last[2])
+                aligned = True
+            self.active_mode = mode
+        if mode in PAYLOAD_MODES and not aligned:
+            _, omega_c, q_m, _ = self._payload_last
+            gain = 1.0 / self.stabilizer.cfg.hybrid_time_constant_s if mode == 'hybrid' else 0.0
+            self.payload_attitude.update(omega_c, dt, rotation_world_from_base, q_m, gain)
         if self.mode == 'pointing':
             u_w, ud, udd = self.pointing.step(t, dt, rotation_world_from_base, omega_b_rad_s)
-            ref = self.stabilizer.reference(u_w, ud, udd, rotation_world_from_base,
-                                            omega_b_rad_s, dt, stabilize=self.stabilize)
+            ref = self._stabilized(t, dt, u_w, ud, udd, rotation_world_from_base, omega_b_rad_s)
             self.last_reference = ref
             return ref
         p, v, a = self.slew.sample(t)
@@ -198,10 +243,55 @@ class OuterLoop:
         else:
             so, sv, sa = self.scan.offset(t)
             u_w, ud, udd = world_target_derivatives(p + so, v + sv, a + sa)
-            ref = self.stabilizer.reference(u_w, ud, udd, rotation_world_from_base,
-                                            omega_b_rad_s, dt, stabilize=self.stabilize)
+            ref = self._stabilized(t, dt, u_w, ud, udd, rotation_world_from_base, omega_b_rad_s)
         self.last_reference = ref
         return ref
+
+    def _effective_mode(self, t: float) -> str:
+        """The configured mode, or ``indirect`` for a payload mode without a fresh payload
+        sample (none yet, or the last older than ``payload_timeout_s``)."""
+        mode = self.stabilization
+        if mode in PAYLOAD_MODES and (self._payload_last is None or t - self._payload_last[0] >
+                                      self.stabilizer.cfg.payload_timeout_s + 1e-9):
+            return 'indirect'
+        return mode
+
+    def _stabilized(self, t, dt, u_w, ud, udd, rot, omega):
+        """The reference of the active mode for the world LOS target ``(u_w, ud, udd)``,
+        blended from the previous mode's during a transition (smoothstep weight)."""
+        stab, cfg = self.stabilizer, self.stabilizer.cfg
+        blend = None
+        if self._blend_from is not None:
+            w = (t - self._blend_from[1]) / cfg.mode_transition_s
+            if w >= 1.0:
+                self._blend_from = None
+            else:
+                blend = (self._blend_from[0], w * w * (3.0 - 2.0 * w))
+        if blend is None and self.active_mode in ('off', 'indirect'):  # the paper's path
+            return stab.reference(u_w, ud, udd, rot, omega, dt,
+                                  stabilize=self.active_mode == 'indirect')
+        f = lambda v: np.array(v, dtype=float)  # noqa: E731
+        u_w, ud, udd, rot, omega = f(u_w), f(ud), f(udd), f(rot), f(omega)
+        alpha = stab.accel.update(omega, dt, cfg.accel_filter_time_constant_s)
+        ref = self._mode_reference(self.active_mode, u_w, ud, udd, rot, omega, alpha)
+        if blend is not None:
+            old = self._mode_reference(blend[0], u_w, ud, udd, rot, omega, alpha)
+            w = blend[1]
+            ref = tuple((1.0 - w) * a + w * b for a, b in zip(old, ref))
+        stab.previous_azimuth = float(ref[0][0])
+        return ref
+
+    def _mode_reference(self, mode, u_w, ud, udd, rot, omega, alpha):
+        stab, cfg = self.stabilizer, self.stabilizer.cfg
+        lo, hi = cfg.elevation_limits_rad
+        limits = (float(stab.previous_azimuth), float(lo), float(hi), float(cfg.max_rate_rad_s),
+                  float(cfg.max_acceleration_rad_s2), float(cfg.singularity_damping),
+                  float(cfg.singularity_region))
+        if mode in PAYLOAD_MODES:
+            _, omega_c, q_m, qd_m = self._payload_last
+            return self._payload_kernel(u_w, ud, udd, self.payload_attitude.r_wc, omega_c, q_m,
+                                        qd_m, self.payload_attitude.r_2c, *limits)
+        return self._mode_kernel(u_w, ud, udd, rot, omega, alpha, mode == 'indirect', *limits)
 
     def los_target_world(self, t: float) -> np.ndarray:
         """The LOS the loop wants now, as a world-frame unit vector (joint mode: via R_hat)."""

@@ -8,12 +8,32 @@ import math
 
 from .attitude_source import ATTITUDE_SOURCES, AttitudeSourceConfig
 from .outer_loop import OuterLoop, ScanConfig
+from .payload_reference import STABILIZATION_ALIASES, STABILIZATION_MODES
 from .pointing import AXIS_MODES, LOSS_ACTIONS, PointingConfig
 from .stabilization import StabilizerConfig
 from .trajectories import PROFILES, SlewLimits
 
 STABILIZER_SCHEMA = Schema('los_stabilizer', {
-    'stabilization': ('Base-motion compensation of LOS targets from the IMU (on/off)', True),
+    'stabilization': ('How LOS targets are held against the base motion: off (taken in the base '
+                      'frame), indirect (the paper\'s: joint reference from the base IMU), direct '
+                      '(LOS rate loop on the payload gyro /gimbal/payload_imu; the base IMU '
+                      'unused), hybrid (direct, with the payload attitude held to the base IMU\'s '
+                      'below 1/(2 pi hybrid.time_constant_s)). Switchable live (blended over '
+                      'stabilization_transition_s); a payload mode runs indirect while no payload '
+                      'sample is fresh', 'indirect',
+                      {'choices': STABILIZATION_MODES, 'aliases': STABILIZATION_ALIASES}),
+    'stabilization_transition_s': ('A change of stabilization blends the two references over '
+                                   'this time (s; smoothstep): no torque jump', 0.2,
+                                   {'minimum': 1e-3, 'maximum': 10.0,
+                                    'field': 'mode_transition_s'}),
+    'hybrid.time_constant_s': ('hybrid: time constant of the payload attitude\'s correction '
+                               'toward the base IMU attitude through the encoders (s); the '
+                               'payload gyro rules above 1/(2 pi tau)', 1.0,
+                               {'minimum': 1e-3, 'maximum': 1e4,
+                                'field': 'hybrid_time_constant_s'}),
+    'payload_timeout_s': ('direct/hybrid: a payload gyro sample older than this (s, stamp time) '
+                          'ends the payload mode; the loop runs indirect until samples come '
+                          'back', 0.02, {'minimum': 1e-3, 'maximum': 1.0}),
     'trajectory.profile': ('Slew profile: trapezoid (acceleration-limited) or scurve '
                            '(jerk-limited, Ruckig)', 'trapezoid', {'choices': PROFILES}),
     'trajectory.max_velocity_rad_s': ('Slew velocity limit per axis (rad/s)', 0.5,
@@ -85,13 +105,16 @@ STABILIZER_SCHEMA = Schema('los_stabilizer', {
 })
 
 
-def make_outer_loop(values, joint_limits_rad) -> OuterLoop:
+def make_outer_loop(values, joint_limits_rad, camera_rotation=None) -> OuterLoop:
     """The :class:`OuterLoop` of the flat parameter ``values`` (ValueError with the reason);
-    ``joint_limits_rad`` ``((az_lo, az_hi), (el_lo, el_hi))`` from the model's URDF."""
+    ``joint_limits_rad`` ``((az_lo, az_hi), (el_lo, el_hi))`` and ``camera_rotation`` (the
+    camera joint, default the URDF's) from the model."""
     s = STABILIZER_SCHEMA
+    s.check(values)
     cfg = s.config(StabilizerConfig, values, elevation_limits_rad=tuple(joint_limits_rad[1]))
     return OuterLoop(cfg, values['trajectory.profile'],
                      s.config(SlewLimits, values, 'trajectory.'),
-                     s.config(ScanConfig, values, 'scan.'), bool(values['stabilization']),
+                     s.config(ScanConfig, values, 'scan.'),
+                     s['stabilization'].normalize(values['stabilization']),
                      joint_limits_rad, s.config(AttitudeSourceConfig, values, 'attitude.'),
-                     s.config(PointingConfig, values, 'pointing.'))
+                     s.config(PointingConfig, values, 'pointing.'), camera_rotation)

@@ -44,6 +44,15 @@ class StabilizerConfig:
     accel_filter_time_constant_s : float
         Time constant ``tau`` of the gyro dirty derivative ``alpha = (omega - omega_f) / tau``
         (a first-order low-pass of the rate, differentiated): delay about ``tau``.
+    hybrid_time_constant_s : float
+        ``tau_h`` of the hybrid mode's correction of the payload attitude toward the base
+        IMU's (:mod:`los_stabilizer.payload_reference`).
+    mode_transition_s : float
+        A change of ``stabilization`` blends the old mode's reference into the new one's over
+        this time (smoothstep), so that the torque does not jump.
+    payload_timeout_s : float
+        In ``direct``/``hybrid``, a payload gyro sample older than this ends the payload mode
+        (the loop falls back to ``indirect`` until samples come back).
     """
 
     elevation_limits_rad: tuple = (0.0, 2.9)
@@ -52,14 +61,17 @@ class StabilizerConfig:
     singularity_damping: float = 0.02
     singularity_region: float = 0.1
     accel_filter_time_constant_s: float = 0.01
+    hybrid_time_constant_s: float = 1.0
+    mode_transition_s: float = 0.2
+    payload_timeout_s: float = 0.02
 
     def __post_init__(self):
         lo, hi = self.elevation_limits_rad
         if not lo < hi:
             raise ValueError('elevation_limits_rad: lower must be < upper')
         for name in ('max_rate_rad_s', 'max_acceleration_rad_s2', 'singularity_damping',
-                     'singularity_region',
-                     'accel_filter_time_constant_s'):
+                     'singularity_region', 'accel_filter_time_constant_s',
+                     'hybrid_time_constant_s', 'mode_transition_s', 'payload_timeout_s'):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f'{name} must be > 0, got {v}')
@@ -89,11 +101,6 @@ def dirty_derivative_kernel(omega, dt: float, tau_s: float, omega_f, state) -> n
         delta = omega[i] - omega_f[i]
         alpha[i] = delta / max(dt, tau_s)
         omega_f[i] += delta * h / tau_s
-    return alpha
-    h = min(dt, tau_s)
-    for i in range(3):
-        alpha[i] = (omega[i] - omega_f[i]) / tau_s
-        omega_f[i] += alpha[i] * h
     return alpha
 
 
@@ -153,9 +160,22 @@ def los_reference_kernel(u_w, u_w_dot, u_w_ddot, rotation_world_from_base, omega
     """One outer-loop sample: gyro dirty derivative, the target seen from the base (if
     ``stabilize``), then :func:`joint_reference_kernel`. Returns ``(q_d, qd_d, qdd_d)``."""
     alpha = dirty_derivative_kernel(omega_b, dt, tau_s, omega_f, filter_state)
+    return stabilized_reference_kernel(u_w, u_w_dot, u_w_ddot, rotation_world_from_base, omega_b,
+                                       alpha, stabilize, previous_azimuth, el_lo, el_hi,
+                                       max_rate, max_acc, damping0, region)
+
+
+@jitable
+def stabilized_reference_kernel(u_w, u_w_dot, u_w_ddot, rotation_world_from_base, omega_b,
+                                alpha_b, stabilize: bool, previous_azimuth: float, el_lo: float,
+                                el_hi: float, max_rate: float, max_acc: float, damping0: float,
+                                region: float) -> tuple:
+    """:func:`los_reference_kernel` after the dirty derivative: the target seen from the base
+    of attitude ``R``, rate ``omega_b`` and acceleration ``alpha_b`` (if ``stabilize``), then
+    :func:`joint_reference_kernel`. Returns ``(q_d, qd_d, qdd_d)``."""
     if stabilize:
         u, u_dot, u_ddot = base_frame_los_kernel(u_w, u_w_dot, u_w_ddot,
-                                                 rotation_world_from_base, omega_b, alpha)
+                                                 rotation_world_from_base, omega_b, alpha_b)
     else:
         u, u_dot, u_ddot = u_w.copy(), u_w_dot.copy(), u_w_ddot.copy()
     return joint_reference_kernel(u, u_dot, u_ddot, previous_azimuth, el_lo, el_hi, max_rate,

@@ -1,7 +1,15 @@
 """ROS 2 adapter of the outer loop: ``ros2 run los_stabilizer los_stabilizer_node``.
 
-Subscribes ``/gimbal/base_imu``, ``/gimbal/joint_states``, ``/gimbal/joint_target`` and
+Subscribes ``/gimbal/base_imu``, ``/gimbal/joint_states``, ``/gimbal/payload_imu`` (the
+payload gyro, for ``stabilization`` ``direct`` and ``hybrid``), ``/gimbal/joint_target`` and
 ``/los/target``; publishes ``/gimbal/joint_reference`` at each IMU sample and ``/los/error``.
+
+In the payload modes a base IMU sample is processed once the joint state (with velocities)
+and the payload gyro sample of the same stamp are in, as the simulator publishes them each
+step (in lockstep nothing else can arrive first); if the next base IMU sample comes before
+them, the waiting one is processed without (the loop holds the last payload sample up to
+``payload_timeout_s``, then runs ``indirect``). ``/gimbal/status`` reports the configured and
+the running mode.
 
 The gimbal manager's commands (:mod:`los_stabilizer.pointing`):
 ``/gimbal/rate_command`` (``geometry_msgs/Vector3Stamped``: LOS rates, ``z`` pan left, ``y``
@@ -31,6 +39,7 @@ from std_srvs.srv import Trigger
 
 from gimbal_model.kinematics import inverse_kinematics, los_vector
 from gimbal_model.params import load_params
+from gimbal_model.frames import CAMERA_FRAME as PAYLOAD_FRAME
 from gimbal_ros.cdr import Float64ArrayCodec, decode_imu, decode_joint_state
 from gimbal_ros.messages import (MAX_RATE_RAD_S, REFERENCE_LAYOUT, MessageError, Throttle,
                                  quaternion_matrix, vector3,
@@ -44,6 +53,7 @@ from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
 
 from .attitude_source import AttitudeSourceError
 from .outer_loop import OuterLoop, TargetError, los_error
+from .payload_reference import PAYLOAD_MODES
 from .parameters import STABILIZER_SCHEMA, make_outer_loop
 
 #: Consecutive out-of-order IMU samples after which the node re-synchronizes to the stream.
@@ -81,6 +91,9 @@ class LosStabilizerNode(Node):
             scratch = self._make_loop(self.values)
             scratch.initialize(0.0, np.array([0.3, 1.2]), np.eye(3))
             scratch.step(1e-3, np.eye(3), np.zeros(3))
+            scratch.stabilization = 'hybrid'
+            scratch.step(2e-3, np.eye(3), np.zeros(3), (np.zeros(3), np.array([0.3, 1.2]),
+                                                        np.zeros(2)))
         except ValueError as exc:
             raise SystemExit(f'los_stabilizer: invalid parameters: {exc}') from exc
         self.add_on_set_parameters_callback(guarded(STABILIZER_SCHEMA, self._apply))
@@ -102,6 +115,12 @@ class LosStabilizerNode(Node):
         self.recent_imu: dict[int, tuple] = {}
         self.t_imu = None
         self.pending_imu = None
+        # Payload modes: base IMU samples waiting for the joint state and payload gyro sample
+        # of their stamp ({stamp_ns: sample}), and those inputs by stamp.
+        self.waiting: dict[int, tuple] = {}
+        self.recent_payload: dict[int, np.ndarray] = {}
+        self.recent_joint: dict[int, tuple] = {}
+        self.payload_seen = False
         self.backwards = 0
         # The inputs are taken once the reference reaches its readers (the controller, a
         # recorder): a reference 0 published before that is lost, and in lockstep the
@@ -191,7 +210,9 @@ class LosStabilizerNode(Node):
             el = float(loop.last_reference[0][1])
             lo, hi = self.joint_limits[1]
             limit = el <= lo + 1e-6 or el >= hi - 1e-6
-        values = dict(st, source=self.command_source, elevation_limit_reached=limit)
+        values = dict(st, source=self.command_source, elevation_limit_reached=limit,
+                      stabilization=loop.stabilization,
+                      stabilization_running=loop.active_mode or 'starting')
         values['roll_not_achieved_rad'] = round(float(st['roll_not_achieved_rad']), 6)
         if loop.initialized and self.t_imu is not None:
             az, polar = inverse_kinematics(loop.los_target_world(self.t_imu), 0.0)
@@ -208,6 +229,8 @@ class LosStabilizerNode(Node):
         self.create_subscription(Imu, '/gimbal/base_imu', self._on_imu, CONTROL_QOS, raw=True)
         self.create_subscription(JointState, '/gimbal/joint_states', self._on_state, CONTROL_QOS,
                                  raw=True)
+        self.create_subscription(Imu, '/gimbal/payload_imu', self._on_payload, CONTROL_QOS,
+                                 raw=True)
 
     def _make_loop(self, v) -> OuterLoop:
         return make_outer_loop(v, self.joint_limits)
@@ -215,6 +238,11 @@ class LosStabilizerNode(Node):
     def _apply(self, changes: dict) -> None:
         merged = dict(self.values, **{k: (list(v) if hasattr(v, '__len__') and not
                                           isinstance(v, str) else v) for k, v in changes.items()})
+        mode = STABILIZER_SCHEMA['stabilization'].normalize(merged['stabilization'])
+        if mode in PAYLOAD_MODES and not self.payload_seen:
+            raise ValueError(f'stabilization {mode} needs the payload gyro, and no '
+                             '/gimbal/payload_imu sample has come (start gimbal_sim with '
+                             'payload_imu.enabled:=true)')
         # Validates everything (ValueError with the reason), then applies it to the live loop.
         self.loop.reconfigure(self._make_loop(merged))
         self.values = merged
@@ -223,11 +251,15 @@ class LosStabilizerNode(Node):
     def _on_state(self, raw: bytes) -> None:
         try:
             msg = decode_joint_state(raw)
-            self.q, _ = parse_joint_state(msg, need_velocity=False)
+            with_velocity = len(msg.velocity) == len(msg.name)
+            self.q, qd = parse_joint_state(msg, need_velocity=with_velocity)
         except MessageError as exc:
             self.throttle.warn('state', f'rejected joint state: {exc}')
             return
+        if with_velocity:
+            _remember(self.recent_joint, stamp_to_ns(msg.header.stamp), (self.q, qd))
         self._flush_pending()  # the first IMU sample came before the first state
+        self._drain()
         if self.pub_err.get_subscription_count() == 0:
             return  # /los/error is for monitoring: not paired or computed while unsubscribed
         key = stamp_to_ns(msg.header.stamp)
@@ -288,7 +320,48 @@ class LosStabilizerNode(Node):
             # The loop starts from the joint angles: held until the first joint state.
             self.pending_imu = (t, rot, omega, force, key)
             return
-        self._process(t, rot, omega, force, key)
+        self._enqueue((t, rot, omega, force, key))
+
+    def _on_payload(self, raw: bytes) -> None:
+        try:
+            msg = decode_imu(raw)
+            w = msg.angular_velocity
+            omega = np.array([w.x, w.y, w.z], dtype=float)
+            if not np.all(np.isfinite(omega)):
+                raise MessageError(f'payload_imu: non-finite angular velocity {omega.tolist()}')
+            bounded(omega, MAX_RATE_RAD_S, 'payload_imu angular velocity')
+            if msg.header.frame_id not in ('', PAYLOAD_FRAME):
+                raise MessageError(f'payload_imu: frame_id {msg.header.frame_id!r}, want '
+                                   f'{PAYLOAD_FRAME!r} (the rates are taken in the camera frame)')
+        except MessageError as exc:
+            self.throttle.warn('payload', f'rejected payload IMU sample: {exc}')
+            return
+        self.payload_seen = True
+        _remember(self.recent_payload, stamp_to_ns(msg.header.stamp), omega)
+        self._drain()
+
+    def _enqueue(self, sample: tuple) -> None:
+        """Process a base IMU sample ``(t, rot, omega, force, key)`` now, or, in a payload
+        mode, once the joint state and payload sample of its stamp are in."""
+        if self.loop.stabilization not in PAYLOAD_MODES or not self.loop.initialized:
+            self._process(*sample)
+            return
+        self.waiting[sample[4]] = sample
+        self._drain()
+
+    def _drain(self) -> None:
+        """Process the waiting samples in stamp order: with their payload inputs when both are
+        in, without when a newer sample waits behind (the loop holds the last gyro sample)."""
+        while self.waiting:
+            key = next(iter(self.waiting))
+            state, gyro = self.recent_joint.get(key), self.recent_payload.get(key)
+            if state is not None and gyro is not None:
+                payload = (gyro, *state)
+            elif len(self.waiting) > 1:
+                payload = None
+            else:
+                return
+            self._process(*self.waiting.pop(key), payload=payload)
 
     def _flush_pending(self) -> None:
         """Process the IMU sample held back until the first joint state."""
@@ -296,9 +369,11 @@ class LosStabilizerNode(Node):
             pending, self.pending_imu = self.pending_imu, None
             self._process(*pending)
 
-    def _process(self, t: float, rot_imu, omega: np.ndarray, force, key: int) -> None:
-        """Reference for the IMU sample at ``t`` (s; ``key``: its stamp in ns), then the
-        ``/los/error`` of that instant once the joint state of the same stamp is in."""
+    def _process(self, t: float, rot_imu, omega: np.ndarray, force, key: int,
+                 payload=None) -> None:
+        """Reference for the IMU sample at ``t`` (s; ``key``: its stamp in ns; ``payload``:
+        ``(omega_C, q, q_dot)`` of that stamp in the payload modes), then the ``/los/error``
+        of that instant once the joint state of the same stamp is in."""
         try:
             rot = self.loop.base_attitude(t, rot_imu, omega, force)
         except AttitudeSourceError as exc:
@@ -308,7 +383,17 @@ class LosStabilizerNode(Node):
             self.loop.initialize(t, self.q, rot)
             self.get_logger().info(f'holding the current LOS (joints {self.q.round(4).tolist()})')
         self.t_imu = t
-        q_d, qd_d, qdd_d = self.loop.step(t, rot, omega)
+        before = self.loop.active_mode
+        try:
+            q_d, qd_d, qdd_d = self.loop.step(t, rot, omega, payload)
+        except TargetError as exc:
+            self.throttle.warn('step', f'rejected sample: {exc}')
+            return
+        if self.loop.active_mode != before and before is not None:
+            self.get_logger().info(f'stabilization now runs {self.loop.active_mode}'
+                                   + ('' if self.loop.active_mode == self.loop.stabilization
+                                      else f' (configured {self.loop.stabilization}: no fresh '
+                                      'payload gyro sample)'))
         if not (np.all(np.isfinite(q_d)) and np.all(np.isfinite(qd_d)) and
                 np.all(np.isfinite(qdd_d))):
             self.throttle.warn('nan', 'non-finite reference suppressed')

@@ -1,6 +1,6 @@
 # World "harsh": a consumer MEMS IMU (magnetometer heading), 2 g RMS vibration per axis, worn
 # bearings (breakaway twice the controller's Coulomb level), a stiffer cable, a slower drive
-# with a 10-bit DAC and a 16-bit encoder.
+# with a 10-bit DAC and a 16-bit encoder; an industrial payload gyro (direct/hybrid).
 gimbal_sim:
   ros__parameters:
     world: harsh
@@ -25,5 +25,6 @@ gimbal_sim:
     base_motion.vibration_rms_m_s2: [19.6, 19.6, 19.6]
     base_motion.vibration_band_hz: [10.0, 200.0]
     imu.grade: consumer
+    payload_imu.grade: industrial
     encoder.resolution_bits: 16
     encoder.velocity_filter_tau_s: 0.002

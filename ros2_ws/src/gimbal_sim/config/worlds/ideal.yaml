@@ -2,7 +2,8 @@
 # of the analytic tests and of the paper's comparison as first reproduced. The truth's friction
 # is the URDF's Coulomb + viscous model (the controller's own form, the same numbers), the drive
 # and the joints are ideal, the base only rotates, the IMU attitude is the truth plus 10 urad of
-# white noise, the encoder is ideal. Every value here is the simulator's default.
+# white noise, the encoder is ideal; the payload gyro (direct/hybrid) is the simulator's default,
+# tactical grade. Every value here is the simulator's default.
 gimbal_sim:
   ros__parameters:
     world: ideal

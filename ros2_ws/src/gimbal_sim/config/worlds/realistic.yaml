@@ -8,6 +8,8 @@
 #    torque DAC, a 1.4 N m current limit under the 1.5 N m the controller assumes;
 #  - 0.5 g RMS random vibration per axis, 10-200 Hz, on the gimbal centre;
 #  - an industrial MEMS IMU (imu.grade industrial) whose attitude is estimated;
+#  - a tactical-grade payload gyro (payload_imu.grade, read when payload_imu.enabled: direct
+#    and hybrid stabilization);
 #  - an 18-bit joint encoder, rates differenced through a 2 ms low-pass.
 gimbal_sim:
   ros__parameters:
@@ -33,5 +35,6 @@ gimbal_sim:
     base_motion.vibration_rms_m_s2: [4.9, 4.9, 4.9]
     base_motion.vibration_band_hz: [10.0, 200.0]
     imu.grade: industrial
+    payload_imu.grade: tactical
     encoder.resolution_bits: 18
     encoder.velocity_filter_tau_s: 0.002
