@@ -51,6 +51,19 @@ def test_without_stabilization_the_los_moves_with_the_base(axis, unit):
     assert indirect.saturated_fraction == 0.0
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize('law', ['robust', 'adaptive'])
+def test_hybrid_meets_the_isolation_goal_and_direct_beats_indirect(law):
+    """The goal of #15 for hybrid, >= 40 dB at 1 Hz and >= 20 dB at 10 Hz (pitch, the harder
+    axis; measured 54-63 and 23-26 dB), and direct more than 3 dB below indirect at 10 Hz
+    (measured 3.7 dB adaptive, 18.9 dB robust)."""
+    assert run_point(law, 'hybrid', 'pitch', 1.0).ratio_db <= -40.0
+    hybrid = run_point(law, 'hybrid', 'pitch', 10.0)
+    assert hybrid.ratio_db <= -20.0 and hybrid.saturated_fraction == 0.0
+    direct = run_point(law, 'direct', 'pitch', 10.0).ratio_db
+    assert direct < run_point(law, 'indirect', 'pitch', 10.0).ratio_db - 3.0
+
+
 def test_the_frequency_response_of_a_known_first_order_lag():
     """A discrete first-order lag (pole at 5 Hz) driven by a chirp: the estimate's magnitude is
     the exact discrete response within 0.3 dB over 1-40 Hz."""

@@ -28,12 +28,14 @@ def test_a_draw_is_a_pure_function_of_its_seed_and_within_its_ranges():
 
 @pytest.mark.slow
 def test_dask_local_cluster_and_local_pool_give_the_same_numbers_and_report_a_failure():
-    """A 2-worker LocalCluster, 4 short realistic-world runs plus one invalid draw (inertia
-    scale -1): the 4 come back with finite figures, the invalid one as a failure with its seed
-    and reason; the local process pool gives the same figures, bit for bit."""
+    """A 2-worker LocalCluster, 4 short realistic-world runs, the first draw again in hybrid
+    stabilization, plus one invalid draw (inertia scale -1): the 5 come back with finite
+    figures (the hybrid one its own), the invalid one as a failure with its seed and reason;
+    the local process pool gives the same figures, bit for bit."""
     campaign = draws(['robust', 'adaptive'], 'realistic', 2)
     bad = dataclasses.replace(campaign[0], seed=99, inertia_scale=-1.0)
-    campaign = campaign[:2] + [bad] + campaign[2:]
+    hybrid = dataclasses.replace(campaign[0], mode='hybrid')
+    campaign = campaign[:2] + [bad] + campaign[2:] + [hybrid]
     on_dask = run_campaign(campaign, DURATION_S, executor='dask', workers=2, progress=False)
     on_pool = run_campaign(campaign, DURATION_S, executor='local', workers=2, progress=False)
     assert [r['seed'] for r in on_dask] == [d.seed for d in campaign]
@@ -46,11 +48,14 @@ def test_dask_local_cluster_and_local_pool_give_the_same_numbers_and_report_a_fa
                   'error'):
             assert a[k] == b[k] or (a[k] != a[k] and b[k] != b[k]), k  # equal, or both NaN
     good = [r for r in on_dask if not r['error']]
-    assert len(good) == 4 and all(0.0 < r['los_rms_mrad'] < 100.0 for r in good)
+    assert len(good) == 5 and all(0.0 < r['los_rms_mrad'] < 100.0 for r in good)
+    assert on_dask[-1]['mode'] == 'hybrid'
+    assert on_dask[-1]['los_rms_mrad'] != on_dask[0]['los_rms_mrad']
     rows = summarize(on_dask)
-    robust = next(r for r in rows if r['law'] == 'robust')
+    robust = next(r for r in rows if (r['law'], r['mode']) == ('robust', 'indirect'))
     assert robust['runs'] == 3 and robust['failed'] == 1 and robust['failed_seeds'] == [99]
-    assert '1 (99)' in table(rows)
+    assert [r['runs'] for r in rows if r['mode'] == 'hybrid'] == [1]
+    assert '1 (99)' in table(rows) and '| robust | hybrid | 1 |' in table(rows)
 
 
 def test_bad_settings_are_refused_with_the_reason():
@@ -66,7 +71,7 @@ def test_the_command_writes_the_table_runs_and_histogram(tmp_path, capsys):
     assert main(['--runs', '2', '--duration', str(DURATION_S), '--laws', 'robust',
                  '--executor', 'local', '--workers', '1', '--out', str(out)]) == 0
     text = capsys.readouterr().out
-    assert '| robust | 2 |' in text and '2 runs of 0.3 s (local, 1 workers)' in text
+    assert '| robust | indirect | 2 |' in text and '2 runs of 0.3 s (local, 1 workers)' in text
     summary = json.loads((out / 'monte_carlo.json').read_text())
     assert summary['summary'][0]['runs'] == 2 and summary['failures'] == []
     lines = (out / 'monte_carlo.csv').read_text().strip().splitlines()

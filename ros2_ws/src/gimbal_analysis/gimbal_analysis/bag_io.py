@@ -39,6 +39,7 @@ class BagData:
     ref: np.ndarray = None           # (R, 6)
     truth_t: np.ndarray = None
     truth_r: np.ndarray = None       # (T, 3, 3) R_WB
+    truth_omega: np.ndarray = None   # (T, 3) base angular velocity (rad/s, base frame)
     los_t: np.ndarray = None
     los_stamp: np.ndarray = None     # /los/error stamp_s (the IMU/joint-state pair), if recorded
     los: np.ndarray = None           # (L, 5) /los/error
@@ -83,9 +84,9 @@ def read_bag(path: str, progress: bool = True) -> BagData:
                 rows[topic].append((msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec,
                                     *msg.position[:2], *msg.velocity[:2], *msg.effort[:2]))
             elif topic == '/sim/base_truth':
-                o = msg.orientation
+                o, w = msg.orientation, msg.angular_velocity
                 rows[topic].append((msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec,
-                                    o.x, o.y, o.z, o.w))
+                                    o.x, o.y, o.z, o.w, w.x, w.y, w.z))
             elif topic == '/gimbal/controller_state':
                 if not data.ctl_fields:
                     data.ctl_fields = tuple(msg.layout.dim[0].label.split(':', 1)[1].split(','))
@@ -112,8 +113,9 @@ def read_bag(path: str, progress: bool = True) -> BagData:
     data.tau = np.array(rows['/gimbal/torque_command']).reshape(-1, 2)
     data.ref_t = np.array(times['/gimbal/joint_reference'])
     data.ref = np.array(rows['/gimbal/joint_reference']).reshape(-1, 6)
-    tr = np.array(rows['/sim/base_truth']).reshape(-1, 5)
+    tr = np.array(rows['/sim/base_truth']).reshape(-1, 8)
     data.truth_t, data.truth_r = tr[:, 0], quaternion_matrices(tr[:, 1:5]) if len(tr) else None
+    data.truth_omega = tr[:, 5:8]
     data.los_t = np.array(times['/los/error'])
     # 6 fields since stamp_s was added (the pair's stamp); bags recorded before have 5.
     width = len(rows['/los/error'][0]) if rows['/los/error'] else 6

@@ -27,6 +27,12 @@ feedback bandwidth, as long as its model holds).
 ``python -m gimbal_loop.isolation`` (``ros2 run gimbal_loop isolation``) writes
 ``isolation.csv``, ``isolation.json``, a Bode-style ``isolation.png`` and prints the table at
 1, 5, 10 and 20 Hz; ``--inner-loop`` adds ``inner_loop.png`` and its table.
+
+**From a bag** (:func:`bag_isolation`, ``--bag BAG [--frequency F]``): the same ratio from a
+recorded run, the true LOS ``R_WB(t) u(q(t))`` of ``/sim/base_truth`` and
+``/gimbal/joint_states`` paired by stamp and the base rate of ``/sim/base_truth``, at the
+base rate's strongest frequency (or ``F``), over whole periods from ``--settle`` s after the
+base starts to move until it stops.
 """
 from __future__ import annotations
 
@@ -118,6 +124,53 @@ def run_point(law: str, mode: str, axis: str, frequency_hz: float, *,
                       float(np.mean(np.any(run.saturated[keep], axis=1))))
 
 
+def bag_isolation(path: str, frequency_hz: float | None = None, settle_s: float = 1.0) -> dict:
+    """The stabilization ratio and LOS error of a recorded run (module docstring).
+
+    Returns ``dict(frequency_hz, ratio_db, los_rms_mrad, start_s, stop_s, samples)``; raises
+    :class:`IsolationError` if the bag lacks the truth or the joint states, or its base does
+    not move."""
+    from gimbal_analysis.bag_io import read_bag
+    from gimbal_model.kinematics import los_vector
+    d = read_bag(path, progress=False)
+    if d.truth_r is None or len(d.js_t) < 10:
+        raise IsolationError(f'{path}: needs /sim/base_truth and /gimbal/joint_states')
+    truth = {round(float(t), 6): i for i, t in enumerate(d.truth_t)}
+    pairs = [(i, truth[round(float(t), 6)]) for i, t in enumerate(d.js_t)
+             if round(float(t), 6) in truth]
+    if len(pairs) < 10:
+        raise IsolationError(f'{path}: no joint state has a base-truth sample of its stamp')
+    js, tr = np.array(pairs).T
+    t = d.js_t[js]
+    base_rate = d.truth_omega[tr]
+    moving = np.nonzero(np.linalg.norm(base_rate, axis=1) > 1e-9)[0]
+    if len(moving) < 10:
+        raise IsolationError(f'{path}: the base does not move')
+    if frequency_hz is None:
+        # The strongest line of the base rate (uniform 1 kHz stamps in a stack bag).
+        seg = base_rate[moving[0]:moving[-1] + 1]
+        spec = np.sum(np.abs(np.fft.rfft(seg - seg.mean(axis=0), axis=0)) ** 2, axis=1)
+        freqs = np.fft.rfftfreq(len(seg), d=float(np.median(np.diff(t))))
+        frequency_hz = float(freqs[1 + int(np.argmax(spec[1:]))])
+    start = t[moving[0]] + settle_s
+    period = 1.0 / frequency_hz
+    whole = math.floor((t[moving[-1]] - start) / period + 1e-9)
+    if whole < 1:
+        raise IsolationError(f'{path}: less than one period of {frequency_hz:g} Hz after '
+                             f'{settle_s:g} s of settling')
+    stop = start + whole * period
+    u = np.einsum('nij,nj->ni', d.truth_r[tr], np.array([los_vector(q) for q in d.q[js]]))
+    los_rate = np.gradient(u, t, axis=0)
+    keep = (t >= start - 1e-9) & (t < stop - 1e-9)
+    ratio = stabilization_ratio(t[keep], los_rate[keep], base_rate[keep], frequency_hz)
+    u_mean = u[keep].mean(axis=0)
+    u_mean /= np.linalg.norm(u_mean)
+    err = np.arccos(np.clip(u[keep] @ u_mean, -1.0, 1.0))
+    return dict(frequency_hz=frequency_hz, ratio_db=20.0 * math.log10(ratio),
+                los_jitter_rms_mrad=1e3 * float(np.sqrt(np.mean(err ** 2))),
+                start_s=float(start), stop_s=float(stop), samples=int(keep.sum()))
+
+
 def sweep(laws, modes, axes, frequencies_hz, **kwargs) -> list[SweepPoint]:
     """:func:`run_point` over every combination."""
     return [run_point(law, mode, axis, f, **kwargs) for law in laws for mode in modes
@@ -140,23 +193,36 @@ def table(points: list[SweepPoint], frequencies_hz=TABLE_FREQUENCIES_HZ) -> str:
 
 
 def plot(points: list[SweepPoint], path: str) -> None:
-    """Bode-style magnitude plot of the stabilization ratio, one line per law, mode and axis."""
+    """Bode-style magnitude plot of the stabilization ratio: a panel per mode, a colour per law,
+    a marker per axis."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    modes = [m for m in MODES if any(p.mode == m for p in points)]
+    cols = min(2, len(modes))
+    rows = math.ceil(len(modes) / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 3.6 * rows), sharex=True,
+                             sharey=True, squeeze=False)
     laws = list(dict.fromkeys(p.law for p in points))
     markers = dict(zip(AXES, ('o', 's', '^')))
-    for law, mode, axis in dict.fromkeys((p.law, p.mode, p.axis) for p in points):
-        pts = sorted((p for p in points if (p.law, p.mode, p.axis) == (law, mode, axis)),
-                     key=lambda p: p.frequency_hz)
-        ax.semilogx([p.frequency_hz for p in pts], [p.ratio_db for p in pts],
-                    color=f'C{laws.index(law)}', marker=markers[axis],
-                    linestyle='--' if mode == 'off' else '-', label=f'{law}, {mode}, {axis}')
-    ax.set_xlabel('base rate frequency (Hz)')
-    ax.set_ylabel('stabilization ratio |w_LOS| / |w_base| (dB)')
-    ax.grid(True, which='both', alpha=0.3)
-    ax.legend(fontsize=7, ncol=2)
+    for ax, mode in zip(axes.flat, modes):
+        for law, axis in dict.fromkeys((p.law, p.axis) for p in points if p.mode == mode):
+            pts = sorted((p for p in points if (p.law, p.mode, p.axis) == (law, mode, axis)),
+                         key=lambda p: p.frequency_hz)
+            ax.semilogx([p.frequency_hz for p in pts], [p.ratio_db for p in pts],
+                        color=f'C{laws.index(law)}', marker=markers[axis], markersize=4,
+                        linestyle='-' if axis != 'yaw' else '--', label=f'{law}, {axis}')
+        ax.set_title(f'stabilization: {mode}', fontsize=10)
+        ax.grid(True, which='both', alpha=0.3)
+        ax.axhline(-40.0, color='k', lw=0.6, ls=':')
+        ax.axhline(-20.0, color='k', lw=0.6, ls=':')
+    for ax in axes[-1]:
+        ax.set_xlabel('base rate frequency (Hz)')
+    for ax in axes[:, 0]:
+        ax.set_ylabel('|w_LOS| / |w_base| (dB)')
+    for ax in list(axes.flat)[len(modes):]:
+        ax.set_visible(False)
+    axes.flat[0].legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -271,7 +337,25 @@ def main(argv=None) -> int:
     ap.add_argument('--out', default='analysis/isolation')
     ap.add_argument('--inner-loop', action='store_true',
                     help="also each law's closed-loop response from a chirp (elevation joint)")
+    ap.add_argument('--bag', nargs='+', default=None,
+                    help='measure recorded runs instead (their base motion, their modes)')
+    ap.add_argument('--frequency', type=float, default=None,
+                    help='--bag: the frequency to measure at (default the base rate\'s peak)')
+    ap.add_argument('--settle', type=float, default=1.0,
+                    help='--bag: seconds after the base starts moving before measuring')
     args = ap.parse_args(argv)
+    if args.bag:
+        print('| bag | frequency | stabilization ratio | LOS jitter RMS | window |')
+        print('|---|---:|---:|---:|---|')
+        for path in args.bag:
+            try:
+                r = bag_isolation(path, args.frequency, args.settle)
+            except (IsolationError, OSError) as exc:
+                print(f'isolation: {exc}', file=sys.stderr)
+                return 1
+            print(f"| {path} | {r['frequency_hz']:g} Hz | {r['ratio_db']:.1f} dB | "
+                  f"{r['los_jitter_rms_mrad']:.3f} mrad | {r['start_s']:.2f}-{r['stop_s']:.2f} s |")
+        return 0
     if args.rate_amplitude <= 0 or any(f <= 0 for f in args.frequencies):
         ap.error('--rate-amplitude and every frequency must be > 0')
     points = sweep(args.laws, args.modes, args.axes, args.frequencies,

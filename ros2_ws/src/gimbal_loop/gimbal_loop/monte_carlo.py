@@ -8,11 +8,12 @@ loop (LOS held while the base shakes, tuned gains, the controller's model 30 % o
 axis: the imbalance), the friction (the URDF's Coulomb level 0.02-0.06 N m on a world with
 ``friction.model: nominal``, else the world's Coulomb and static levels x0.7-1.3), the gyro
 noise density (x0.5-2) and the seeds of the IMU's draws and of the base vibration, all drawn
-from ``numpy.random.default_rng(seed)``: a run is a pure function of ``(law, world, seed,
-duration)``, so any executor gives the same numbers.
+from ``numpy.random.default_rng(seed)``: a run is a pure function of ``(law, mode, world,
+seed, duration)``, so any executor gives the same numbers. ``--modes`` runs the same draws in
+each ``stabilization`` mode (``direct`` and ``hybrid`` with the world's payload gyro).
 
 A run that raises (a diverging plant, an invalid draw) comes back as a failure with its seed,
-its draw and the error; the campaign goes on. :func:`summarize` gives per law the LOS RMS
+its draw and the error; the campaign goes on. :func:`summarize` gives per law and mode the LOS RMS
 median, p95 and max, the runs that saturated and the failures.
 
 ``ros2 run gimbal_loop monte_carlo --runs 1000 --duration 10`` (see ``--help``); a cluster:
@@ -52,7 +53,8 @@ class MonteCarloDraw:
         Control law (:data:`gimbal_control.laws.LAW_NAMES`) and world preset
         (:data:`gimbal_sim.worlds.WORLDS`).
     seed : int
-        The run's seed: the draws below and the IMU's and the vibration's seeds.
+        The run's seed: the draws below and the IMU's, the payload gyro's (``seed + 1``) and
+        the vibration's seeds.
     inertia_scale : float
         Factor on every inertia and mass of the truth.
     com_offset_m : tuple
@@ -64,6 +66,8 @@ class MonteCarloDraw:
         Factor on the world's Coulomb and static friction levels (other friction models).
     gyro_noise_scale : float
         Factor on the gyro's white-noise density.
+    mode : str
+        The ``stabilization`` mode (:data:`los_stabilizer.payload_reference.STABILIZATION_MODES`).
     """
 
     law: str
@@ -74,13 +78,16 @@ class MonteCarloDraw:
     coulomb_nm: tuple
     friction_scale: float
     gyro_noise_scale: float
+    mode: str = 'indirect'
 
 
-def draw(law: str, world: str, seed: int) -> MonteCarloDraw:
-    """The draw of run ``seed`` (``numpy.random.default_rng(seed)``)."""
+def draw(law: str, world: str, seed: int, mode: str = 'indirect') -> MonteCarloDraw:
+    """The draw of run ``seed`` (``numpy.random.default_rng(seed)``; the same for every law
+    and mode)."""
     rng = np.random.default_rng(seed)
     return MonteCarloDraw(
-        law=law, world=world, seed=int(seed), inertia_scale=float(rng.uniform(0.8, 1.2)),
+        law=law, world=world, seed=int(seed), mode=mode,
+        inertia_scale=float(rng.uniform(0.8, 1.2)),
         com_offset_m=tuple(tuple(float(v) for v in rng.uniform(-0.003, 0.003, 3))
                            for _ in range(2)),
         coulomb_nm=tuple(float(v) for v in rng.uniform(0.02, 0.06, 2)),
@@ -88,9 +95,12 @@ def draw(law: str, world: str, seed: int) -> MonteCarloDraw:
         gyro_noise_scale=float(rng.uniform(0.5, 2.0)))
 
 
-def draws(laws, world: str, runs: int, first_seed: int = 1000) -> list[MonteCarloDraw]:
-    """``runs`` draws per law, seeds ``first_seed ..`` (the same seeds for every law)."""
-    return [draw(law, world, first_seed + i) for law in laws for i in range(runs)]
+def draws(laws, world: str, runs: int, first_seed: int = 1000,
+          modes=('indirect',)) -> list[MonteCarloDraw]:
+    """``runs`` draws per law and mode, seeds ``first_seed ..`` (the same seeds for every law
+    and mode)."""
+    return [draw(law, world, first_seed + i, mode) for mode in modes for law in laws
+            for i in range(runs)]
 
 
 def _scenario_inputs(d: MonteCarloDraw):
@@ -110,7 +120,9 @@ def _scenario_inputs(d: MonteCarloDraw):
                               gyro_noise_density_rad_s_sqrt_hz=d.gyro_noise_scale
                               * cfg.imu.gyro_noise_density_rad_s_sqrt_hz)
     motion = dataclasses.replace(cfg.base_motion, vibration_seed=d.seed)
-    return truth, dataclasses.replace(cfg, friction=fr, imu=imu, base_motion=motion)
+    payload = dataclasses.replace(cfg.payload_imu, seed=d.seed + 1)
+    return truth, dataclasses.replace(cfg, friction=fr, imu=imu, base_motion=motion,
+                                      payload_imu=payload)
 
 
 def run_draw(d: MonteCarloDraw, duration_s: float) -> dict:
@@ -124,7 +136,7 @@ def run_draw(d: MonteCarloDraw, duration_s: float) -> dict:
     t0 = time.perf_counter()
     try:
         truth, world = _scenario_inputs(d)
-        r = shake_scenario(d.law, 'tuned', True, duration_s, truth=truth, engine='compiled',
+        r = shake_scenario(d.law, 'tuned', d.mode, duration_s, truth=truth, engine='compiled',
                            world=world)
         los = np.asarray(r.los_error_rad)
         err = np.asarray(r.error_rad)
@@ -202,14 +214,15 @@ def run_campaign(campaign: list[MonteCarloDraw], duration_s: float, *, executor:
 
 
 def summarize(results: list[dict]) -> list[dict]:
-    """Per law: runs, LOS RMS median/p95/max (mrad), runs saturating, failures (with seeds)."""
+    """Per law and mode: runs, LOS RMS median/p95/max (mrad), runs saturating, failures (with
+    seeds)."""
     rows = []
-    for law in dict.fromkeys(r['law'] for r in results):
-        mine = [r for r in results if r['law'] == law]
+    for law, mode in dict.fromkeys((r['law'], r.get('mode', 'indirect')) for r in results):
+        mine = [r for r in results if r['law'] == law and r.get('mode', 'indirect') == mode]
         ok = [r for r in mine if not r['error']]
         los = np.array([r['los_rms_mrad'] for r in ok])
         rows.append(dict(
-            law=law, runs=len(mine), failed=len(mine) - len(ok),
+            law=law, mode=mode, runs=len(mine), failed=len(mine) - len(ok),
             failed_seeds=[r['seed'] for r in mine if r['error']],
             los_rms_median_mrad=float(np.median(los)) if len(los) else math.nan,
             los_rms_p95_mrad=float(np.percentile(los, 95)) if len(los) else math.nan,
@@ -221,11 +234,12 @@ def summarize(results: list[dict]) -> list[dict]:
 
 def table(rows: list[dict]) -> str:
     """The summary as a Markdown table."""
-    lines = ['| law | runs | LOS RMS median / p95 / max (mrad) | saturating | failed (seeds) '
-             '| compute per run |', '|---|---:|---|---:|---|---:|']
+    lines = ['| law | mode | runs | LOS RMS median / p95 / max (mrad) | saturating | '
+             'failed (seeds) | compute per run |', '|---|---|---:|---|---:|---|---:|']
     for r in rows:
         seeds = ', '.join(str(s) for s in r['failed_seeds'][:10])
-        lines.append(f"| {r['law']} | {r['runs']} | {r['los_rms_median_mrad']:.3f} / "
+        lines.append(f"| {r['law']} | {r.get('mode', 'indirect')} | {r['runs']} | "
+                     f"{r['los_rms_median_mrad']:.3f} / "
                      f"{r['los_rms_p95_mrad']:.3f} / {r['los_rms_max_mrad']:.3f} | "
                      f"{r['saturating_runs']} | {r['failed']}{f' ({seeds})' if seeds else ''} | "
                      f"{r['wall_per_run_s']:.2f} s |")
@@ -250,14 +264,15 @@ def write_outputs(results: list[dict], rows: list[dict], out_dir: str, meta: dic
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(figsize=(7, 4))
-    for law in dict.fromkeys(r['law'] for r in results):
-        v = [r['los_rms_mrad'] for r in results if r['law'] == law and not r['error']]
+    for law, mode in dict.fromkeys((r['law'], r['mode']) for r in results):
+        v = [r['los_rms_mrad'] for r in results
+             if (r['law'], r['mode']) == (law, mode) and not r['error']]
         if v:
-            ax.hist(v, bins=30, histtype='step', linewidth=1.5, label=law)
+            ax.hist(v, bins=30, histtype='step', linewidth=1.5, label=f'{law}, {mode}')
     ax.set_xlabel('LOS error RMS (mrad)')
     ax.set_ylabel('runs')
     ax.set_title(f"Monte Carlo, {meta['world']} world, {meta['runs_per_law']} runs x "
-                 f"{meta['duration_s']} s per law")
+                 f"{meta['duration_s']} s per law and mode")
     ax.legend()
     fig.tight_layout()
     fig.savefig(os.path.join(out_dir, 'monte_carlo_hist.png'), dpi=110)
@@ -267,11 +282,14 @@ def write_outputs(results: list[dict], rows: list[dict], out_dir: str, meta: dic
 def main(argv=None) -> int:
     from gimbal_control.laws import LAW_NAMES
     from gimbal_sim.worlds import WORLDS
+    from los_stabilizer.payload_reference import STABILIZATION_MODES
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--runs', type=int, default=100, help='runs per law (default 100)')
     ap.add_argument('--duration', type=float, default=10.0, help='simulated seconds per run')
     ap.add_argument('--laws', nargs='+', default=list(LAW_NAMES), choices=LAW_NAMES)
     ap.add_argument('--world', default='ideal', choices=WORLDS)
+    ap.add_argument('--modes', nargs='+', default=['indirect'], choices=STABILIZATION_MODES,
+                    help='stabilization modes (default indirect)')
     ap.add_argument('--first-seed', type=int, default=1000)
     ap.add_argument('--executor', choices=('dask', 'local'), default='dask',
                     help='dask.distributed (default) or a local process pool')
@@ -283,13 +301,14 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if args.runs < 1 or args.duration <= 0 or args.workers < 1:
         ap.error('--runs >= 1, --duration > 0 and --workers >= 1 required')
-    campaign = draws(args.laws, args.world, args.runs, args.first_seed)
+    campaign = draws(args.laws, args.world, args.runs, args.first_seed, args.modes)
     t0 = time.perf_counter()
     results = run_campaign(campaign, args.duration, executor=args.executor,
                            workers=args.workers, scheduler=args.scheduler)
     wall = time.perf_counter() - t0
     rows = summarize(results)
-    meta = dict(world=args.world, runs_per_law=args.runs, duration_s=args.duration,
+    meta = dict(world=args.world, modes=args.modes, runs_per_law=args.runs,
+                duration_s=args.duration,
                 executor=args.executor, scheduler=args.scheduler, workers=args.workers,
                 wall_s=wall, wall_per_run_s=wall / len(campaign))
     write_outputs(results, rows, args.out, meta)
@@ -300,7 +319,8 @@ def main(argv=None) -> int:
           f'{len(campaign) * args.duration / wall:.0f}x real time in all; outputs in {args.out}')
     for r in results:
         if r['error']:
-            print(f"failed: law {r['law']} seed {r['seed']}: {r['error']}", file=sys.stderr)
+            print(f"failed: law {r['law']} mode {r['mode']} seed {r['seed']}: {r['error']}",
+                  file=sys.stderr)
     return 0
 
 
