@@ -107,12 +107,16 @@ def test_stabilizer_kill9_controller_holds_position():
     ctl, stab, sim = realtime_stack()
     try:
         probe.wait_for(lambda: watch.running(1500), timeout=30, what='loop running')
-        q_before = np.array(watch.states[-1][1])
+        # Where the loop holds the gimbal: the median of the last second's states. Not the
+        # last state alone: a real-time step that overran on a loaded machine can kick the
+        # joints by 10-40 mrad for a few hundred ms (issue #12; seen at the moment of the kill,
+        # which then compared the end of the run against the middle of such a kick).
+        q_before = np.median([q for _, q, _, _ in watch.states[-1000:]], axis=0)
         stab.proc.kill()
         time.sleep(1.5)
         assert ctl.alive() and sim.alive()
-        q_after = np.array(watch.states[-1][1])
-        assert np.all(np.abs(q_after - q_before) < 2e-3)
+        q_after = np.median([q for _, q, _, _ in watch.states[-500:]], axis=0)
+        assert np.all(np.abs(q_after - q_before) < 2e-3), (q_before, q_after)
         assert all(np.all(np.isfinite(t)) for _, t in watch.torques)
     finally:
         sim.stop()

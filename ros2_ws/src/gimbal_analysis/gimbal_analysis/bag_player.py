@@ -14,7 +14,11 @@ played); ``--topics T ...`` / ``--exclude T ...``; ``--start-offset S`` and ``--
 (bag seconds from its start); ``--loop``; ``--remap OLD:=NEW``; ``--start-paused``. Services
 (``std_srvs/Trigger``): ``~/pause``, ``~/resume``, ``~/step`` (one message, while paused).
 ``--wait-for-subscribers N`` starts once every played topic has N matched readers (the start
-gate of :mod:`gimbal_ros.start_gate`). A progress line on a terminal. Exit code 0 once played (``--loop``: on Ctrl-C).
+gate of :mod:`gimbal_ros.start_gate`). ``--spin-us US`` (default 300): the player sleeps until
+``US`` microseconds before each message's time and busy-waits the rest, because a sleeping
+thread on these 2-core VMs wakes up to 2-3 ms late (a bare Python sleep loop at 3 kHz: p99
+2.16 ms late; with the 300 us spin: 0.42 ms); it costs the CPU of the spinning, about a third
+of a core for the stack's 1 kHz streams; 0 sleeps only. A progress line on a terminal. Exit code 0 once played (``--loop``: on Ctrl-C).
 """
 from __future__ import annotations
 
@@ -37,6 +41,8 @@ DEFAULT_DEPTH = 10_000
 ACK_TIMEOUT_S = 60.0
 #: Messages read ahead of the playback (a whole short bag; about 20 s of the stack's streams).
 READ_AHEAD = 200_000
+#: The default busy-wait before each message's time (us; see the module docstring).
+DEFAULT_SPIN_US = 300.0
 
 
 class PlayerError(ValueError):
@@ -54,6 +60,9 @@ def parse_args(argv):
     ap.add_argument('--start-offset', type=float, default=0.0, help='bag seconds to skip')
     ap.add_argument('--duration', type=float, default=None, help='bag seconds to play')
     ap.add_argument('--loop', action='store_true', help='start again at the end')
+    ap.add_argument('--spin-us', type=float, default=DEFAULT_SPIN_US, metavar='US',
+                    help='busy-wait this long before each message instead of sleeping '
+                         f'(default {DEFAULT_SPIN_US:g} us; 0: sleep only)')
     ap.add_argument('--remap', action='append', default=[], metavar='OLD:=NEW',
                     help='publish topic OLD as NEW (repeatable)')
     ap.add_argument('--start-paused', action='store_true',
@@ -68,6 +77,8 @@ def parse_args(argv):
         ap.error('--clock HZ must be > 0')
     if args.start_offset < 0 or (args.duration is not None and args.duration <= 0):
         ap.error('--start-offset must be >= 0 and --duration > 0')
+    if not 0.0 <= args.spin_us <= 1e5:
+        ap.error('--spin-us must be in [0, 100000]')
     remaps = {}
     for item in args.remap:
         old, sep, new = item.partition(':=')
@@ -267,6 +278,7 @@ class BagPlayer:
 
     def _play_once(self) -> None:
         rate = self.args.rate
+        spin = self.args.spin_us * 1e-6
         wall0, bag0 = None, self.t0_ns
         total = max(self.t_end_ns - self.t0_ns, 1)
         next_progress = 0.0
@@ -287,7 +299,10 @@ class BagPlayer:
             due = wall0 + (t_ns - bag0) * 1e-9 / rate
             delay = due - time.perf_counter()
             if delay > 0 and not self.paused.is_set():
-                time.sleep(delay)
+                if delay > spin:
+                    time.sleep(delay - spin)
+                while time.perf_counter() < due:  # the last spin_us: no wake-up latency
+                    pass
             self.bag_now_ns = t_ns
             self.publishers[topic].publish(raw)
             now = time.perf_counter()
