@@ -22,3 +22,17 @@ os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 def rng():
     """A fixed-seed generator: every random test is repeatable."""
     return np.random.default_rng(20261213)
+
+
+@pytest.fixture(autouse=True)
+def _no_node_outlives_its_test():
+    """Stop any node a test started and left running (e.g. an assertion between its start and
+    its stop): a stray node on the domain would make every later DDS test fail."""
+    yield
+    dds = sys.modules.get('dds')
+    if dds is None:
+        return   # no test has started a node
+    left = [n for n in dds.STARTED if n.proc.poll() is None]
+    dds.STARTED.clear()
+    for n in left:
+        n.stop()

@@ -41,11 +41,17 @@ def _fmt(value) -> str:
     return str(value)
 
 
+#: Every NodeProcess started; conftest.py stops those a test left running (a test that fails
+#: between starting nodes and stopping them must not leave a node on the domain for the next).
+STARTED: list = []
+
+
 class NodeProcess:
     """A node started as its installed executable (what ``ros2 run`` runs)."""
 
     def __init__(self, pkg, exe, params=None, params_file=None, log_dir='/tmp', env=None,
                  prefix=()):
+        STARTED.append(self)
         args = [*prefix, executable(pkg, exe), '--ros-args']
         if params_file:
             args += ['--params-file', params_file]

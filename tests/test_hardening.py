@@ -331,8 +331,8 @@ def test_realtime_priority_parameter_puts_every_thread_under_fifo():
         assert 'realtime_priority 20 ignored: the node runs on sim time' in sim_time.output()
         assert os.SCHED_FIFO not in _policies(sim_time.proc.pid)
     finally:
-        assert rt.stop() == 0
-        assert sim_time.stop() == 0
+        rcs = (rt.stop(timeout=15.0), sim_time.stop(timeout=15.0))
+    assert rcs == (0, 0), (rcs, rt.output()[-1500:], sim_time.output()[-1500:])
 
 
 def _processes_with(marker: str) -> list[str]:

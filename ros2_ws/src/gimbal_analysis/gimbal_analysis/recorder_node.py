@@ -3,7 +3,7 @@
 Subscribes to the stack's topics as serialized messages (no deserialization) and writes a
 rosbag2 bag with MCAP storage (``metadata.yaml`` + ``.mcap``, ``ros2msg`` schemas, ``cdr``
 encoding) with rosbags, so ``ros2 bag info``/``play``, rosbags and Foxglove open it. The
-callbacks only queue the bytes; a writer thread writes them. SIGINT/SIGTERM finalize the bag.
+receive thread only queues the bytes; a writer thread writes them. SIGINT/SIGTERM finalize the bag.
 Every ``flush_period_s`` the writer closes the open MCAP chunk and flushes the file, so a
 recorder killed with SIGKILL loses at most that much: ``reindex_bag BAG`` then makes the bag
 readable (see :mod:`gimbal_analysis.bag_recovery`).

@@ -85,7 +85,7 @@ class OuterLoop:
         self.payload_attitude = PayloadAttitude(camera_rotation)
         self.active_mode = None     # the mode the last step ran (None before the first)
         self._blend_from = None     # (mode, t0) of a transition under way
-        self._payload_last = None   # (t, omega_C) of the last payload sample
+        self._payload_last = None   # (t, omega_C, q, q_dot) of the last payload sample
         self._payload_kernel = kernel(payload_reference_kernel)
         self._mode_kernel = kernel(stabilized_reference_kernel)
         self.joint_limits = np.asarray(joint_limits_rad, dtype=float)

@@ -246,6 +246,8 @@ class LosStabilizerNode(Node):
         # Validates everything (ValueError with the reason), then applies it to the live loop.
         self.loop.reconfigure(self._make_loop(merged))
         self.values = merged
+        if mode not in PAYLOAD_MODES:
+            self._drain(wait=False)   # a sample waiting for payload inputs goes now
 
     # ------------------------------------------------------------------ callbacks
     def _on_state(self, raw: bytes) -> None:
@@ -344,20 +346,22 @@ class LosStabilizerNode(Node):
         """Process a base IMU sample ``(t, rot, omega, force, key)`` now, or, in a payload
         mode, once the joint state and payload sample of its stamp are in."""
         if self.loop.stabilization not in PAYLOAD_MODES or not self.loop.initialized:
+            self._drain(wait=False)   # samples left waiting by a payload mode first, in order
             self._process(*sample)
             return
         self.waiting[sample[4]] = sample
         self._drain()
 
-    def _drain(self) -> None:
+    def _drain(self, wait: bool = True) -> None:
         """Process the waiting samples in stamp order: with their payload inputs when both are
-        in, without when a newer sample waits behind (the loop holds the last gyro sample)."""
+        in, without when a newer sample waits behind (the loop holds the last gyro sample) or
+        ``wait`` is false (the mode no longer reads the payload gyro)."""
         while self.waiting:
             key = next(iter(self.waiting))
             state, gyro = self.recent_joint.get(key), self.recent_payload.get(key)
             if state is not None and gyro is not None:
                 payload = (gyro, *state)
-            elif len(self.waiting) > 1:
+            elif len(self.waiting) > 1 or not wait:
                 payload = None
             else:
                 return
