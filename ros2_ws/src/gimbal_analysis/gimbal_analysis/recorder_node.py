@@ -3,20 +3,14 @@
 Subscribes to the stack's topics as serialized messages (no deserialization) and writes a
 rosbag2 bag with MCAP storage (``metadata.yaml`` + ``.mcap``, ``ros2msg`` schemas, ``cdr``
 encoding) with rosbags, so ``ros2 bag info``/``play``, rosbags and Foxglove open it. The
-receive thread only queues the bytes; a writer thread writes them. SIGINT/SIGTERM finalize the bag.
+callbacks only queue the bytes; a writer thread writes them. SIGINT/SIGTERM finalize the bag.
 Every ``flush_period_s`` the writer closes the open MCAP chunk and flushes the file, so a
 recorder killed with SIGKILL loses at most that much: ``reindex_bag BAG`` then makes the bag
 readable (see :mod:`gimbal_analysis.bag_recovery`).
 Beside the stack's topics it writes the 3D scene (:mod:`gimbal_analysis.scene`): ``/tf`` at
 ``tf_rate_hz`` from the joint states and the base truth, and ``/robot_description`` (the URDF,
 latched), so Foxglove shows the gimbal moving on its base.
-Timestamps are the receive times: without ``use_sim_time`` the DDS reception timestamp of
-each message (``received_timestamp`` of its message info, what rosbag2 records), taken by the
-middleware as the sample arrives, so the Python thread's scheduling does not move it; with
-``use_sim_time`` the sim clock when the message is taken (in lockstep the simulator waits for
-the recorder, so that is exact). The messages are taken by a receive thread of the recorder
-through a wait set on the subscriptions of a second node, ``<name>_reader``, which no executor
-spins: rclpy's EventsExecutor cannot hand a callback the message info.
+Timestamps are the recorder's receive time on its clock (sim time with ``use_sim_time``).
 
 Accounting (:mod:`gimbal_ros.accounting`): the recorder counts what it stored per topic and,
 on the stamped 1 kHz streams (joint states, IMU, truth, ``/clock``, ``/los/error``), the gaps in
@@ -38,7 +32,6 @@ import threading
 import time
 from collections import deque
 
-from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.typesys import Stores, get_typestore
@@ -167,15 +160,6 @@ class BagRecorder(Node):
         self.queue: deque = deque()
         self.counts = {}
         self.running = True
-        # The subscriptions live on a node no executor spins: the receive thread takes them
-        # with their message info (module docstring).
-        self.reader = Node(f'{self.get_name()}_reader', context=self.context,
-                           namespace=self.get_namespace(), start_parameter_services=False,
-                           enable_rosout=False)
-        self.sim_time = bool(self.get_parameter('use_sim_time').value)
-        self.subscriptions_taken = []        # [(subscription, on_message)]
-        self.subscriptions_changed = threading.Event()
-        self.receiving = True
         # Each topic's connection is written at its first message, with the QoS its
         # publishers offered when the recording started (so a player can offer the same);
         # topics that got no message, at close.
@@ -195,8 +179,6 @@ class BagRecorder(Node):
         self.topics = list(v['topics'])
         self.thread = threading.Thread(target=self._write_loop, daemon=True)
         self.thread.start()
-        self.receiver = threading.Thread(target=self._receive_loop, daemon=True)
-        self.receiver.start()
         self.get_logger().info(f'recording {len(v["topics"])} topics to {self.path}')
         # DDS discovery between two peers can lag by seconds: the gate topic is subscribed last,
         # once the other streams' publishers are known, and the simulator waits for it.
@@ -210,39 +192,8 @@ class BagRecorder(Node):
 
     def _subscribe(self, topic: str) -> None:
         ros_type = STACK_TOPICS[topic]
-        sub = self.reader.create_subscription(message_class(ros_type), topic, lambda _: None,
-                                              RECORDER_QOS, raw=True)
-        self.subscriptions_taken = [*self.subscriptions_taken, (sub, self._callback(topic))]
-        self.subscriptions_changed.set()
-
-    def _receive_loop(self) -> None:
-        """Wait on the subscriptions, take every ready message with its info, stamp it."""
-        clock = self.get_clock()
-        wait_set, subs = None, []
-        while self.receiving:
-            if self.subscriptions_changed.is_set() or wait_set is None:
-                self.subscriptions_changed.clear()
-                subs = list(self.subscriptions_taken)
-                if not subs:
-                    time.sleep(0.01)
-                    continue
-                wait_set = _rclpy.WaitSet(len(subs), 0, 0, 0, 0, 0, self.context.handle)
-            wait_set.clear_entities()
-            for sub, _ in subs:
-                wait_set.add_subscription(sub.handle)
-            wait_set.wait(50_000_000)
-            ready = wait_set.get_ready_entities('subscription')
-            for sub, on_message in subs:
-                if sub.handle.pointer not in ready:
-                    continue
-                while True:
-                    with sub.handle:
-                        taken = sub.handle.take_message(sub.msg_type, True)
-                    if taken is None:
-                        break
-                    raw, info = taken
-                    on_message(raw, clock.now().nanoseconds if self.sim_time
-                               else info['received_timestamp'])
+        self.create_subscription(message_class(ros_type), topic, self._callback(topic),
+                                 RECORDER_QOS, raw=True)
 
     def _open_gate(self) -> None:
         """Subscribe to the gate topic once every ``wait_for_publishers`` topic has one."""
@@ -304,16 +255,17 @@ class BagRecorder(Node):
                 self.offered_qos[topic] = []
 
     def _callback(self, topic):
+        clock = self.get_clock()
         queue, counts = self.queue, self.counts
         gaps = self.gaps.get(topic)
         stamp_of = STAMPED_TOPICS.get(topic)
         delay = self.write_delay_s
         progress = topic == GATE_TOPIC
 
-        def on_message(raw: bytes, stamp: int) -> None:
+        def on_message(raw: bytes) -> None:
             if delay:
                 time.sleep(delay)
-            queue.append((topic, stamp, raw))
+            queue.append((topic, clock.now().nanoseconds, raw))
             counts[topic] += 1
             self.last_message_wall = time.monotonic()
             if gaps is None:
@@ -387,9 +339,6 @@ class BagRecorder(Node):
 
     def close(self) -> None:
         """Drain the queue and finalize the bag (metadata.yaml, MCAP summary)."""
-        self.receiving = False
-        self.receiver.join(timeout=5.0)
-        self.reader.destroy_node()
         self.running = False
         self.thread.join(timeout=30.0)
         for topic in self.topics:  # every recorded topic is in the bag, with or without messages
