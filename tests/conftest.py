@@ -28,11 +28,14 @@ def rng():
 def _no_node_outlives_its_test():
     """Stop any node a test started and left running (e.g. an assertion between its start and
     its stop): a stray node on the domain would make every later DDS test fail."""
+    dds = sys.modules.get('dds')
+    before = len(dds.STARTED) if dds is not None else 0   # module fixtures' nodes: theirs
     yield
     dds = sys.modules.get('dds')
     if dds is None:
         return   # no test has started a node
-    left = [n for n in dds.STARTED if n.proc.poll() is None]
-    dds.STARTED.clear()
-    for n in left:
-        n.stop()
+    mine = dds.STARTED[before:]
+    del dds.STARTED[before:]
+    for n in mine:
+        if n.proc.poll() is None:
+            n.stop()
