@@ -32,16 +32,25 @@ def _los_vectors(q) -> np.ndarray:
     return np.stack([c1 * s2, s1 * s2, c2], axis=1)
 
 
+def true_los_vectors(d: BagData):
+    """``(ks, ts, t, u_true)``: the joint states that have a base-truth sample of their stamp
+    (indices ``ks`` into the joint states, ``ts`` into the truth), their stamps and the true LOS
+    ``R_WB(t) u(q(t))`` (world frame) at each."""
+    stamps = {round(t, 6): i for i, t in enumerate(d.truth_t)}
+    idx = [(k, stamps.get(round(t, 6))) for k, t in enumerate(d.js_t)]
+    idx = [(k, i) for k, i in idx if i is not None]
+    ks = np.array([k for k, _ in idx], dtype=int)
+    ts = np.array([i for _, i in idx], dtype=int)
+    if not len(ks):
+        return ks, ts, np.zeros(0), np.zeros((0, 3))
+    return ks, ts, d.js_t[ks], np.einsum('nij,nj->ni', d.truth_r[ts], _los_vectors(d.q[ks]))
+
+
 def true_los_error(d: BagData):
     """``(t, error_rad)``: angle between the true LOS ``R_WB(t) u(q(t))`` and the world target."""
     if d.truth_r is None or not len(d.los):
         return np.zeros(0), np.zeros(0)
-    stamps = {round(t, 6): i for i, t in enumerate(d.truth_t)}
-    idx = [(k, stamps.get(round(t, 6))) for k, t in enumerate(d.js_t)]
-    idx = [(k, i) for k, i in idx if i is not None]
-    ks, ts = np.array([k for k, _ in idx]), np.array([i for _, i in idx])
-    t = d.js_t[ks]
-    u_true = np.einsum('nij,nj->ni', d.truth_r[ts], _los_vectors(d.q[ks]))
+    _, _, t, u_true = true_los_vectors(d)
     if d.los_stamp is not None:
         # The target of the same instant: /los/error carries its stamp.
         by_stamp = {round(s, 6): i for i, s in enumerate(d.los_stamp)}

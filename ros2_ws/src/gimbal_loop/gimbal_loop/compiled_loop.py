@@ -105,8 +105,8 @@ def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, enc_args,
             if k == 0:
                 r_wc[:, :] = camera_attitude(rot_hat, q_m, r_2c)
             else:
-                payload_attitude_kernel(r_wc, gyro_c, h, camera_attitude(rot_hat, q_m, r_2c),
-                                        hybrid_gain)
+                ref = camera_attitude(rot_hat, q_m, r_2c) if hybrid_gain > 0.0 else r_wc
+                payload_attitude_kernel(r_wc, gyro_c, h, ref, hybrid_gain)
             dirty_derivative_kernel(gyro, h, tau_filter, omega_f, filter_state)
             q_d, qd_d, qdd_d = payload_reference_kernel(u_w, u_w_dot, u_w_ddot, r_wc, gyro_c,
                                                         q_m, qd_m, r_2c, previous_azimuth,

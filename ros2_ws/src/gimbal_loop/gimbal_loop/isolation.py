@@ -127,21 +127,18 @@ def run_point(law: str, mode: str, axis: str, frequency_hz: float, *,
 def bag_isolation(path: str, frequency_hz: float | None = None, settle_s: float = 1.0) -> dict:
     """The stabilization ratio and LOS error of a recorded run (module docstring).
 
-    Returns ``dict(frequency_hz, ratio_db, los_rms_mrad, start_s, stop_s, samples)``; raises
+    Returns ``dict(frequency_hz, ratio_db, los_jitter_rms_mrad, start_s, stop_s, samples)``
+    (the jitter about the mean LOS of the window); raises
     :class:`IsolationError` if the bag lacks the truth or the joint states, or its base does
     not move."""
+    from gimbal_analysis.analyze import true_los_vectors
     from gimbal_analysis.bag_io import read_bag
-    from gimbal_model.kinematics import los_vector
     d = read_bag(path, progress=False)
     if d.truth_r is None or len(d.js_t) < 10:
         raise IsolationError(f'{path}: needs /sim/base_truth and /gimbal/joint_states')
-    truth = {round(float(t), 6): i for i, t in enumerate(d.truth_t)}
-    pairs = [(i, truth[round(float(t), 6)]) for i, t in enumerate(d.js_t)
-             if round(float(t), 6) in truth]
-    if len(pairs) < 10:
+    _, tr, t, u = true_los_vectors(d)
+    if len(t) < 10:
         raise IsolationError(f'{path}: no joint state has a base-truth sample of its stamp')
-    js, tr = np.array(pairs).T
-    t = d.js_t[js]
     base_rate = d.truth_omega[tr]
     moving = np.nonzero(np.linalg.norm(base_rate, axis=1) > 1e-9)[0]
     if len(moving) < 10:
@@ -159,7 +156,6 @@ def bag_isolation(path: str, frequency_hz: float | None = None, settle_s: float 
         raise IsolationError(f'{path}: less than one period of {frequency_hz:g} Hz after '
                              f'{settle_s:g} s of settling')
     stop = start + whole * period
-    u = np.einsum('nij,nj->ni', d.truth_r[tr], np.array([los_vector(q) for q in d.q[js]]))
     los_rate = np.gradient(u, t, axis=0)
     keep = (t >= start - 1e-9) & (t < stop - 1e-9)
     ratio = stabilization_ratio(t[keep], los_rate[keep], base_rate[keep], frequency_hz)

@@ -82,27 +82,15 @@ def link_rotation_tuples(q1_rad: float, q2_rad: float) -> tuple:
     return r01, mat3_mat3_tuple(r01, dh_rotation_tuple(q2_rad, DH_TABLE[1][1]))
 
 
-def elevation_link_angular_velocity(q_rad, qd_rad_s, omega_base_rad_s) -> np.ndarray:
-    """Inertial angular velocity of the elevation (inner, LOS) link in its own frame 2 (rad/s).
-
-    ``omega_2 = R_0^2^T (omega_B + q1_dot z0 + q2_dot z1)``: the base rate ``omega_B`` (base
-    frame) plus the joint rates about the D-H axes ``z0`` (azimuth, the base z) and ``z1``
-    (elevation, ``R_0^1 e_z``), eq. (1)'s frames. This is what a rate gyro on the payload
-    measures; its third component is the rate about the LOS.
-    """
-    r01, r02 = link_rotations(q_rad)
-    w = (np.asarray(omega_base_rad_s, dtype=float) + float(qd_rad_s[0]) * np.array([0.0, 0.0, 1.0])
-         + float(qd_rad_s[1]) * r01[:, 2])
-    return r02.T @ w
-
-
 @jitable
 def camera_motion(rotation_world_from_base, omega_base_rad_s, q_rad, qd_rad_s,
                   camera_rotation) -> tuple:
     """``(R_WC, omega_C)``: attitude in the world and inertial rate (rad/s, camera frame) of
     the camera frame ``C`` fixed on the elevation link (``R_2C``: ``camera_rotation``, the
-    URDF's camera joint). ``R_WC = R_WB R_0^2(q) R_2C`` and ``omega_C = R_2C^T omega_2``,
-    ``omega_2`` of :func:`elevation_link_angular_velocity`: what a payload gyro measures."""
+    URDF's camera joint). ``R_WC = R_WB R_0^2(q) R_2C`` and ``omega_C = R_2C^T R_0^2^T (omega_B + q1_dot z0 + q2_dot z1)``:
+    the base rate ``omega_B`` (base frame) plus the joint rates about the D-H axes ``z0``
+    (azimuth, the base z) and ``z1`` (elevation, ``R_0^1 e_z``), eq. (1)'s frames; what a
+    payload gyro measures (its x component, along the LOS, is the roll about the LOS)."""
     r01, r02 = link_rotations(q_rad)
     r0c = r02 @ camera_rotation
     w = np.empty(3)

@@ -2,8 +2,8 @@
 LOS stabilization (issue #15).
 
 Its motion is the elevation link's: attitude ``R_W,cam = R_WB R_0^2(q) R_2,cam`` and inertial
-rate ``omega_cam = R_2,cam^T omega_2`` with ``omega_2`` of
-:func:`gimbal_model.kinematics.elevation_link_angular_velocity` (``R_2,cam`` the URDF's fixed
+rate ``omega_cam = R_2,cam^T omega_2`` (the elevation link's inertial rate ``omega_2``,
+:func:`gimbal_model.kinematics.camera_motion`; ``R_2,cam`` the URDF's fixed
 ``camera`` joint, :class:`gimbal_model.frames.GimbalFrames`). The sensor sits at the gimbal
 centre: the accelerometer sees the centre's acceleration, not the lever arm of the lens offset
 (a few centimetres; its centripetal term is below 1e-3 m/s^2 at the base rates here). The
