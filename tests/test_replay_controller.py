@@ -3,7 +3,9 @@
 another law gives a difference, the same twice; a real-time bag says how it paired."""
 import json
 import os
+import signal
 import subprocess
+import time
 
 import numpy as np
 import pytest
@@ -76,11 +78,59 @@ def test_command_writes_summary_and_plot_and_rejects_bad_settings(lockstep_bag, 
         controller_values(None, [], ['robust.rho=2'])
 
 
+def _descendant(pid: int, marker: str) -> int:
+    """The pid of the process below ``pid`` whose command line holds ``marker``."""
+    children = {}
+    for p in filter(str.isdigit, os.listdir('/proc')):
+        try:
+            stat = open(f'/proc/{p}/stat').read()
+            cmd = open(f'/proc/{p}/cmdline', 'rb').read().replace(b'\0', b' ').decode()
+        except OSError:
+            continue
+        ppid = int(stat.rsplit(')', 1)[1].split()[1])
+        children.setdefault(ppid, []).append((int(p), cmd))
+    todo = [pid]
+    while todo:
+        for child, cmd in children.get(todo.pop(), []):
+            if marker in cmd:
+                return child
+            todo.append(child)
+    raise AssertionError(f'no {marker} under {pid}')
+
+
+def record_with_a_stall(out, *args, stall_s=0.2):
+    """A real-time run of 3 s in which the simulator is stopped (SIGSTOP) for ``stall_s`` 1 s
+    after it is ready: the controller's state watchdog (50 ms) trips, as on a loaded machine."""
+    proc = subprocess.Popen(['bash', os.path.join(ROOT, 'scripts', 'run_stack.sh'), '--out',
+                             str(out), '--scenario', 'shake_hold', '--duration', '3.0', *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        log, deadline = out / 'sim.log', time.monotonic() + 120
+        while not (log.exists() and 'ready' in log.read_text()):
+            assert proc.poll() is None and time.monotonic() < deadline, 'simulator not ready'
+            time.sleep(0.05)
+        time.sleep(1.0)
+        sim = _descendant(proc.pid, 'gimbal_sim_node')
+        os.kill(sim, signal.SIGSTOP)
+        time.sleep(stall_s)
+        os.kill(sim, signal.SIGCONT)
+        output = proc.communicate(timeout=300)[0]
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, output
+    return os.path.join(str(out), 'bag')
+
+
 def test_realtime_bag_says_how_it_paired(tmp_path):
-    bag = record(tmp_path, '--law', 'robust', '--mode', 'realtime')
+    bag = record_with_a_stall(tmp_path, '--law', 'robust', '--mode', 'realtime')
+    assert 'no joint state for 0.05 s' in (tmp_path / 'controller.log').read_text()
     values = controller_values('tuned', [SCENARIO, world('ideal')])
     result = replay(bag, 'recorded', values)
     s = result['summary']
+    # The watchdog's zero torques are recognised: no state is paired with them, and the
+    # replay restarts the core after them as the node did (else the integrators differ).
+    assert s['watchdog_stops'] >= 1
     assert s['mode'] == 'realtime' and 'receive order' in s['pairing']
     pairs = result['pairs']
     assert pairs.shape == (s["states"], 7)

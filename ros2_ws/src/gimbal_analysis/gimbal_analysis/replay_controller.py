@@ -26,7 +26,10 @@ Pairing of each joint state with the reference and the torque of its step:
   errors its ``/gimbal/controller_state`` reports (``e = clamp(q_d - q)``, ``e_dot = qd_d -
   qd`` to 1e-12), searched near the recorder's receive order; failing that (no
   controller_state), with the newest state and reference received before it. The replay steps
-  on the answered states only (the controller's ``dt`` spans the ones it skipped). The summary
+  on the answered states only (the controller's ``dt`` spans the ones it skipped); where the
+  node's state watchdog published its zero torque (a stall longer than ``state_timeout_s``),
+  the replay stops the core as the node did, so the next step restarts with the laws reset.
+  The summary
   says how many pairs were identified exactly and how far the replay is from the record;
   ``replay_pairs.csv`` lists, per state, the reference and torque it was paired with.
 """
@@ -117,15 +120,35 @@ def _controller_state_per_torque(d):
     return out
 
 
+def watchdog_stops(d, ctl) -> np.ndarray:
+    """Per torque of the bag ``d``: was it the state watchdog's zero torque (the node's
+    ``state_timeout_s``: zero torque, the core stopped; its next step restarts with ``dt = 0``
+    and the laws reset)? Such a torque is exactly zero and has no controller_state (``ctl``,
+    from :func:`_controller_state_per_torque`) although an earlier torque had one (before the
+    first, the recorder may simply not have been subscribed yet)."""
+    stops = np.zeros(len(d.tau), dtype=bool)
+    if ctl is None:
+        return stops
+    has_state = np.all(np.isfinite(ctl), axis=1)
+    if not has_state.any():
+        return stops
+    first = int(np.argmax(has_state))
+    stops[first:] = ~has_state[first:] & np.all(d.tau[first:] == 0.0, axis=1)
+    return stops
+
+
 def pair_steps(d, lockstep: bool, max_error_rad: float = math.inf):
-    """``(reference index, torque index, exact)`` per joint state of the bag ``d`` (-1: none;
-    ``exact``: the pair was identified from the controller's own output, see below)."""
+    """``(reference index, torque index, exact, stops)``: per joint state of the bag ``d`` the
+    reference and the torque of its step (-1: none; ``exact``: the pair was identified from the
+    controller's own output, see below); per torque, :func:`watchdog_stops` (real time)."""
     n = len(d.js_t)
     if lockstep:
         if len(d.ref) < n or len(d.tau) < n:
             raise ReplayError(f'lockstep bag with {n} joint states but {len(d.ref)} references '
                               f'and {len(d.tau)} torques: not one per step')
-        return np.arange(n), np.arange(n), np.ones(n, dtype=bool)
+        # In lockstep the watchdog runs on sim time, which waits for the loop: it never trips.
+        return (np.arange(n), np.arange(n), np.ones(n, dtype=bool),
+                np.zeros(len(d.tau), dtype=bool))
     # Real time. First guess by the recorder's receive times: the torque answers the newest
     # state received before it, computed with the newest reference received before it. Then,
     # where /gimbal/controller_state (published with each torque) is in the bag, the pair that
@@ -135,9 +158,12 @@ def pair_steps(d, lockstep: bool, max_error_rad: float = math.inf):
     k_guess = np.searchsorted(d.js_rx, d.tau_t, side='right') - 1
     j_guess = np.searchsorted(d.ref_t, d.tau_t, side='right') - 1
     ctl = _controller_state_per_torque(d)
+    stops = watchdog_stops(d, ctl)
     refs = np.vstack((np.concatenate((d.q[0], np.zeros(4)))[None, :], d.ref.reshape(-1, 6)))
     last_k = -1
     for i in range(len(d.tau)):
+        if stops[i]:
+            continue  # the watchdog's zero torque answers no state
         k, j, found = k_guess[i], j_guess[i], False
         if ctl is not None and np.all(np.isfinite(ctl[i])):
             ks = np.arange(max(last_k + 1, k - PAIR_WINDOW), min(n, k + PAIR_WINDOW + 1))
@@ -159,7 +185,7 @@ def pair_steps(d, lockstep: bool, max_error_rad: float = math.inf):
             continue  # no state for this torque (or already answered)
         tau_idx[k], ref_idx[k], exact[k] = i, j, found
         last_k = k
-    return ref_idx, tau_idx, exact
+    return ref_idx, tau_idx, exact, stops
 
 
 def replay(path: str, law: str = 'recorded', values: dict | None = None) -> dict:
@@ -189,7 +215,7 @@ def replay(path: str, law: str = 'recorded', values: dict | None = None) -> dict
         raise ReplayError(f'invalid controller settings: {exc}') from None
     imu = _imu_samples(path) if core.gravity.active else {}
     limit = float(core.selector.settings.common.max_position_error_rad)
-    ref_idx, tau_idx, exact = pair_steps(d, lockstep, limit)
+    ref_idx, tau_idx, exact, stops = pair_steps(d, lockstep, limit)
     n = len(d.js_t)
     # Real time: the controller stepped only on the states it answered (its dt spans the
     # skipped ones), so the replay steps on those; lockstep answers every state.
@@ -198,8 +224,12 @@ def replay(path: str, law: str = 'recorded', values: dict | None = None) -> dict
     sat = np.zeros((n, 2), dtype=bool)
     laws_run = []
     held = None
+    last_i = -1
     for k in steps:
         law_at = tau_idx[k] if not lockstep else k
+        if stops[last_i + 1:law_at].any():
+            core.stop()  # the node's watchdog stopped the core between these steps
+        last_i = law_at
         if recorded_law is not None and 0 <= law_at < len(recorded_law):
             name = LAW_BY_CODE[int(recorded_law[law_at])]
             if name != core.selector.active_name:
@@ -244,6 +274,7 @@ def replay(path: str, law: str = 'recorded', values: dict | None = None) -> dict
                                                if len(age) else [float('nan')] * 2)
         summary['states_without_torque'] = int(n - have.sum())
         summary['pairs_identified_exactly'] = int(exact.sum())
+        summary['watchdog_stops'] = int(stops.sum())
         if exact.any():
             ex = exact[have]
             summary['torque_difference_max_nm_exact_pairs'] = np.abs(diff[ex]).max(
