@@ -154,7 +154,22 @@ stop_all() {
     kill -KILL -- "-$pg" 2>/dev/null || true
   done
 }
-trap 'echo "run_stack.sh: interrupted, stopping"; stop_all; exit 130' INT TERM
+on_signal() {  # on_signal WHAT EXIT_CODE: stop every node, then exit
+  trap '' PIPE  # the output may be what went away: a write must not kill the clean-up
+  echo "run_stack.sh: $1, stopping" >&2 || true
+  stop_all
+  exit "$2"
+}
+# Every way the script can be ended stops the nodes first: Ctrl-C, SIGTERM, a closed terminal
+# (SIGHUP), a closed output pipe (SIGPIPE at the next write, e.g. `run_stack.sh ... | head`),
+# and any other exit (the EXIT trap; stop_all skips groups already gone). Without this, bash
+# dies of the signal and the nodes run on: seen, a recorder and a commander left on the domain
+# that then wrote into the next run's bag.
+trap 'on_signal interrupted 130' INT
+trap 'on_signal terminated 143' TERM
+trap 'on_signal "hung up (SIGHUP)" 129' HUP
+trap 'on_signal "output closed (SIGPIPE)" 141' PIPE
+trap 'trap "" PIPE; stop_all' EXIT
 
 # Every --params-file goes before every -p: rcl drops a later -p override of a file's value
 # when another -p precedes that file.

@@ -335,14 +335,26 @@ def test_realtime_priority_parameter_puts_every_thread_under_fifo():
     assert rcs == (0, 0), (rcs, rt.output()[-1500:], sim_time.output()[-1500:])
 
 
-def _processes_with(marker: str) -> list[str]:
-    """Command lines of every process whose environment carries ``marker``."""
+def _pids_with(marker: str) -> list[int]:
+    """Every process (but this one) whose environment carries ``marker``."""
     found = []
     for pid in filter(str.isdigit, os.listdir('/proc')):
         try:
-            if marker.encode() in open(f'/proc/{pid}/environ', 'rb').read():
-                found.append(open(f'/proc/{pid}/cmdline', 'rb').read().replace(b'\0', b' ')
-                             .decode(errors='replace'))
+            if int(pid) != os.getpid() and \
+                    marker.encode() in open(f'/proc/{pid}/environ', 'rb').read():
+                found.append(int(pid))
+        except OSError:
+            pass
+    return found
+
+
+def _processes_with(marker: str) -> list[str]:
+    """Command lines of every process whose environment carries ``marker``."""
+    found = []
+    for pid in _pids_with(marker):
+        try:
+            found.append(open(f'/proc/{pid}/cmdline', 'rb').read().replace(b'\0', b' ')
+                         .decode(errors='replace'))
         except OSError:
             pass
     return found
@@ -368,3 +380,40 @@ def test_run_stack_with_a_jazzy_style_ros2_run_stops_every_node(tmp_path):
     assert (tmp_path / 'bag' / 'metadata.yaml').exists()
     assert 'stored/published' in proc.stdout and 'incomplete' not in proc.stdout, proc.stdout
     assert _processes_with(marker) == []
+
+
+@pytest.mark.parametrize('how', ['output_closed', 'hangup'])
+def test_run_stack_ended_by_a_closed_pipe_or_terminal_leaves_no_node(tmp_path, how):
+    """`run_stack.sh ... | head` (SIGPIPE at its next write) and a closed terminal (SIGHUP):
+    the script stops every node before it exits, and no process is left behind (seen before the
+    fix: bash died of SIGPIPE, and the recorder and the commander ran on, on the domain)."""
+    import uuid
+    marker = uuid.uuid4().hex
+    domain = (int(os.environ.get('ROS_DOMAIN_ID', '0')) + 50) % 100
+    env = dict(os.environ, GIMBAL_TEST_MARK=marker, ROS_DOMAIN_ID=str(domain))
+    proc = subprocess.Popen(['bash', os.path.join(ROOT, 'scripts', 'run_stack.sh'), '--scenario',
+                             'shake_hold', '--duration', '30.0', '--out', str(tmp_path)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+    try:
+        if how == 'output_closed':
+            proc.stdout.close()  # its first line, written once the nodes are up, hits no reader
+        else:
+            deadline = time.monotonic() + 120
+            while not ((tmp_path / 'sim.log').exists()
+                       and 'ready' in (tmp_path / 'sim.log').read_text()):
+                assert proc.poll() is None and time.monotonic() < deadline, 'stack not up'
+                time.sleep(0.1)
+            proc.send_signal(signal.SIGHUP)
+        rc = proc.wait(timeout=120)
+        err = proc.stderr.read().decode(errors='replace')
+        left = _processes_with(f'GIMBAL_TEST_MARK={marker}')
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        for pid in _pids_with(f'GIMBAL_TEST_MARK={marker}'):  # never leave them to later tests
+            os.kill(pid, signal.SIGKILL)
+    assert left == [], left
+    assert rc == (141 if how == 'output_closed' else 129), (rc, err)
+    assert ('SIGPIPE' if how == 'output_closed' else 'SIGHUP') in err, err
+    if how == 'hangup':  # the stack was up: the recorder was stopped, not killed
+        assert (tmp_path / 'bag' / 'metadata.yaml').exists(), err
