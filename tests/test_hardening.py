@@ -417,3 +417,27 @@ def test_run_stack_ended_by_a_closed_pipe_or_terminal_leaves_no_node(tmp_path, h
     assert ('SIGPIPE' if how == 'output_closed' else 'SIGHUP') in err, err
     if how == 'hangup':  # the stack was up: the recorder was stopped, not killed
         assert (tmp_path / 'bag' / 'metadata.yaml').exists(), err
+
+
+def test_a_hang_up_stops_nodes_cleanly_and_the_recorder_finalizes_its_bag(tmp_path):
+    """SIGHUP (the terminal a `ros2 run` was started in closed) stops a node as SIGINT does:
+    exit 0 after its clean shutdown, and the recorder drains and finalizes its bag (before,
+    SIGHUP killed the process: no metadata.yaml, an MCAP without its summary)."""
+    rec = NodeProcess('gimbal_analysis', 'bag_recorder', {'output_dir': str(tmp_path / 'bag')})
+    ctl = NodeProcess('gimbal_control', 'gimbal_controller_node')
+    try:
+        deadline = time.monotonic() + 60
+        while not ('recording' in rec.output() and 'ready' in ctl.output()):
+            assert rec.alive() and ctl.alive() and time.monotonic() < deadline, \
+                (rec.output()[-800:], ctl.output()[-800:])
+            time.sleep(0.1)
+        for node in (rec, ctl):
+            node.proc.send_signal(signal.SIGHUP)
+        rcs = [node.proc.wait(timeout=60) for node in (rec, ctl)]
+    finally:
+        rec.stop()
+        ctl.stop()
+    assert rcs == [0, 0], (rcs, rec.output()[-1500:], ctl.output()[-1500:])
+    assert 'finalized' in rec.output(), rec.output()[-1500:]
+    assert (tmp_path / 'bag' / 'metadata.yaml').exists()
+    assert '[gimbal_controller] published' in ctl.output(), ctl.output()[-800:]

@@ -3,7 +3,8 @@
 Subscribes to the stack's topics as serialized messages (no deserialization) and writes a
 rosbag2 bag with MCAP storage (``metadata.yaml`` + ``.mcap``, ``ros2msg`` schemas, ``cdr``
 encoding) with rosbags, so ``ros2 bag info``/``play``, rosbags and Foxglove open it. The
-callbacks only queue the bytes; a writer thread writes them. SIGINT/SIGTERM finalize the bag.
+callbacks only queue the bytes; a writer thread writes them. SIGINT, SIGTERM and SIGHUP
+finalize the bag.
 Every ``flush_period_s`` the writer closes the open MCAP chunk and flushes the file, so a
 recorder killed with SIGKILL loses at most that much: ``reindex_bag BAG`` then makes the bag
 readable (see :mod:`gimbal_analysis.bag_recovery`).
@@ -104,7 +105,7 @@ PARAMETERS = Schema('bag_recorder', {
                    'the joint-state stamps), beside /robot_description (the URDF): the 3D '
                    'scene for Foxglove. 0: neither', 50.0,
                    {'read_only': True, 'minimum': 0.0, 'maximum': 1000.0}),
-    'drain_timeout_s': ('On SIGINT/SIGTERM keep taking queued messages until the topics are '
+    'drain_timeout_s': ('On SIGINT/SIGTERM/SIGHUP keep taking queued messages until the topics are '
                         'quiet (0.3 s without a message once no publisher is left, 1 s '
                         'otherwise), but at most this long (s, wall)', 10.0,
                         {'read_only': True, 'minimum': 0.0, 'maximum': 600.0}),
@@ -133,7 +134,7 @@ def rosbags_qos(profile):
 class BagRecorder(Node):
     """Serialized subscriptions -> queue -> writer thread -> rosbag2/MCAP."""
 
-    #: spin_node: stop on SIGINT/SIGTERM by draining (:meth:`drain`), not by cutting the queue.
+    #: spin_node: stop on SIGINT/SIGTERM/SIGHUP by draining (:meth:`drain`), not by cutting the queue.
     DRAIN_ON_SIGNAL = True
 
     def __init__(self, **kwargs):

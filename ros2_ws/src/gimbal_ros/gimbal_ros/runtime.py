@@ -68,7 +68,8 @@ def executor_from_env():
 def spin_node(node_cls, args=None, executor_cls=None) -> None:
     """Create ``node_cls()`` and spin it until SIGINT/SIGTERM; exit code 0 on a clean stop.
 
-    rclpy's own handlers (SIGINT and SIGTERM) shut the context down. The executor spins with a
+    rclpy's own handlers (SIGINT and SIGTERM) shut the context down; SIGHUP stops the loop the
+    same way (a closed terminal). The executor spins with a
     0.1 s timeout and re-checks the context, so a wake-up that is missed while a signal races
     with a callback delays the exit by at most 0.1 s instead of hanging (seen with both
     sim-time timers and plain subscriptions). SIGUSR1 dumps every thread's stack to stderr.
@@ -90,6 +91,10 @@ def spin_nodes(node_classes, args=None, executor_cls=None) -> None:
     if drain:
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, lambda *_: stop.set())
+    # A closed terminal (SIGHUP, e.g. an SSH session that dropped, with the node started by
+    # `ros2 run` in it) stops the nodes as SIGINT does, instead of killing the process: the
+    # recorder drains and finalizes its bag. rclpy handles only SIGINT and SIGTERM.
+    signal.signal(signal.SIGHUP, lambda *_: stop.set())
     nodes, executor = [], None
     try:
         executor = (executor_cls or executor_from_env())()
