@@ -99,17 +99,18 @@ def _descendant(pid: int, marker: str) -> int:
 
 
 def record_with_a_stall(out, *args, stall_s=0.2):
-    """A real-time run of 3 s in which the simulator is stopped (SIGSTOP) for ``stall_s`` 1 s
-    after it is ready: the controller's state watchdog (50 ms) trips, as on a loaded machine."""
+    """A real-time run of 3 s in which the simulator is stopped (SIGSTOP) for ``stall_s`` once
+    the controller has its first joint state (its log says so; from then on its state watchdog
+    is armed): the watchdog (50 ms) trips, as on a loaded machine."""
     proc = subprocess.Popen(['bash', os.path.join(ROOT, 'scripts', 'run_stack.sh'), '--out',
                              str(out), '--scenario', 'shake_hold', '--duration', '3.0', *args],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
-        log, deadline = out / 'sim.log', time.monotonic() + 120
-        while not (log.exists() and 'ready' in log.read_text()):
-            assert proc.poll() is None and time.monotonic() < deadline, 'simulator not ready'
+        log, deadline = out / 'controller.log', time.monotonic() + 120
+        while not (log.exists() and 'no reference yet' in log.read_text()):
+            assert proc.poll() is None and time.monotonic() < deadline, 'no state reached ' \
+                'the controller'
             time.sleep(0.05)
-        time.sleep(1.0)
         sim = _descendant(proc.pid, 'gimbal_sim_node')
         os.kill(sim, signal.SIGSTOP)
         time.sleep(stall_s)
