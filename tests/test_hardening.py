@@ -391,9 +391,13 @@ def test_run_stack_ended_by_a_closed_pipe_or_terminal_leaves_no_node(tmp_path, h
     marker = uuid.uuid4().hex
     domain = (int(os.environ.get('ROS_DOMAIN_ID', '0')) + 50) % 100
     env = dict(os.environ, GIMBAL_TEST_MARK=marker, ROS_DOMAIN_ID=str(domain))
+    # As from a terminal: SIGHUP at its default. A suite started under `nohup` hands its
+    # children SIGHUP ignored, and a signal ignored at entry cannot be trapped by bash (POSIX):
+    # the script then rightly runs on (seen: a CI run under nohup timed out here).
     proc = subprocess.Popen(['bash', os.path.join(ROOT, 'scripts', 'run_stack.sh'), '--scenario',
                              'shake_hold', '--duration', '30.0', '--out', str(tmp_path)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,
+                            preexec_fn=lambda: signal.signal(signal.SIGHUP, signal.SIG_DFL))
     try:
         if how == 'output_closed':
             proc.stdout.close()  # its first line, written once the nodes are up, hits no reader
