@@ -105,8 +105,8 @@ PARAMETERS = Schema('bag_recorder', {
                    'the joint-state stamps), beside /robot_description (the URDF): the 3D '
                    'scene for Foxglove. 0: neither', 50.0,
                    {'read_only': True, 'minimum': 0.0, 'maximum': 1000.0}),
-    'drain_timeout_s': ('On SIGINT/SIGTERM/SIGHUP keep taking queued messages until the topics are '
-                        'quiet (0.3 s without a message once no publisher is left, 1 s '
+    'drain_timeout_s': ('On SIGINT/SIGTERM/SIGHUP keep taking queued messages until the topics '
+                        'are quiet (0.3 s without a message once no publisher is left, 1 s '
                         'otherwise), but at most this long (s, wall)', 10.0,
                         {'read_only': True, 'minimum': 0.0, 'maximum': 600.0}),
 })
@@ -134,7 +134,8 @@ def rosbags_qos(profile):
 class BagRecorder(Node):
     """Serialized subscriptions -> queue -> writer thread -> rosbag2/MCAP."""
 
-    #: spin_node: stop on SIGINT/SIGTERM/SIGHUP by draining (:meth:`drain`), not by cutting the queue.
+    #: spin_node: stop on SIGINT/SIGTERM/SIGHUP by draining (:meth:`drain`), not by cutting the
+    #: queue.
     DRAIN_ON_SIGNAL = True
 
     def __init__(self, **kwargs):

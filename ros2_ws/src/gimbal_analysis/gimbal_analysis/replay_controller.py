@@ -29,9 +29,9 @@ Pairing of each joint state with the reference and the torque of its step:
   on the answered states only (the controller's ``dt`` spans the ones it skipped); where the
   node's state watchdog published its zero torque (a stall longer than ``state_timeout_s``),
   the replay stops the core as the node did, so the next step restarts with the laws reset.
-  The summary
-  says how many pairs were identified exactly and how far the replay is from the record;
-  ``replay_pairs.csv`` lists, per state, the reference and torque it was paired with.
+  The summary says how many pairs were identified exactly, how many watchdog stops there were
+  and how far the replay is from the record; ``replay_pairs.csv`` lists, per state, the
+  reference and torque it was paired with.
 """
 from __future__ import annotations
 

@@ -66,13 +66,14 @@ def executor_from_env():
 
 
 def spin_node(node_cls, args=None, executor_cls=None) -> None:
-    """Create ``node_cls()`` and spin it until SIGINT/SIGTERM; exit code 0 on a clean stop.
+    """Create ``node_cls()`` and spin it until SIGINT, SIGTERM or SIGHUP; exit code 0 on a clean
+    stop.
 
-    rclpy's own handlers (SIGINT and SIGTERM) shut the context down; SIGHUP stops the loop the
-    same way (a closed terminal). The executor spins with a
-    0.1 s timeout and re-checks the context, so a wake-up that is missed while a signal races
-    with a callback delays the exit by at most 0.1 s instead of hanging (seen with both
-    sim-time timers and plain subscriptions). SIGUSR1 dumps every thread's stack to stderr.
+    rclpy's own handlers (SIGINT and SIGTERM) shut the context down; SIGHUP (a closed terminal)
+    ends the loop the same way. The executor spins with a 0.1 s timeout and re-checks the
+    context, so a wake-up that is missed while a signal races with a callback delays the exit
+    by at most 0.1 s instead of hanging (seen with both sim-time timers and plain
+    subscriptions). SIGUSR1 dumps every thread's stack to stderr.
     """
     spin_nodes([node_cls], args, executor_cls)
 
