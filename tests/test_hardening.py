@@ -318,9 +318,13 @@ def test_realtime_priority_parameter_puts_every_thread_under_fifo():
                            {'realtime_priority': 20, 'use_sim_time': True})
     try:
         deadline = time.monotonic() + 30
+        # Both nodes fully up before they are judged and stopped (a SIGINT in the middle of a
+        # slow start-up on a loaded machine was seen to end the stabilizer with exit code 1;
+        # gimbal_ros.runtime now treats that as a stop, tests/test_runtime.py).
         while time.monotonic() < deadline and not (
                 ('SCHED_FIFO' in rt.output() or 'not permitted' in rt.output())
-                and 'ignored' in sim_time.output()):
+                and 'ignored' in sim_time.output()
+                and 'ready' in rt.output() and 'ready' in sim_time.output()):
             time.sleep(0.1)
         if _fifo_permitted():
             assert 'SCHED_FIFO priority 20 on all' in rt.output(), rt.output()

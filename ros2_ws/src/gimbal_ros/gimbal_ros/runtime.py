@@ -100,7 +100,15 @@ def spin_nodes(node_classes, args=None, executor_cls=None) -> None:
     try:
         executor = (executor_cls or executor_from_env())()
         for cls in node_classes:
-            nodes.append(cls())
+            try:
+                nodes.append(cls())
+            except Exception:  # noqa: BLE001
+                if rclpy.ok():
+                    raise
+                # SIGINT/SIGTERM shut the context down while the node was being built (its next
+                # create_publisher raised "context is invalid"): a stop, not a failure.
+                print(f'{cls.__name__}: stopped by a signal during start-up', file=sys.stderr)
+                return
             executor.add_node(nodes[-1])
         while rclpy.ok() and not stop.is_set():
             try:
