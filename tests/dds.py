@@ -26,6 +26,36 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
+def pids_with(marker: str) -> list[int]:
+    """Every process (but this one) whose environment carries ``marker``."""
+    found = []
+    for pid in filter(str.isdigit, os.listdir('/proc')):
+        try:
+            if int(pid) != os.getpid() and \
+                    marker.encode() in open(f'/proc/{pid}/environ', 'rb').read():
+                found.append(int(pid))
+        except OSError:
+            pass
+    return found
+
+
+def commands_with(marker: str) -> list[tuple[int, str]]:
+    """``(pid, command line)`` of every process whose environment carries ``marker``."""
+    found = []
+    for pid in pids_with(marker):
+        try:
+            found.append((pid, open(f'/proc/{pid}/cmdline', 'rb').read().replace(b'\0', b' ')
+                          .decode(errors='replace')))
+        except OSError:
+            pass
+    return found
+
+
+def processes_with(marker: str) -> list[str]:
+    """Command lines of every process whose environment carries ``marker``."""
+    return [cmd for _, cmd in commands_with(marker)]
+
+
 def executable(pkg: str, exe: str) -> str:
     path = os.path.join(INSTALL, pkg, 'lib', pkg, exe)
     if not os.path.exists(path):

@@ -13,7 +13,7 @@ from rosbags.highlevel import AnyReader
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
 
-from dds import RELIABLE, NodeProcess, Probe
+from dds import RELIABLE, NodeProcess, Probe, pids_with, processes_with
 
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -339,31 +339,6 @@ def test_realtime_priority_parameter_puts_every_thread_under_fifo():
     assert rcs == (0, 0), (rcs, rt.output()[-1500:], sim_time.output()[-1500:])
 
 
-def _pids_with(marker: str) -> list[int]:
-    """Every process (but this one) whose environment carries ``marker``."""
-    found = []
-    for pid in filter(str.isdigit, os.listdir('/proc')):
-        try:
-            if int(pid) != os.getpid() and \
-                    marker.encode() in open(f'/proc/{pid}/environ', 'rb').read():
-                found.append(int(pid))
-        except OSError:
-            pass
-    return found
-
-
-def _processes_with(marker: str) -> list[str]:
-    """Command lines of every process whose environment carries ``marker``."""
-    found = []
-    for pid in _pids_with(marker):
-        try:
-            found.append(open(f'/proc/{pid}/cmdline', 'rb').read().replace(b'\0', b' ')
-                         .decode(errors='replace'))
-        except OSError:
-            pass
-    return found
-
-
 def test_run_stack_with_a_jazzy_style_ros2_run_stops_every_node(tmp_path):
     """With a `ros2` on PATH that behaves like Jazzy's `ros2 run` (child process, no SIGTERM
     forwarding), run_stack.sh starts every node through it, stops each node itself (its process
@@ -383,7 +358,7 @@ def test_run_stack_with_a_jazzy_style_ros2_run_stops_every_node(tmp_path):
         assert '[ros2 run stand-in]' in (tmp_path / f'{name}.log').read_text(), name
     assert (tmp_path / 'bag' / 'metadata.yaml').exists()
     assert 'stored/published' in proc.stdout and 'incomplete' not in proc.stdout, proc.stdout
-    assert _processes_with(marker) == []
+    assert processes_with(marker) == []
 
 
 @pytest.mark.parametrize('how', ['output_closed', 'hangup'])
@@ -414,11 +389,11 @@ def test_run_stack_ended_by_a_closed_pipe_or_terminal_leaves_no_node(tmp_path, h
             proc.send_signal(signal.SIGHUP)
         rc = proc.wait(timeout=120)
         err = proc.stderr.read().decode(errors='replace')
-        left = _processes_with(f'GIMBAL_TEST_MARK={marker}')
+        left = processes_with(f'GIMBAL_TEST_MARK={marker}')
     finally:
         if proc.poll() is None:
             proc.kill()
-        for pid in _pids_with(f'GIMBAL_TEST_MARK={marker}'):  # never leave them to later tests
+        for pid in pids_with(f'GIMBAL_TEST_MARK={marker}'):  # never leave them to later tests
             os.kill(pid, signal.SIGKILL)
     assert left == [], left
     assert rc == (141 if how == 'output_closed' else 129), (rc, err)

@@ -6,10 +6,12 @@ import os
 import signal
 import subprocess
 import time
+import uuid
 
 import numpy as np
 import pytest
 
+from dds import commands_with
 from gimbal_analysis.replay_controller import ReplayError, controller_values, main, replay
 
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
@@ -78,40 +80,22 @@ def test_command_writes_summary_and_plot_and_rejects_bad_settings(lockstep_bag, 
         controller_values(None, [], ['robust.rho=2'])
 
 
-def _descendant(pid: int, marker: str) -> int:
-    """The pid of the process below ``pid`` whose command line holds ``marker``."""
-    children = {}
-    for p in filter(str.isdigit, os.listdir('/proc')):
-        try:
-            stat = open(f'/proc/{p}/stat').read()
-            cmd = open(f'/proc/{p}/cmdline', 'rb').read().replace(b'\0', b' ').decode()
-        except OSError:
-            continue
-        ppid = int(stat.rsplit(')', 1)[1].split()[1])
-        children.setdefault(ppid, []).append((int(p), cmd))
-    todo = [pid]
-    while todo:
-        for child, cmd in children.get(todo.pop(), []):
-            if marker in cmd:
-                return child
-            todo.append(child)
-    raise AssertionError(f'no {marker} under {pid}')
-
-
 def record_with_a_stall(out, *args, stall_s=0.2):
     """A real-time run of 3 s in which the simulator is stopped (SIGSTOP) for ``stall_s`` once
     the controller has its first joint state (its log says so; from then on its state watchdog
     is armed): the watchdog (50 ms) trips, as on a loaded machine."""
+    marker = f'GIMBAL_TEST_MARK={uuid.uuid4().hex}'
     proc = subprocess.Popen(['bash', os.path.join(ROOT, 'scripts', 'run_stack.sh'), '--out',
                              str(out), '--scenario', 'shake_hold', '--duration', '3.0', *args],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            env=dict(os.environ, GIMBAL_TEST_MARK=marker.split('=', 1)[1]))
     try:
         log, deadline = out / 'controller.log', time.monotonic() + 120
         while not (log.exists() and 'no reference yet' in log.read_text()):
             assert proc.poll() is None and time.monotonic() < deadline, 'no state reached ' \
                 'the controller'
             time.sleep(0.05)
-        sim = _descendant(proc.pid, 'gimbal_sim_node')
+        sim, = [pid for pid, cmd in commands_with(marker) if 'gimbal_sim_node' in cmd]
         os.kill(sim, signal.SIGSTOP)
         time.sleep(stall_s)
         os.kill(sim, signal.SIGCONT)
