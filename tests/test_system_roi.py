@@ -1,14 +1,16 @@
 """The gimbal manager's region of interest through the whole stack in lockstep: an aircraft
 orbits the ROI in a coordinated turn (scenario orbit_roi, the base shaking) and the LOS error to
 it, from the bag's truth (base attitude, joint states, vehicle pose), is within 2 mrad RMS
-(measured 0.251 mrad ideal, 0.392 mrad realistic with a tactical IMU).
+(measured 0.251 mrad ideal, 0.939 mrad realistic with a tactical IMU).
 
 On the ideal world, and on the realistic world with a tactical-grade IMU (overlay
-imu_tactical), its estimated attitude GNSS-aided (the scenario's imu.acceleration_aiding_hz).
-With the realistic world's own industrial IMU it is not (measured 4.49 mrad RMS): pointing at
-an absolute place takes the IMU's absolute tilt, and its accelerometer bias gives about 7 mrad
-of it (b_a / g, unobservable in a level alignment). Unaided, the filter also takes the turn's
-2.1 m/s^2 centripetal acceleration for gravity (43.7 mrad RMS).
+imu_tactical), its attitude estimated by the scenario's GNSS/INS (imu.estimator gnss_ins, with
+a ground alignment and two turns of history). With the realistic world's own industrial IMU it
+is not (measured 3.16 mrad RMS; 4.49 with the complementary filter): pointing at an absolute
+place takes the IMU's absolute tilt, and in a steady turn the industrial gyro's misalignment
+leaves a tilt of its own size that no GNSS velocity separates from an accelerometer bias
+(tests/test_gnss_ins.py; over 16 IMU seeds the attitude alone gives at most 2 mrad in 10:
+python -m gimbal_loop.attitude_study).
 """
 import math
 import os

@@ -38,6 +38,7 @@ from gimbal_sim.base_motion import BaseMotion
 from gimbal_sim.base_stages import base_stage_row, fill_base_stages
 from gimbal_sim.compiled_plant import CompiledPlant, plant_step_kernel
 from gimbal_sim.encoder import Encoder, EncoderConfig, encoder_kernel
+from gimbal_sim.flight_path import flight_path_kernel
 from gimbal_sim.imu import ImuModel, imu_measure_kernel
 from gimbal_sim.joint_world import JointWorld
 from los_stabilizer.attitude_source import (AttitudeSource, AttitudeSourceConfig,
@@ -85,7 +86,9 @@ def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, enc_args,
         fill_base_stages(t, dt, substeps, stages, base_args)
         j = base_stage_row(t, stages, base_args)
         rot, omega, accel = stages.rot[j], stages.omega[j], stages.accel[j]
-        rot_hat, gyro, f_meas = imu_measure_kernel(rot, omega, accel, imu_z[k], imu_args)
+        _, vel, _ = flight_path_kernel(t, base_args.path)
+        rot_hat, gyro, f_meas = imu_measure_kernel(rot, omega, accel, np.array(vel), imu_z[k],
+                                                   imu_args)
         h = 0.0 if t_prev < 0.0 else t - t_prev
         t_prev = t
         if estimate:  # attitude.source estimate: los_stabilizer.attitude_source
@@ -100,8 +103,8 @@ def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, enc_args,
                                                     max_acc, damping0, region)
         else:  # direct / hybrid: the payload gyro of this step and the encoders
             rot_c, omega_c = camera_motion(rot, omega, x[:2], x[2:], r_2c)
-            _, gyro_c, _ = imu_measure_kernel(rot_c, omega_c, accel, payload_z[k],
-                                              payload_imu_args)
+            _, gyro_c, _ = imu_measure_kernel(rot_c, omega_c, accel, np.array(vel),
+                                              payload_z[k], payload_imu_args)
             if k == 0:
                 r_wc[:, :] = camera_attitude(rot_hat, q_m, r_2c)
             else:

@@ -117,7 +117,7 @@ def shake_scenario(law_name: str, gains: str, stabilize, duration_s: float = 10.
                                           PayloadImuConfig(), enabled=True)
     if engine == 'compiled':
         from .compiled_loop import simulate_los_hold  # numba compiles on first use
-        imu = ImuModel(imu_cfg or ImuConfig(), truth.gravity_m_s2)
+        imu = ImuModel(imu_cfg or ImuConfig(), truth.gravity_m_s2, motion)
         extra = {} if sim_cfg is None else dict(
             encoder=sim_cfg.encoder,
             joint_world=JointWorld(truth, sim_cfg.friction, sim_cfg.cable, sim_cfg.drive))

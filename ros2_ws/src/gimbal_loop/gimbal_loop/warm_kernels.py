@@ -61,6 +61,9 @@ def warm() -> list[tuple[str, float]]:
     imu = ImuModel(ImuConfig(), params.gravity_m_s2)
     timed('IMU', lambda: imu.measure(0.0, motion(0.0)))
     timed('IMU, static base', lambda: imu.measure(0.001, BaseState.static()))
+    timed('IMU, GNSS/INS with a history', lambda: ImuModel(ImuConfig(
+        grade='industrial', estimator='gnss_ins', ground_alignment_s=0.01, in_flight_s=0.01),
+        params.gravity_m_s2, motion).measure(0.0, motion(0.0)))
     payload_imu = PayloadImu(PayloadImuConfig(enabled=True), GimbalFrames.from_urdf().camera.rotation,
                              params.gravity_m_s2)
     timed('payload IMU', lambda: payload_imu.measure(0.0, state[0], state[1], motion(0.0)))

@@ -26,6 +26,23 @@ heading, white noise ``heading_noise_rad``) for the yaw that gravity cannot give
 Closed forms it meets (``tests/test_imu_grades.py``): an accelerometer bias ``b_a`` tilts the
 static estimate by ``b_a / g``; with ``k_I = 0`` a gyro bias ``b`` leaves a tilt error
 ``b / k_P`` and a yaw error ``b_z / k_H``; with ``k_I > 0`` the errors go to zero.
+
+``estimator: gnss_ins`` replaces that filter by a loosely coupled GNSS/INS
+(:mod:`gimbal_model.gnss_ins`: strapdown attitude and velocity, an error-state Kalman filter
+with both sensors' biases, GNSS velocity and the heading aid at ``gnss_rate_hz``), the
+navigation solution of an aircraft's GNSS-aided INS; it finds the accelerometer bias that the
+complementary filter takes for a tilt, once the vehicle turns. GNSS velocity is the flight
+path's (:mod:`gimbal_sim.flight_path`; the antenna does not see the gimbal's vibration) plus
+white noise ``gnss_velocity_noise_m_s``.
+
+History (``ground_alignment_s``, ``in_flight_s``; :meth:`ImuModel.run_history`): by default
+the filter starts at t = 0 as after a level alignment at rest. A vehicle that has been flying
+has an estimate that has converged: with ``in_flight_s > 0`` the filter runs on the flight
+path and base motion over ``[-in_flight_s, 0)`` first (its own noise stream, ``seed + 3``),
+and with ``ground_alignment_s > 0`` before that on a static, level base at the flight's first
+heading (the ground alignment, with zero-velocity updates, that finds the gyro biases), whose
+error is carried into the flight in the base frame (``R_hat <- R_flight R_ground^T
+R_hat``).
 """
 from __future__ import annotations
 
@@ -39,11 +56,18 @@ import numpy as np
 from gimbal_model.attitude_filter import (complementary_filter_step, level_alignment,
                                           small_rotation)
 from gimbal_model.base_state import BaseState
+from gimbal_model.gnss_ins import (BA, BG, DV, INS_STATES, PHI, ins_correct, ins_mechanize,
+                                   ins_propagate_covariance)
 from gimbal_model.jit import jitable, kernel
 from gimbal_model.vec3 import mat3_mat3, mat3_vec_tuple, mat3t_vec
 
+from .base_motion import BaseMotion, BaseMotionConfig, base_state_kernel
+from .flight_path import FlightPathConfig, flight_path_kernel
+
 #: ``imu.attitude`` choices.
 ATTITUDE_OUTPUTS = ('noisy_truth', 'estimated')
+#: ``imu.estimator`` choices (``attitude: estimated``).
+ESTIMATORS = ('complementary', 'gnss_ins')
 #: ``imu.grade`` choices: ``custom`` takes the individual ``imu.*`` error parameters.
 IMU_GRADES = ('custom', 'ideal', 'tactical', 'industrial', 'consumer')
 #: Correlation times (s) of the Gauss-Markov processes of the bias instability.
@@ -102,9 +126,19 @@ class ImuConfig:
         ``estimated``: gain of the heading aid (1/s).
     heading_noise_rad : float
         ``estimated``: white noise of the heading aid (rad).
+    estimator : str
+        ``estimated``: one of :data:`ESTIMATORS`: the complementary filter, or the GNSS/INS of
+        :mod:`gimbal_model.gnss_ins`.
+    gnss_rate_hz : float
+        ``gnss_ins``: rate of the GNSS velocity and heading updates (Hz; divides ``rate_hz``).
+    gnss_velocity_noise_m_s : float
+        ``gnss_ins``: white noise of the GNSS velocity, per axis (m/s).
+    ground_alignment_s, in_flight_s : float
+        ``estimated``: the history before t = 0 (module docstring): a static ground alignment
+        of this length (s), then this long on the flight path (s); 0 = none.
     acceleration_aiding_hz : float
-        ``estimated``: 0 for an unaided filter (it takes every sustained acceleration, e.g. an
-        orbit's centripetal one, for gravity and tilts); > 0 for an aided one, as a GNSS-aided
+        ``estimated``, ``complementary``: 0 for an unaided filter (it takes every sustained
+        acceleration, e.g. an orbit's centripetal one, for gravity and tilts); > 0 for an aided one, as a GNSS-aided
         AHRS removes the vehicle's kinematic acceleration (from GNSS velocity) from the
         specific force before the tilt correction: modelled as the true acceleration of the
         base through a first-order low-pass of this bandwidth (Hz; GNSS sees no vibration),
@@ -134,6 +168,11 @@ class ImuConfig:
     heading_gain_rad_s: float = 0.1
     heading_noise_rad: float = 1e-3
     acceleration_aiding_hz: float = 0.0
+    estimator: str = 'complementary'
+    gnss_rate_hz: float = 10.0
+    gnss_velocity_noise_m_s: float = 0.05
+    ground_alignment_s: float = 0.0
+    in_flight_s: float = 0.0
     latency_s: float = 0.0
     seed: int = 7
 
@@ -148,12 +187,22 @@ class ImuConfig:
         if self.attitude not in ATTITUDE_OUTPUTS:
             raise ImuConfigError(f'imu.attitude must be one of {ATTITUDE_OUTPUTS}, got '
                                  f'{self.attitude!r}')
+        if self.estimator not in ESTIMATORS:
+            raise ImuConfigError(f'imu.estimator must be one of {ESTIMATORS}, got '
+                                 f'{self.estimator!r}')
         for f in fields(self):
             v = getattr(self, f.name)
             if isinstance(v, float) and not (math.isfinite(v) and v >= 0):
                 raise ImuConfigError(f'imu.{f.name} must be finite and >= 0, got {v}')
         if len(self.gyro_bias_rad_s) != 3 or not all(map(math.isfinite, self.gyro_bias_rad_s)):
             raise ImuConfigError('imu.gyro_bias_rad_s needs 3 finite values')
+        if self.ins:
+            every = self.rate_hz / self.gnss_rate_hz if self.gnss_rate_hz > 0 else 0.0
+            if every < 1.0 or abs(every - round(every)) > 1e-9:
+                raise ImuConfigError(f'imu.gnss_rate_hz ({self.gnss_rate_hz}) must divide '
+                                     f'imu.rate_hz ({self.rate_hz})')
+            if self.gnss_velocity_noise_m_s <= 0.0:
+                raise ImuConfigError('imu.gnss_velocity_noise_m_s must be > 0')
         if self.bandwidth_hz and self.bandwidth_hz >= 0.5 * self.rate_hz:
             raise ImuConfigError(f'imu.bandwidth_hz ({self.bandwidth_hz}) must be below the '
                                  f'Nyquist rate ({0.5 * self.rate_hz} Hz) or 0')
@@ -167,6 +216,17 @@ class ImuConfig:
         return self.accel_noise_density_m_s2_sqrt_hz * math.sqrt(self.rate_hz)
 
     @property
+    def ins(self) -> bool:
+        """The attitude is the GNSS/INS's (``estimated`` with ``estimator: gnss_ins``)."""
+        return self.attitude == 'estimated' and self.estimator == 'gnss_ins'
+
+    @property
+    def history(self) -> bool:
+        """The filter runs a history before t = 0 (:meth:`ImuModel.run_history`)."""
+        return self.attitude == 'estimated' and (self.ground_alignment_s > 0
+                                                  or self.in_flight_s > 0)
+
+    @property
     def extended(self) -> bool:
         """The sample draws more than the 12 normals of the ideal model (bias instability or
         the estimator's heading aid)."""
@@ -174,6 +234,8 @@ class ImuConfig:
 
     @property
     def draws_per_sample(self) -> int:
+        if self.ins:
+            return DRAWS_INS
         return DRAWS_EXTENDED if self.extended else DRAWS_PER_SAMPLE
 
 
@@ -226,6 +288,8 @@ DRAWS_PER_SAMPLE = 12
 #: With bias instability or the estimator: ``z[12]`` the heading aid, ``z[13:28]`` the five
 #: Gauss-Markov processes per axis (axis-major).
 DRAWS_EXTENDED = 28
+#: With the GNSS/INS: ``z[28:31]`` the GNSS velocity noise.
+DRAWS_INS = 31
 
 
 class ImuArgs(NamedTuple):
@@ -256,6 +320,16 @@ class ImuArgs(NamedTuple):
     dt: float
     aid_alpha: float             # 1 - exp(-2 pi f_aid dt); 0 = unaided
     aid_state: np.ndarray        # (4,) low-passed kinematic acceleration (world), started flag
+    ins: bool                    # the GNSS/INS (est_rot, est_bias: its R_hat and gyro bias)
+    ins_vel: np.ndarray          # (3,) state: velocity (m/s, world)
+    ins_accel_bias: np.ndarray   # (3,) state: accelerometer bias estimate (m/s^2)
+    ins_cov: np.ndarray          # (12, 12) state: error covariance
+    ins_cov0: np.ndarray         # (12,) its initial diagonal
+    ins_mean: np.ndarray         # (13,) state: sums since the last covariance propagation
+    ins_psd: np.ndarray          # (4,) noise densities squared of the filter's model
+    ins_count: np.ndarray        # (1,) state: samples since the last aiding epoch
+    gnss_every: int              # samples per aiding epoch
+    gnss_sigma: float            # GNSS velocity noise (m/s)
 
 
 @jitable
@@ -286,11 +360,53 @@ def attitude_filter_step(args, gyro, accel, heading_rad: float, align_accel) -> 
     return r.copy()
 
 
+#: Samples between two covariance propagations of the GNSS/INS (at most; every aiding epoch
+#: ends one).
+INS_COVARIANCE_EVERY = 10
+
+
 @jitable
-def imu_measure_kernel(rotation_world_from_base, omega_b, accel_world, z, args) -> tuple:
+def ins_filter_step(args, gyro, accel, heading_rad: float, velocity_world, z,
+                    align_accel) -> np.ndarray:
+    """One sample of the GNSS/INS (:mod:`gimbal_model.gnss_ins`) on the measured ``gyro`` and
+    ``accel``: mechanization, the covariance every :data:`INS_COVARIANCE_EVERY` samples, and
+    every ``gnss_every`` samples an aiding epoch with the GNSS velocity (``velocity_world``
+    plus ``gnss_sigma z[28:31]``) and the heading aid. Returns ``R_hat`` (a copy).
+
+    The first call starts as :func:`attitude_filter_step` does (a level alignment on
+    ``align_accel``), velocity from the GNSS, the bias estimates zero and the covariance
+    ``diag(ins_cov0)``.
+    """
+    r = args.est_rot
+    if args.est_init[0] == 0.0:
+        r[:, :] = level_alignment(align_accel, heading_rad)
+        args.est_init[0] = 1.0
+        args.ins_vel[:] = velocity_world
+        args.ins_cov[:, :] = np.diag(args.ins_cov0)
+        return r.copy()
+    ins_mechanize(r, args.ins_vel, args.est_bias, args.ins_accel_bias, gyro, accel,
+                  args.gravity, args.dt, args.ins_mean)
+    args.ins_count[0] += 1.0
+    epoch = args.ins_count[0] >= args.gnss_every
+    if epoch or args.ins_mean[12] >= INS_COVARIANCE_EVERY:
+        ins_propagate_covariance(args.ins_cov, args.ins_mean, args.ins_psd, args.dt)
+    if epoch:
+        args.ins_count[0] = 0.0
+        v = np.empty(3)
+        for i in range(3):
+            v[i] = velocity_world[i] + args.gnss_sigma * z[28 + i]
+        ins_correct(r, args.ins_vel, args.est_bias, args.ins_accel_bias, args.ins_cov, v,
+                    args.gnss_sigma, heading_rad, max(args.heading_sigma, 1e-6))
+    return r.copy()
+
+
+@jitable
+def imu_measure_kernel(rotation_world_from_base, omega_b, accel_world, velocity_world, z,
+                       args) -> tuple:
     """One IMU sample from base truth and the standard-normal draws ``z``
-    (:data:`DRAWS_PER_SAMPLE` or :data:`DRAWS_EXTENDED` of them), the error model of the module
-    docstring; the state arrays of ``args`` are advanced in place.
+    (:data:`DRAWS_PER_SAMPLE`, :data:`DRAWS_EXTENDED` or :data:`DRAWS_INS` of them), the error
+    model of the module docstring; the state arrays of ``args`` are advanced in place.
+    ``velocity_world`` (m/s) is the vehicle's, what GNSS measures (read by the GNSS/INS only).
 
     Returns ``(R_hat, gyro (rad/s), accel (m/s^2))``, base frame.
     """
@@ -325,6 +441,9 @@ def imu_measure_kernel(rotation_world_from_base, omega_b, accel_world, z, args) 
         align = specific_force_kernel(r, np.zeros(3), args.gravity)
         for i in range(3):
             align[i] += args.accel_bias[i]
+        if args.ins:
+            rot = ins_filter_step(args, gyro, accel, heading, velocity_world, z, align)
+            return rot, gyro, accel
         f_tilt = accel
         if args.aid_alpha > 0.0:  # aided: the kinematic acceleration is not gravity
             s = args.aid_state
@@ -360,13 +479,67 @@ def specific_force(base: BaseState, gravity_m_s2: float) -> np.ndarray:
                                  gravity_m_s2)
 
 
+@jitable
+def imu_history_kernel(t0: float, dt: float, ground: bool, rot_ground, motion_args, z,
+                       args) -> None:
+    """Samples ``t0 + k dt`` for ``k < len(z)`` through :func:`imu_measure_kernel` (the filter
+    state of ``args`` advanced, the outputs dropped): on the static base ``rot_ground`` at rest
+    (``ground``) or on the base motion and flight path of ``motion_args``
+    (:class:`gimbal_sim.base_motion.BaseMotionArgs`)."""
+    zero = np.zeros(3)
+    for k in range(z.shape[0]):
+        t = t0 + k * dt
+        if ground:
+            imu_measure_kernel(rot_ground, zero, zero, zero, z[k], args)
+        else:
+            rot, omega, _, acc = base_state_kernel(t, motion_args)
+            _, vel, _ = flight_path_kernel(t, motion_args.path)
+            imu_measure_kernel(rot, omega, np.array(acc), np.array(vel), z[k], args)
+
+
+def ins_model(cfg: ImuConfig, gravity_m_s2: float) -> tuple:
+    """``(initial covariance diagonal (12,), noise densities squared (4,))`` of the GNSS/INS
+    for the grade ``cfg``: the filter's own model of its sensors (tuning, from the datasheet
+    figures). Initial errors: velocity the GNSS noise; tilt the accelerometer bias's ``b_a / g``
+    plus 1 mrad, heading the heading aid's noise plus 1 mrad; the biases their datasheet
+    figures. Noise: the gyro's and the accelerometer's white-noise densities; the
+    accelerometer bias may walk by its own size in an hour, the gyro bias by its bias
+    instability over 100 s (plus its random walk)."""
+    tilt = cfg.accel_bias_m_s2 / gravity_m_s2 + 1e-3
+    bias_g = max(cfg.gyro_turn_on_bias_rad_s, float(np.linalg.norm(cfg.gyro_bias_rad_s)),
+                 cfg.gyro_bias_instability_rad_s, 1e-6)
+    cov0 = np.empty(INS_STATES)
+    cov0[DV:DV + 3] = cfg.gnss_velocity_noise_m_s ** 2
+    cov0[PHI:PHI + 3] = (tilt ** 2, tilt ** 2, (cfg.heading_noise_rad + 1e-3) ** 2)
+    cov0[BA:BA + 3] = max(cfg.accel_bias_m_s2, 1e-4) ** 2
+    cov0[BG:BG + 3] = bias_g ** 2
+    psd = np.array([max(cfg.accel_noise_density_m_s2_sqrt_hz, 1e-6) ** 2,
+                    max(cfg.gyro_noise_density_rad_s_sqrt_hz, 1e-7) ** 2,
+                    max(cfg.accel_bias_m_s2, 1e-4) ** 2 / 3600.0,
+                    cfg.gyro_bias_random_walk_rad_s2_sqrt_hz ** 2
+                    + cfg.gyro_bias_instability_rad_s ** 2 * 2.0 / 100.0 + 1e-18])
+    return cov0, psd
+
+
 class ImuModel:
     """Turns base truth into measured samples (:func:`imu_measure_kernel`); holds them back by
-    ``latency_s``."""
+    ``latency_s``.
 
-    def __init__(self, cfg: ImuConfig, gravity_m_s2: float):
+    Parameters
+    ----------
+    cfg : ImuConfig
+        Settings.
+    gravity_m_s2 : float
+        Gravity (m/s^2).
+    motion : BaseMotion, optional
+        The base motion and flight path (its ``path``: the GNSS velocity; its motion before
+        t = 0: the ``in_flight_s`` history); ``None`` for a static base at the origin.
+    """
+
+    def __init__(self, cfg: ImuConfig, gravity_m_s2: float, motion: BaseMotion | None = None):
         self.cfg = cfg
         self.gravity = gravity_m_s2
+        self.motion = motion
         self.rng = np.random.default_rng(cfg.seed)
         draws = np.random.default_rng(cfg.seed + 1).standard_normal(15)  # per-run draws
         self.bias_walk = np.zeros(3)
@@ -376,6 +549,7 @@ class ImuModel:
         off = cfg.gyro_misalignment_rad * draws[6:12]
         gyro_matrix[[0, 0, 1, 1, 2, 2], [1, 2, 0, 2, 0, 1]] += off
         dt = 1.0 / cfg.rate_hz
+        ins_cov0, ins_psd = ins_model(cfg, gravity_m_s2)
         phi = np.exp(-dt / np.asarray(BIAS_INSTABILITY_TIMES_S))
         sig = bias_instability_sigmas(cfg.gyro_bias_instability_rad_s)
         gm_state = np.zeros((3, len(phi)))
@@ -390,9 +564,53 @@ class ImuModel:
             float(cfg.estimator_kp_rad_s), float(cfg.estimator_ki_rad_s2),
             float(cfg.heading_gain_rad_s), float(cfg.heading_noise_rad), dt,
             1.0 - math.exp(-2 * math.pi * cfg.acceleration_aiding_hz * dt)
-            if cfg.acceleration_aiding_hz else 0.0, np.zeros(4))
+            if cfg.acceleration_aiding_hz else 0.0, np.zeros(4),
+            cfg.ins, np.zeros(3), np.zeros(3), np.zeros((INS_STATES, INS_STATES)),
+            ins_cov0, np.zeros(13), ins_psd, np.zeros(1),
+            int(round(cfg.rate_hz / cfg.gnss_rate_hz)) if cfg.ins else 1,
+            float(cfg.gnss_velocity_noise_m_s))
+        self._path = (motion.kernel_args.path if motion is not None
+                      else FlightPathConfig().as_array())
+        self._path_kernel = kernel(flight_path_kernel)
         self._kernel = kernel(imu_measure_kernel)
         self.queue: deque[ImuSample] = deque()
+        if cfg.history:
+            self.run_history()
+
+    def run_history(self) -> None:
+        """The filter's history before t = 0 (module docstring): ``ground_alignment_s`` at rest
+        on a level base at the flight's first heading, then ``in_flight_s`` on the base motion
+        and flight path; its own noise stream (``seed + 3``), so that the samples from t = 0
+        draw what they draw without a history. Called by the constructor."""
+        cfg, dt = self.cfg, 1.0 / self.cfg.rate_hz
+        motion = self.motion or BaseMotion(BaseMotionConfig(), self.gravity)
+        margs = motion.kernel_args
+        rng = np.random.default_rng(cfg.seed + 3)
+        history = kernel(imu_history_kernel)
+        n_flight = int(round(cfg.in_flight_s * cfg.rate_hz))
+        t_flight = -n_flight * dt
+        rot_flight = np.ascontiguousarray(base_state_kernel(t_flight, margs)[0])
+        heading = math.atan2(rot_flight[1, 0], rot_flight[0, 0])
+        c, s = math.cos(heading), math.sin(heading)
+        rot_ground = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        n_ground = int(round(cfg.ground_alignment_s * cfg.rate_hz))
+        chunk = 10000
+
+        def run(ground: bool, t0: float, n: int) -> None:
+            for k0 in range(0, n, chunk):
+                z = rng.standard_normal((min(chunk, n - k0), cfg.draws_per_sample))
+                history(t0 + k0 * dt, dt, ground, rot_ground, margs, z, self.args)
+
+        run(True, t_flight - n_ground * dt, n_ground)
+        if n_ground:  # carry the ground alignment's error into the flight
+            turn = rot_flight @ rot_ground.T
+            self.args.est_rot[:, :] = turn @ self.args.est_rot
+            _, vel, _ = self._path_kernel(t_flight, self._path)
+            self.args.ins_vel[:] = np.asarray(vel) + self.args.ins_vel
+            block = np.eye(INS_STATES)
+            block[PHI:PHI + 3, PHI:PHI + 3] = turn
+            self.args.ins_cov[:, :] = block @ self.args.ins_cov @ block.T
+        run(False, t_flight, n_flight)
 
     def truth(self, t: float, base: BaseState) -> ImuSample:
         return ImuSample(t, np.asarray(base.rotation_world_from_base),
@@ -401,10 +619,11 @@ class ImuModel:
 
     def measure(self, t: float, base: BaseState) -> ImuSample:
         """A noisy sample valid at ``t``, queued for output at ``t + latency_s``."""
+        _, vel, _ = self._path_kernel(float(t), self._path)
         rot, gyro, accel = self._kernel(
             np.array(base.rotation_world_from_base, dtype=float),  # copies: one signature
             np.array(base.angular_velocity_base_rad_s, dtype=float),
-            np.array(base.linear_acceleration_world_m_s2, dtype=float),
+            np.array(base.linear_acceleration_world_m_s2, dtype=float), np.array(vel),
             self.rng.standard_normal(self.cfg.draws_per_sample), self.args)
         sample = ImuSample(t, rot, gyro, accel)
         self.queue.append(sample)

@@ -10,7 +10,7 @@ from gimbal_ros.schema import REALTIME_PRIORITY_PARAMETER, Schema
 from .base_motion import PROFILES, BaseMotionConfig
 from .encoder import EncoderConfig
 from .flight_path import FLIGHT_PATHS, PATH_ATTITUDES, FlightPathConfig
-from .imu import ATTITUDE_OUTPUTS, IMU_GRADES, ImuConfig
+from .imu import ATTITUDE_OUTPUTS, ESTIMATORS, IMU_GRADES, ImuConfig
 from .payload_imu import PayloadImuConfig
 from .joint_world import FRICTION_MODELS, CableConfig, DriveConfig, FrictionConfig
 from .simulator import PLANT_BACKENDS, SimulatorConfig
@@ -179,6 +179,22 @@ SIM_SCHEMA = Schema('gimbal_sim', {
                                    'kinematic acceleration (the truth through a low-pass of this '
                                    'bandwidth, Hz) removed before the tilt correction', 0.0,
                                    {'read_only': True, 'minimum': 0.0, 'maximum': 100.0}),
+    'imu.estimator': ('estimated: complementary (the complementary filter, gains above) | '
+                      'gnss_ins (a loosely coupled GNSS/INS: strapdown, error-state Kalman filter '
+                      'with gyro and accelerometer biases, GNSS velocity and heading updates)',
+                      'complementary', {'read_only': True, 'choices': ESTIMATORS}),
+    'imu.gnss_rate_hz': ('gnss_ins: rate of the GNSS velocity and heading updates (Hz; divides '
+                         'imu.rate_hz)', 10.0, {'read_only': True, 'minimum': 0.1,
+                                                'maximum': 1000.0}),
+    'imu.gnss_velocity_noise_m_s': ('gnss_ins: GNSS velocity white noise per axis (m/s)', 0.05,
+                                    {'read_only': True, 'minimum': 1e-4, 'maximum': 10.0}),
+    'imu.ground_alignment_s': ('estimated: a static ground alignment this long (s) before the '
+                               'in-flight history (finds the gyro biases); 0 = none', 0.0,
+                               {'read_only': True, 'minimum': 0.0, 'maximum': 3600.0}),
+    'imu.in_flight_s': ('estimated: the filter has run this long (s) on the flight path and '
+                        'base motion before t = 0 (a vehicle already flying); 0 = it starts at '
+                        't = 0 from a level alignment', 0.0,
+                        {'read_only': True, 'minimum': 0.0, 'maximum': 3600.0}),
     'imu.latency_s': ('IMU sample latency (s)', 0.0, READ_ONLY),
     'imu.seed': ('IMU noise seed', 7, READ_ONLY),
     'payload_imu.enabled': ('Simulate and publish /gimbal/payload_imu: a rate gyro and '

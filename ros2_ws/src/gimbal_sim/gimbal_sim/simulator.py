@@ -181,7 +181,7 @@ class Simulator:
         self.joint_world = JointWorld(params, cfg.friction, cfg.cable, cfg.drive)
         self.plant = make_plant(cfg.plant_backend, params, self.motion, self.joint_world,
                                 cfg.substeps)
-        self.imu = ImuModel(cfg.imu, params.gravity_m_s2)
+        self.imu = ImuModel(cfg.imu, params.gravity_m_s2, self.motion)
         self.payload_imu = None
         if cfg.payload_imu.enabled:
             self.payload_imu = PayloadImu(cfg.payload_imu, GimbalFrames.from_urdf().camera.rotation,

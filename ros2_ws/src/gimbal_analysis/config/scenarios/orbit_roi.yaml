@@ -17,6 +17,13 @@ gimbal_sim:
     # acceleration for gravity and drift towards the wrong level. No effect with a noisy-truth
     # attitude (ideal world).
     imu.acceleration_aiding_hz: 5.0
+    # With imu.attitude estimated, that attitude is a GNSS/INS's (velocity and heading aiding,
+    # gyro and accelerometer biases), which has been running: a 120 s ground alignment (finds
+    # the gyro biases), then 150 s (two turns) on this orbit before t = 0, which separates the
+    # accelerometer bias from the tilt (imu.acceleration_aiding_hz then does not apply).
+    imu.estimator: gnss_ins
+    imu.ground_alignment_s: 120.0
+    imu.in_flight_s: 150.0
     base_motion.profile: shake
     base_motion.amplitude_rad: [0.03, 0.03, 0.03]
     base_motion.frequency_hz: [1.0, 1.0, 1.0]

@@ -1,0 +1,101 @@
+"""The GNSS/INS of the IMU model (gimbal_model.gnss_ins, imu.estimator gnss_ins) against its
+closed forms: at rest an accelerometer bias stays a tilt of b_a / g while the gyro bias is found;
+in a steady turn the bias and the tilt separate; a gyro misalignment then leaves a body-fixed
+tilt that no GNSS velocity can tell from an accelerometer bias (the INS's floor in an orbit).
+"""
+import math
+
+import numpy as np
+import pytest
+
+from gimbal_sim.base_motion import BaseMotion, BaseMotionConfig
+from gimbal_sim.flight_path import FlightPathConfig
+from gimbal_sim.imu import ImuConfig, ImuConfigError, ImuModel
+
+G = 9.80665
+#: A 300 m orbit at 25 m/s in a coordinated turn: W = V / R = 0.0833 rad/s, 75.4 s a turn.
+ORBIT = FlightPathConfig(profile='orbit', speed_m_s=25.0, radius_m=300.0, altitude_m=150.0,
+                         attitude='coordinated')
+TURN_S = 2 * math.pi * 300.0 / 25.0
+
+
+def _ins(**kw) -> ImuConfig:
+    base = dict(attitude='estimated', estimator='gnss_ins', orientation_noise_rad=0.0,
+                gyro_noise_density_rad_s_sqrt_hz=1e-5, accel_noise_density_m_s2_sqrt_hz=1e-4,
+                heading_noise_rad=1e-3, gnss_velocity_noise_m_s=0.05)
+    base.update(kw)
+    return ImuConfig(**base)
+
+
+def _attitude_error(imu: ImuModel, rot_true) -> np.ndarray:
+    """Small-angle error of the filter's attitude, world frame (rad): R_hat R^T = I + [e x]."""
+    e = imu.args.est_rot @ np.asarray(rot_true).T
+    return 0.5 * np.array([e[2, 1] - e[1, 2], e[0, 2] - e[2, 0], e[1, 0] - e[0, 1]])
+
+
+def test_at_rest_an_accelerometer_bias_stays_a_tilt_and_the_gyro_bias_is_found():
+    bias_g = (1e-4, -1.3e-4, 0.5e-4)
+    imu = ImuModel(_ins(accel_bias_m_s2=0.05, gyro_bias_rad_s=bias_g, ground_alignment_s=120.0,
+                        seed=3), G)
+    b_a = imu.args.accel_bias
+    err = _attitude_error(imu, np.eye(3))
+    # At rest only the specific force R_hat (f - b_a_hat) = g e3 is observed: with
+    # R = (I + [phi x]) R_hat that holds for phi = (db_y / g, -db_x / g), db = b_a - b_a_hat,
+    # whatever the split; started from a level alignment (phi = b_a / g) the estimate keeps
+    # nearly all of it as a tilt.
+    d_b = b_a - imu.args.ins_accel_bias
+    assert np.max(np.abs(b_a[:2])) > 0.02                    # a bias worth several mrad
+    # The filter's own sd of the observed combinations (its error state phi is the truth's
+    # rotation from the estimate, -err): phi_x + db_y / g and phi_y - db_x / g.
+    p = imu.args.ins_cov
+    sd = [math.sqrt(p[3, 3] + p[7, 7] / G ** 2 + 2 * p[3, 7] / G),
+          math.sqrt(p[4, 4] + p[6, 6] / G ** 2 - 2 * p[4, 6] / G)]
+    print(f'\nat rest: tilt {err[:2] * 1e3} mrad, (db_y, -db_x) / g '
+          f'{np.array([d_b[1], -d_b[0]]) / G * 1e3} mrad, filter sd {np.array(sd) * 1e3} mrad')
+    np.testing.assert_allclose(err[:2], [d_b[1] / G, -d_b[0] / G], atol=4 * max(sd))
+    np.testing.assert_allclose(err[:2], [b_a[1] / G, -b_a[0] / G], atol=5e-4)
+    np.testing.assert_allclose(imu.args.est_bias, bias_g, atol=1e-5)
+
+
+@pytest.mark.parametrize('estimator, bound_rad', [('gnss_ins', 5e-4), ('complementary', None)])
+def test_a_steady_turn_separates_the_accelerometer_bias_from_the_tilt(estimator, bound_rad):
+    motion = BaseMotion(BaseMotionConfig(), G, ORBIT)
+    cfg = _ins(accel_bias_m_s2=0.05, estimator=estimator, acceleration_aiding_hz=5.0,
+               in_flight_s=2 * TURN_S, seed=3)
+    imu = ImuModel(cfg, G, motion)
+    b_a = imu.args.accel_bias
+    tilt = np.linalg.norm(_attitude_error(imu, motion(0.0).rotation_world_from_base)[:2])
+    level = math.hypot(*b_a[:2]) / G                      # the tilt of a level alignment
+    print(f'\n{estimator}: tilt {tilt * 1e3:.3f} mrad after two turns (b_a / g '
+          f'{level * 1e3:.3f} mrad), accelerometer bias estimate '
+          f'{imu.args.ins_accel_bias} (true {b_a})')
+    if bound_rad is None:   # the complementary filter keeps the bias as a tilt
+        assert tilt > 0.5 * level
+        return
+    assert tilt < bound_rad < 0.2 * level
+    np.testing.assert_allclose(imu.args.ins_accel_bias[:2], b_a[:2], atol=3e-3)
+
+
+def test_in_a_steady_turn_a_gyro_misalignment_leaves_a_tilt_of_its_own_size():
+    """phi' = -R_hat (M - I) omega_B, constant in the body in a steady turn at W: the error
+    turns with the body, a tilt of |horizontal part of R (M - I) R^T W e3| / W, which is what an
+    accelerometer bias does too: the filter cannot remove it (it explains it by a bias)."""
+    motion = BaseMotion(BaseMotionConfig(), G, ORBIT)
+    imu = ImuModel(_ins(gyro_misalignment_rad=2e-3, in_flight_s=2 * TURN_S, seed=5), G, motion)
+    rot0 = np.asarray(motion(0.0).rotation_world_from_base)
+    wz = 25.0 / 300.0
+    e_world = rot0 @ (imu.args.gyro_matrix - np.eye(3)) @ rot0.T @ np.array([0.0, 0.0, wz])
+    predicted = math.hypot(e_world[0], e_world[1]) / wz
+    tilt = np.linalg.norm(_attitude_error(imu, rot0)[:2])
+    print(f'\nmisalignment tilt {tilt * 1e3:.3f} mrad, predicted {predicted * 1e3:.3f} mrad')
+    assert predicted > 1e-3
+    assert tilt == pytest.approx(predicted, rel=0.35)
+
+
+def test_the_ins_settings_are_checked():
+    with pytest.raises(ImuConfigError, match='estimator'):
+        ImuConfig(estimator='ekf')
+    with pytest.raises(ImuConfigError, match='gnss_rate_hz'):
+        _ins(gnss_rate_hz=3.0)
+    with pytest.raises(ImuConfigError, match='in_flight_s'):
+        _ins(in_flight_s=-1.0)
