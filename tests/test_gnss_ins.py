@@ -99,3 +99,14 @@ def test_the_ins_settings_are_checked():
         _ins(gnss_rate_hz=3.0)
     with pytest.raises(ImuConfigError, match='in_flight_s'):
         _ins(in_flight_s=-1.0)
+
+
+def test_the_attitude_study_turns_attitude_noise_into_its_pointing_error():
+    """gimbal_loop.attitude_study on the ideal world: an attitude error isotropic with sd s
+    per axis moves a direction by an angle whose RMS is s sqrt(2) (the two axes across it)."""
+    from gimbal_loop.attitude_study import roi_attitude_error, scenario_values
+    from gimbal_sim.worlds import world_values
+    values = {**world_values('ideal'), **scenario_values('orbit_roi')}
+    sigma = values.get('imu.orientation_noise_rad', ImuConfig().orientation_noise_rad)
+    r = roi_attitude_error(values, duration_s=2.0, settle_s=0.5)
+    assert r['rms_rad'] == pytest.approx(sigma * math.sqrt(2), rel=0.05)
