@@ -43,11 +43,11 @@ def test_at_rest_an_accelerometer_bias_stays_a_tilt_and_the_gyro_bias_is_found()
     # R = (I + [phi x]) R_hat that holds for phi = (db_y / g, -db_x / g), db = b_a - b_a_hat,
     # whatever the split; started from a level alignment (phi = b_a / g) the estimate keeps
     # nearly all of it as a tilt.
-    d_b = b_a - imu.args.ins_accel_bias
+    d_b = b_a - imu.ins_accel_bias
     assert np.max(np.abs(b_a[:2])) > 0.02                    # a bias worth several mrad
     # The filter's own sd of the observed combinations (its error state phi is the truth's
     # rotation from the estimate, -err): phi_x + db_y / g and phi_y - db_x / g.
-    p = imu.args.ins_cov
+    p = imu.ins_covariance
     sd = [math.sqrt(p[3, 3] + p[7, 7] / G ** 2 + 2 * p[3, 7] / G),
           math.sqrt(p[4, 4] + p[6, 6] / G ** 2 - 2 * p[4, 6] / G)]
     print(f'\nat rest: tilt {err[:2] * 1e3} mrad, (db_y, -db_x) / g '
@@ -68,12 +68,12 @@ def test_a_steady_turn_separates_the_accelerometer_bias_from_the_tilt(estimator,
     level = math.hypot(*b_a[:2]) / G                      # the tilt of a level alignment
     print(f'\n{estimator}: tilt {tilt * 1e3:.3f} mrad after two turns (b_a / g '
           f'{level * 1e3:.3f} mrad), accelerometer bias estimate '
-          f'{imu.args.ins_accel_bias} (true {b_a})')
+          f'{imu.ins_accel_bias} (true {b_a})')
     if bound_rad is None:   # the complementary filter keeps the bias as a tilt
         assert tilt > 0.5 * level
         return
     assert tilt < bound_rad < 0.2 * level
-    np.testing.assert_allclose(imu.args.ins_accel_bias[:2], b_a[:2], atol=3e-3)
+    np.testing.assert_allclose(imu.ins_accel_bias[:2], b_a[:2], atol=3e-3)
 
 
 def test_in_a_steady_turn_a_gyro_misalignment_leaves_a_tilt_of_its_own_size():

@@ -377,26 +377,25 @@ def ins_filter_step(args, gyro, accel, heading_rad: float, velocity_world, z,
     ``align_accel``), velocity from the GNSS, the bias estimates zero and the covariance
     ``diag(ins_cov0)``.
     """
-    r = args.est_rot
+    r, vel, bias_a, mean = args.est_rot, args.ins_vel, args.ins_accel_bias, args.ins_mean
     if args.est_init[0] == 0.0:
         r[:, :] = level_alignment(align_accel, heading_rad)
         args.est_init[0] = 1.0
-        args.ins_vel[:] = velocity_world
+        vel[:] = velocity_world
         args.ins_cov[:, :] = np.diag(args.ins_cov0)
         return r.copy()
-    ins_mechanize(r, args.ins_vel, args.est_bias, args.ins_accel_bias, gyro, accel,
-                  args.gravity, args.dt, args.ins_mean)
+    ins_mechanize(r, vel, args.est_bias, bias_a, gyro, accel, args.gravity, args.dt, mean)
     args.ins_count[0] += 1.0
     epoch = args.ins_count[0] >= args.gnss_every
-    if epoch or args.ins_mean[12] >= INS_COVARIANCE_EVERY:
-        ins_propagate_covariance(args.ins_cov, args.ins_mean, args.ins_psd, args.dt)
+    if epoch or mean[12] >= INS_COVARIANCE_EVERY:
+        ins_propagate_covariance(args.ins_cov, mean, args.ins_psd, args.dt)
     if epoch:
         args.ins_count[0] = 0.0
         v = np.empty(3)
         for i in range(3):
             v[i] = velocity_world[i] + args.gnss_sigma * z[28 + i]
-        ins_correct(r, args.ins_vel, args.est_bias, args.ins_accel_bias, args.ins_cov, v,
-                    args.gnss_sigma, heading_rad, max(args.heading_sigma, 1e-6))
+        ins_correct(r, vel, args.est_bias, bias_a, args.ins_cov, v, args.gnss_sigma,
+                    heading_rad, max(args.heading_sigma, 1e-6))
     return r.copy()
 
 
@@ -573,6 +572,7 @@ class ImuModel:
                       else FlightPathConfig().as_array())
         self._path_kernel = kernel(flight_path_kernel)
         self._kernel = kernel(imu_measure_kernel)
+        self._velocity = np.zeros(3)
         self.queue: deque[ImuSample] = deque()
         if cfg.history:
             self.run_history()
@@ -606,7 +606,7 @@ class ImuModel:
             turn = rot_flight @ rot_ground.T
             self.args.est_rot[:, :] = turn @ self.args.est_rot
             _, vel, _ = self._path_kernel(t_flight, self._path)
-            self.args.ins_vel[:] = np.asarray(vel) + self.args.ins_vel
+            self.ins_velocity[:] += np.asarray(vel)
             block = np.eye(INS_STATES)
             block[PHI:PHI + 3, PHI:PHI + 3] = turn
             self.args.ins_cov[:, :] = block @ self.args.ins_cov @ block.T
@@ -619,15 +619,31 @@ class ImuModel:
 
     def measure(self, t: float, base: BaseState) -> ImuSample:
         """A noisy sample valid at ``t``, queued for output at ``t + latency_s``."""
-        _, vel, _ = self._path_kernel(float(t), self._path)
+        if self.cfg.ins:
+            self._velocity[:] = self._path_kernel(float(t), self._path)[1]
         rot, gyro, accel = self._kernel(
             np.array(base.rotation_world_from_base, dtype=float),  # copies: one signature
             np.array(base.angular_velocity_base_rad_s, dtype=float),
-            np.array(base.linear_acceleration_world_m_s2, dtype=float), np.array(vel),
+            np.array(base.linear_acceleration_world_m_s2, dtype=float), self._velocity,
             self.rng.standard_normal(self.cfg.draws_per_sample), self.args)
         sample = ImuSample(t, rot, gyro, accel)
         self.queue.append(sample)
         return sample
+
+    @property
+    def ins_velocity(self) -> np.ndarray:
+        """The GNSS/INS's velocity estimate (m/s, world; a view of its state)."""
+        return self.args.ins_vel
+
+    @property
+    def ins_accel_bias(self) -> np.ndarray:
+        """The GNSS/INS's accelerometer bias estimate (m/s^2, base frame; a view)."""
+        return self.args.ins_accel_bias
+
+    @property
+    def ins_covariance(self) -> np.ndarray:
+        """The GNSS/INS's error covariance (12, 12: ``dv, phi, db_a, db_g``; a view)."""
+        return self.args.ins_cov
 
     @property
     def kernel_args(self) -> ImuArgs:
