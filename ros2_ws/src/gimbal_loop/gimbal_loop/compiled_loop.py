@@ -86,7 +86,7 @@ def _los_hold_loop(n, dt, substeps, x0, plant_params, imu_z, imu_args, enc_args,
         fill_base_stages(t, dt, substeps, stages, base_args)
         j = base_stage_row(t, stages, base_args)
         rot, omega, accel = stages.rot[j], stages.omega[j], stages.accel[j]
-        _, vel, _ = flight_path_kernel(t, base_args.path)
+        vel = flight_path_kernel(t, base_args.path)[1] if imu_args.ins else (0.0, 0.0, 0.0)
         rot_hat, gyro, f_meas = imu_measure_kernel(rot, omega, accel, np.array(vel), imu_z[k],
                                                    imu_args)
         h = 0.0 if t_prev < 0.0 else t - t_prev

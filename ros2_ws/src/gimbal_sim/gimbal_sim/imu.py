@@ -138,9 +138,9 @@ class ImuConfig:
         of this length (s), then this long on the flight path (s); 0 = none.
     acceleration_aiding_hz : float
         ``estimated``, ``complementary``: 0 for an unaided filter (it takes every sustained
-        acceleration, e.g. an orbit's centripetal one, for gravity and tilts); > 0 for an aided one, as a GNSS-aided
-        AHRS removes the vehicle's kinematic acceleration (from GNSS velocity) from the
-        specific force before the tilt correction: modelled as the true acceleration of the
+        acceleration, e.g. an orbit's centripetal one, for gravity and tilts); > 0 for an aided
+        one, as a GNSS-aided AHRS removes the vehicle's kinematic acceleration (from GNSS
+        velocity) from the specific force before the tilt correction: modelled as the true acceleration of the
         base through a first-order low-pass of this bandwidth (Hz; GNSS sees no vibration),
         with no GNSS error model.
     latency_s : float
@@ -437,9 +437,11 @@ def imu_measure_kernel(rotation_world_from_base, omega_b, accel_world, velocity_
     if args.estimate:
         r = rotation_world_from_base
         heading = math.atan2(r[1, 0], r[0, 0]) + args.heading_sigma * z[12]
-        align = specific_force_kernel(r, np.zeros(3), args.gravity)
-        for i in range(3):
-            align[i] += args.accel_bias[i]
+        align = accel   # read by the filter's first call only: the alignment's specific force
+        if args.est_init[0] == 0.0:
+            align = specific_force_kernel(r, np.zeros(3), args.gravity)
+            for i in range(3):
+                align[i] += args.accel_bias[i]
         if args.ins:
             rot = ins_filter_step(args, gyro, accel, heading, velocity_world, z, align)
             return rot, gyro, accel
