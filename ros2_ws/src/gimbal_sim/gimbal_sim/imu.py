@@ -140,9 +140,9 @@ class ImuConfig:
         ``estimated``, ``complementary``: 0 for an unaided filter (it takes every sustained
         acceleration, e.g. an orbit's centripetal one, for gravity and tilts); > 0 for an aided
         one, as a GNSS-aided AHRS removes the vehicle's kinematic acceleration (from GNSS
-        velocity) from the specific force before the tilt correction: modelled as the true acceleration of the
-        base through a first-order low-pass of this bandwidth (Hz; GNSS sees no vibration),
-        with no GNSS error model.
+        velocity) from the specific force before the tilt correction: modelled as the true
+        acceleration of the base through a first-order low-pass of this bandwidth (Hz; GNSS
+        sees no vibration), with no GNSS error model.
     latency_s : float
         Delay between a sample's time of validity and its output (s), >= 0.
     seed : int
