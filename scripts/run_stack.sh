@@ -218,6 +218,12 @@ for name in controller stabilizer recorder commander view mavlink; do
   if [ $rc != 0 ]; then echo "run_stack.sh: $name exited with $rc (see $out/$name.log)" >&2; status=1; fi
 done
 grep -h "done:" "$out/sim.log" | sed 's/^/[run_stack] /' || true
+# command_timing at_stamp (the scenarios): a command delivered after its stamp acted on arrival,
+# and the run is not step-exact; the stabilizer says so (in sim.log when composed).
+if grep -qh "late so far" "$out"/*.log 2>/dev/null; then
+  echo "[run_stack] a command arrived after its stamp and acted on arrival: not step-exact" \
+    "($(grep -h "late so far" "$out"/*.log | tail -1 | sed 's/.*(\([0-9]* late so far\)).*/\1/'))"
+fi
 if [ -f "$out/bag/metadata.yaml" ]; then
   # Stored against published, per stream; in lockstep any difference fails the run.
   strict=(); [ "$mode" = lockstep ] && strict=(--exact)

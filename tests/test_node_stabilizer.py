@@ -182,3 +182,59 @@ def test_attitude_estimate_takes_an_imu_without_orientation():
         rc = default.stop()
         probe.close()
     assert rc == 0, default.output()
+
+
+def _timed(az, el, stamp_s):
+    from gimbal_ros.messages import TIMED_TARGET_LAYOUT
+    return Float64MultiArray(layout=TIMED_TARGET_LAYOUT, data=[az, el, stamp_s])
+
+
+def test_timed_targets_need_their_label_and_at_stamp(rig):
+    """On arrival (the default) a timed target [az, el, stamp_s] is rejected with the reason, and
+    so are 3 values without the layout label; the current target stays."""
+    probe, gimbal, node = rig
+    gimbal.pub_joint_target.publish(Float64MultiArray(data=[0.5, 1.2, 3.0]))
+    gimbal.pub_los_target.publish(_timed(0.5, 1.2, gimbal.t + 0.1))
+    probe.wait_for(lambda: 'needs command_timing at_stamp' in node.output(), timeout=10,
+                   what='the rejection')
+    assert "3 values need the layout label 'field:azimuth,elevation,stamp_s'" in node.output()
+    time.sleep(0.2)
+    np.testing.assert_allclose(gimbal.refs[-1][1][:2], [0.2, 1.0], atol=1e-9)
+    assert node.alive()
+
+
+def test_at_stamp_a_target_acts_at_its_stamp_and_a_far_one_is_rejected():
+    probe = Probe()
+    gimbal = FakeGimbal(probe)
+    node = NodeProcess('los_stabilizer', 'los_stabilizer_node',
+                       {'command_timing': 'at_stamp', 'command_max_lead_s': 2.0,
+                        'trajectory.max_velocity_rad_s': 2.0,
+                        'trajectory.max_acceleration_rad_s2': 4.0})
+    try:
+        probe.wait_for(lambda: len(gimbal.refs) > 50, timeout=20, what='references')
+        gimbal.pub_joint_target.publish(_timed(0.6, 1.3, gimbal.t + 5.0))
+        probe.wait_for(lambda: 'ahead of the loop' in node.output(), timeout=10,
+                       what='the far stamp rejected')
+        stamp = round(gimbal.t + 0.5, 3) + 0.0004      # between two samples
+        gimbal.pub_joint_target.publish(_timed(0.6, 1.3, stamp))
+        probe.wait_for(lambda: f'scheduled for t={stamp:.6f} s' in node.output(), timeout=10,
+                       what='the target scheduled')
+        n_scheduled = len(gimbal.refs)
+        wait_settled(probe, gimbal, [0.6, 1.3])
+        out = node.output()
+        # Acted at the first sample at or after the stamp (1 ms samples), not on arrival.
+        line = next(s for s in out.splitlines() if 'joint target [0.6, 1.3] rad at t=' in s)
+        t_acted = float(line.split('at t=')[1].split()[0])
+        assert stamp <= t_acted <= stamp + 1.0011e-3, line
+        # Held until then: the references just after scheduling still hold the start.
+        np.testing.assert_allclose(gimbal.refs[n_scheduled][1][:2], [0.2, 1.0], atol=1e-9)
+        assert 'late so far' not in out
+        # A stamp in the past acts on arrival, counted late.
+        gimbal.pub_joint_target.publish(_timed(0.4, 1.1, gimbal.t - 1.0))
+        wait_settled(probe, gimbal, [0.4, 1.1])
+        assert '(1 late so far)' in node.output()
+    finally:
+        gimbal.stop()
+        rc = node.stop()
+        probe.close()
+    assert rc == 0, node.output()

@@ -7,6 +7,12 @@ law with the tuned gains on a controller model 30 % off in inertia, 1 s at 1 kHz
 world (default IMU noise, seed 7, ideal encoder) and in the realistic one (LuGre friction,
 cable, drive, vibration, industrial IMU with the estimated attitude, 18-bit encoder), there also
 with the stabilizer's own attitude estimate (attitude.source estimate).
+
+With commands (a joint target, then a LOS target, from the scenario commander): the stabilizer
+with ``command_timing`` ``at_stamp`` and the commander sending each command ahead of its time
+(``lead_s``), the nodes act on each command at the step of its stamp, as the Python loop does
+with the same commands scheduled (:meth:`OuterLoop.schedule`): the same trajectory to 1e-9,
+however late DDS delivered the commands.
 """
 import os
 import threading
@@ -50,9 +56,17 @@ def _law(truth):
     return make_law('robust', truth.scaled_inertia(INERTIA_SCALE), load_gain_set('tuned'))
 
 
-def node_path(world: str, gravity: str = 'upright', attitude: str = 'imu'):
+#: (t_s, topic, command of OuterLoop.apply, target): a joint slew, then a LOS slew.
+COMMANDS = ((0.3, '/gimbal/joint_target', 'joint_target', (0.6, 1.4)),
+            (0.6, '/los/target', 'los_target', (0.45, 1.05)))
+
+
+def node_path(world: str, gravity: str = 'upright', attitude: str = 'imu',
+              commands=()):
     """Joint states ``{step: (q, q_dot, effort)}`` of the three nodes in lockstep, the
-    simulator on the world's parameter file (as ``run_stack.sh --world``)."""
+    simulator on the world's parameter file (as ``run_stack.sh --world``); ``commands``
+    (:data:`COMMANDS`) from a scenario commander, sent before the simulator starts, acting at
+    their stamps."""
     probe = Probe()
     states = {}
     done = threading.Event()
@@ -71,8 +85,20 @@ def node_path(world: str, gravity: str = 'upright', attitude: str = 'imu'):
                               gravity_compensation=gravity,
                               **{'model.inertia_scale': INERTIA_SCALE}), params_file=GAINS),
              NodeProcess('los_stabilizer', 'los_stabilizer_node',
-                         dict(sim_time, **{'attitude.source': attitude}))]
+                         dict(sim_time, command_timing='at_stamp',
+                              **{'attitude.source': attitude}))]
     try:
+        if commands:
+            # Every command goes out at sim time 0 (lead_s beyond the last), to a matched
+            # stabilizer, before the simulator starts: it then acts by its stamp alone.
+            lead = max(c[0] for c in commands) + 0.5
+            commander = NodeProcess('gimbal_analysis', 'scenario_commander', dict(
+                sim_time, lead_s=lead, min_command_subscribers=1,
+                commands=[f'{t} {topic} {target[0]} {target[1]}'
+                          for t, topic, _, target in commands]))
+            nodes.insert(0, commander)
+            probe.wait_for(lambda: commander.output().count('to act at') == len(commands),
+                           timeout=120, what='the commands sent: ' + commander.output()[-800:])
         nodes.append(NodeProcess('gimbal_sim', 'gimbal_sim_node', {
             'mode': 'lockstep', 'duration_s': DURATION_S, 'start_delay_s': 1.0,
             # The controller reads the IMU too when its gravity term comes from it.
@@ -83,13 +109,17 @@ def node_path(world: str, gravity: str = 'upright', attitude: str = 'imu'):
             'base_motion.frequency_hz': list(SHAKE.frequency_hz),
             'base_motion.phase_rad': list(SHAKE.phase_rad)}, params_file=world_file(world)))
         assert done.wait(180), 'stack did not finish: ' + nodes[-1].output()[-1500:]
-        assert all(node.alive() for node in nodes[:2]), [node.output()[-800:] for node in nodes]
+        assert all(node.alive() for node in nodes[:-1]), [node.output()[-800:] for node in nodes]
     finally:
         for node in nodes:
             node.stop()
         probe.close()
     logs = nodes[-1].output()
     assert ' 0 lockstep timeouts' in logs, logs[-1500:]  # no step went without its torque
+    stabilizer = nodes[-2].output()
+    for t, _, command, _ in commands:   # each acted at its own step, none late or rejected
+        assert f'at t={t:.6f} s' in stabilizer, stabilizer[-1500:]
+    assert 'late so far' not in stabilizer and 'rejected' not in stabilizer, stabilizer[-1500:]
     return states
 
 
@@ -146,3 +176,29 @@ def test_nodes_python_loop_and_compiled_loop_give_one_trajectory(world, gravity,
     assert np.ptp(python.q_rad[:, 0]) > 0.01 and np.abs(python.torque_nm).max() > 0.01
     print(f'\nmax |q| difference: nodes {np.abs(q - python.q_rad).max():.2e} rad, compiled '
           f'{np.abs(compiled.q_rad - python.q_rad).max():.2e} rad over {n} steps')
+
+
+def test_commands_act_at_their_stamps_on_the_nodes_as_in_the_python_loop():
+    truth = load_params(None)
+    outer = _outer_loop(truth)
+    for t, _, command, target in COMMANDS:
+        outer.schedule(t, command, target)
+    python = simulate(truth, _law(truth), outer, DURATION_S, x0=X0, base_motion=SHAKE,
+                      plant_backend='closed_form', world='ideal')
+    assert [ev.t_s for ev in outer.command_events] == pytest.approx([0.3, 0.6], abs=1e-12)
+    assert all(ev.error == '' for ev in outer.command_events)
+    states = node_path('ideal', commands=COMMANDS)
+    n = len(python.t_s)
+    assert sorted(states)[:n + 1] == list(range(n + 1)), 'a joint state is missing'
+    q = np.array([states[k][0] for k in range(n)])
+    effort = np.array([states[k + 1][2] for k in range(n)])
+    np.testing.assert_allclose(q, python.q_rad, rtol=0, atol=1e-9, err_msg='nodes vs python: q')
+    np.testing.assert_allclose(effort, python.torque_nm, rtol=0, atol=1e-9,
+                               err_msg='nodes vs python: torque')
+    # The commands act at step 300 exactly: until then the reference is the uncommanded run's.
+    held = simulate(truth, _law(truth), _outer_loop(truth), DURATION_S, x0=X0, base_motion=SHAKE,
+                    plant_backend='closed_form', world='ideal')
+    np.testing.assert_array_equal(python.q_ref_rad[:300], held.q_ref_rad[:300])
+    assert np.abs(python.q_ref_rad[300:] - held.q_ref_rad[300:]).max() > 0.05
+    print(f'\nmax |q| difference, nodes vs python with commands: '
+          f'{np.abs(q - python.q_rad).max():.2e} rad over {n} steps')

@@ -10,6 +10,7 @@ from rosbags.highlevel import AnyReader
 
 from gimbal_model.rotations import quaternion_matrices
 from gimbal_ros.accounting import ACCOUNTING_KEY
+from gimbal_ros.messages import TIMED_TARGET_LABEL
 
 NEEDED = ('/gimbal/joint_states', '/gimbal/controller_state', '/gimbal/torque_command',
           '/sim/base_truth', '/los/error', '/gimbal/joint_target', '/los/target',
@@ -43,7 +44,7 @@ class BagData:
     los_t: np.ndarray = None
     los_stamp: np.ndarray = None     # /los/error stamp_s (the IMU/joint-state pair), if recorded
     los: np.ndarray = None           # (L, 5) /los/error
-    commands: list = field(default_factory=list)   # (t, topic, [az, el])
+    commands: list = field(default_factory=list)   # (t acts at, topic, [az, el])
     counts: dict = field(default_factory=dict)
     metadata_counts: dict = field(default_factory=dict)
     sim_status: dict = field(default_factory=dict)   # the simulator's last diagnostics values
@@ -97,7 +98,11 @@ def read_bag(path: str, progress: bool = True) -> BagData:
                         data.sim_status = {kv.key: kv.value for kv in status.values}
                         data.sim_status['message'] = status.message
             elif topic in ('/gimbal/joint_target', '/los/target'):
-                data.commands.append((t_ns * 1e-9, topic, list(msg.data)))
+                # A timed target [az, el, stamp_s] acts at its stamp, not when it was logged.
+                timed = len(msg.data) == 3 and len(msg.layout.dim) == 1 and \
+                    msg.layout.dim[0].label == TIMED_TARGET_LABEL
+                data.commands.append((float(msg.data[2]) if timed else t_ns * 1e-9, topic,
+                                      list(msg.data[:2])))
             else:
                 rows[topic].append(np.asarray(msg.data, float))
         if progress:

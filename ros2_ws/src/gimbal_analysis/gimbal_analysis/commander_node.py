@@ -5,6 +5,15 @@ string array, one command per entry: ``"<t_s> <topic> <v1> <v2> ..."``, e.g.
 ``"0.5 /los/target 0.3 1.2"``; topics are ``/gimbal/joint_target`` and ``/los/target``
 (``[az, el]``) and ``/gimbal/roi`` (``[x, y, z]`` in ``world``, m; a
 ``geometry_msgs/PointStamped``).
+
+With ``lead_s`` > 0 each command goes out ``lead_s`` ahead of its time, carrying that time (the
+ROI's ``header.stamp``; a target as ``[az, el, stamp_s]`` under the layout label
+``field:azimuth,elevation,stamp_s``), for a stabilizer with ``command_timing`` ``at_stamp``: the
+command then acts on the step of its time, not on the step it happened to be delivered on, and a
+lockstep run is step-exact. With ``lead_s`` 0 (default) a command goes out at its time, stamped
+with the clock's time, and acts on arrival. Times are read on the node's clock: with
+``use_sim_time`` (lockstep) the simulator's; without, the system clock, on which every command is
+due at once (said at start): there only stamped commands (``lead_s`` > 0) act at their time.
 """
 from __future__ import annotations
 
@@ -12,7 +21,7 @@ from geometry_msgs.msg import PointStamped
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 
-from gimbal_ros.messages import TARGET_LAYOUT, float_array
+from gimbal_ros.messages import TARGET_LAYOUT, TIMED_TARGET_LAYOUT, float_array
 from gimbal_ros.parameters import declare_all
 from gimbal_ros.schema import Schema
 from gimbal_ros.qos import STREAM_QOS
@@ -32,6 +41,10 @@ PARAMETERS = Schema('scenario_commander', {
                                 'a command published before its readers are matched never '
                                 'reaches them, so it waits, and says so', 1,
                                 {'read_only': True, 'minimum': 0, 'maximum': 64}),
+    'lead_s': ('Publish each command this long (s) before its time, stamped with its time, '
+               'for a stabilizer with command_timing at_stamp (step-exact runs); 0: publish at '
+               'its time, to act on arrival', 0.0,
+               {'read_only': True, 'minimum': 0.0, 'maximum': 60.0}),
 })
 
 
@@ -62,6 +75,18 @@ class ScenarioCommander(Node):
         except ValueError as exc:
             raise SystemExit(f'scenario_commander: {exc}') from exc
         self.min_readers = v['min_command_subscribers']
+        self.lead_s = v['lead_s']
+        if not self.get_parameter('use_sim_time').value and self.pending:
+            # Command times are read on the node's clock: the system clock's epoch time is far
+            # past every scenario time, so each command is due at once. Stamped with its own
+            # time (lead_s), it still acts on time at a stabilizer with command_timing
+            # at_stamp; without, it acts now.
+            self.get_logger().warning(
+                'use_sim_time is false: every command is due now on the system clock'
+                + (f'; stamped with its time (lead_s {self.lead_s}), it acts at that time of '
+                   'the loop at a stabilizer with command_timing at_stamp' if self.lead_s > 0
+                   else '; set lead_s > 0 and the stabilizer\'s command_timing at_stamp to '
+                   'have each act at its time'))
         self.held_since = None
         self.pubs = {t: self.create_publisher(cls, t, STREAM_QOS)
                      for t, (cls, _) in COMMANDS.items()}
@@ -70,18 +95,25 @@ class ScenarioCommander(Node):
         # on sim time stalls whenever /clock does.
         self.create_timer(0.001, self._tick, clock=steady_clock())
 
-    def _message(self, topic: str, values):
+    def _message(self, topic: str, values, t_s: float):
+        """The command of time ``t_s`` (s): stamped ``t_s`` with a lead, else now."""
         if COMMANDS[topic][0] is PointStamped:
             msg = PointStamped()
             msg.header.frame_id = 'world'
-            msg.header.stamp = self.get_clock().now().to_msg()
+            if self.lead_s > 0:
+                ns = int(round(t_s * 1e9))
+                msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+            else:
+                msg.header.stamp = self.get_clock().now().to_msg()
             msg.point.x, msg.point.y, msg.point.z = values
             return msg
+        if self.lead_s > 0:
+            return float_array([*values, t_s], TIMED_TARGET_LAYOUT)
         return float_array(values, TARGET_LAYOUT)
 
     def _tick(self) -> None:
         now = self.get_clock().now().nanoseconds * 1e-9
-        while self.pending and self.pending[0][0] <= now:
+        while self.pending and self.pending[0][0] - self.lead_s <= now:
             t, topic, values = self.pending[0]
             readers = self.pubs[topic].get_subscription_count()
             if readers < self.min_readers:
@@ -92,11 +124,13 @@ class ScenarioCommander(Node):
                         f'{self.min_readers} readers matched')
                 return
             self.pending.pop(0)
-            self.pubs[topic].publish(self._message(topic, values))
+            self.pubs[topic].publish(self._message(topic, values, t))
             self.published[topic] += 1
-            late = '' if self.held_since is None else f' ({now - t:.3f} s late: held)'
+            due = t - self.lead_s
+            late = '' if self.held_since is None else f' ({now - due:.3f} s late: held)'
             self.held_since = None
-            self.get_logger().info(f't={now:.3f} s: {topic} {values}{late}')
+            ahead = f', to act at t={t:.3f} s' if self.lead_s > 0 else ''
+            self.get_logger().info(f't={now:.3f} s: {topic} {values}{ahead}{late}')
 
 
 def main(args=None) -> None:

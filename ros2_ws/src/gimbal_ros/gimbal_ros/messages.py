@@ -27,6 +27,11 @@ JOINT_DIM = ('joint:' + ','.join(JOINT_NAMES), 2)
 TORQUE_LAYOUT = layout(JOINT_DIM)
 REFERENCE_LAYOUT = layout(('order:q,qd,qdd', 3), JOINT_DIM)
 TARGET_LAYOUT = layout(('axis:azimuth,elevation', 2))
+#: A target with the time it is to take effect: ``[az, el, stamp_s]`` (rad, rad, s on the
+#: loop's clock; Float64MultiArray has no header), for ``los_stabilizer``'s ``command_timing``
+#: ``at_stamp``.
+TIMED_TARGET_LABEL = 'field:azimuth,elevation,stamp_s'
+TIMED_TARGET_LAYOUT = layout((TIMED_TARGET_LABEL, 3))
 
 
 def float_array(values, msg_layout: MultiArrayLayout) -> Float64MultiArray:

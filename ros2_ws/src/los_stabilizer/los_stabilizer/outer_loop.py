@@ -19,11 +19,21 @@ and the encoders of the same stamp, ``payload = (omega_C, q, q_dot)``,
 :mod:`los_stabilizer.payload_reference`). A change of mode blends the two references over
 ``mode_transition_s``; a payload mode without payload samples for ``payload_timeout_s`` runs
 ``indirect`` until they come back (:attr:`OuterLoop.active_mode` says which runs).
+
+Commands take effect at once (the ``command_*`` methods and :meth:`OuterLoop.manage`, at a
+time the caller gives) or at a set time (:meth:`OuterLoop.schedule`): a scheduled command is
+applied within :meth:`OuterLoop.step` of the first IMU sample at or after its time, before that
+sample's reference, so on the step grid the instant a command acts on does not depend on when
+it was delivered (the ``header.stamp`` of a ``trajectory_msgs`` command: the time to act).
 """
 from __future__ import annotations
 
+import bisect
+import collections
+import itertools
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -42,6 +52,28 @@ from .trajectories import Slew, SlewLimits, TrajectoryError
 
 class TargetError(ValueError):
     """A rejected target (the message says why)."""
+
+
+#: Commands :meth:`OuterLoop.schedule` takes: the two target spaces and the gimbal manager's.
+SCHEDULED_COMMANDS = ('joint_target', 'los_target', 'rate_command', 'attitude_target', 'roi',
+                      'pose', 'set_axis_modes')
+#: Scheduled commands a loop holds at most (one more is rejected).
+MAX_SCHEDULED = 64
+#: A scheduled command is due at the first sample with ``t >= t_apply - STAMP_TOLERANCE_S``
+#: (stamps in ns against step times ``k dt`` in floating point).
+STAMP_TOLERANCE_S = 1e-9
+
+
+class CommandEvent(NamedTuple):
+    """What became of a scheduled command (:attr:`OuterLoop.command_events`)."""
+
+    t_s: float            #: loop time it was applied or dropped at (s)
+    t_apply_s: float      #: time it was scheduled for (s)
+    command: str
+    args: tuple
+    result: object        #: the command's return value (a slew's duration, s), or None
+    error: str            #: '' if applied, else why it was not
+    tag: str = ''         #: the caller's label (:meth:`OuterLoop.schedule`)
 
 
 @dataclass(frozen=True)
@@ -96,6 +128,10 @@ class OuterLoop:
         self.last_reference = None
         self.t_last = None          # IMU time of the last step (s)
         self.initialized = False
+        self._scheduled: list = []  # sorted [(t_apply, seq, command, args)]
+        self._seq = itertools.count()
+        #: Scheduled commands applied or dropped, newest last (the caller reads and clears it).
+        self.command_events: collections.deque = collections.deque(maxlen=MAX_SCHEDULED)
 
     def reconfigure(self, other: 'OuterLoop') -> None:
         """Take the settings of ``other`` (a freshly validated loop), keeping this one's state
@@ -173,6 +209,53 @@ class OuterLoop:
         self.mode = 'pointing'
         return out
 
+    def apply(self, t: float, command: str, *args):
+        """Command ``command`` (one of :data:`SCHEDULED_COMMANDS`) now, at loop time ``t`` (s):
+        ``joint_target`` / ``los_target`` ``(target,)`` (:meth:`command_joint_target`,
+        :meth:`command_los_target`), else the gimbal manager's (:meth:`manage`). Raises
+        :class:`TargetError` with the reason."""
+        if command == 'joint_target':
+            return self.command_joint_target(*args, t)
+        if command == 'los_target':
+            return self.command_los_target(*args, t)
+        if command not in SCHEDULED_COMMANDS:
+            raise TargetError(f'unknown command {command!r}: one of {SCHEDULED_COMMANDS}')
+        return self.manage(t, command, *args)
+
+    def schedule(self, t_apply: float, command: str, *args, tag: str = '') -> None:
+        """Apply ``command`` (as :meth:`apply`) at the first IMU sample with ``t >= t_apply``
+        (s, loop time), whenever it was handed in: before or after :meth:`initialize`, in any
+        order (equal times keep their order). A target outside the joint limits, a command
+        not in :data:`SCHEDULED_COMMANDS`, a non-finite time or a full queue
+        (:data:`MAX_SCHEDULED`) raise :class:`TargetError` now; a manager command the manager
+        rejects when it is due is reported in :attr:`command_events` (with ``tag``)."""
+        t_apply = float(t_apply)
+        if not math.isfinite(t_apply):
+            raise TargetError(f'command time must be finite, got {t_apply}')
+        if command not in SCHEDULED_COMMANDS:
+            raise TargetError(f'unknown command {command!r}: one of {SCHEDULED_COMMANDS}')
+        if command in ('joint_target', 'los_target'):
+            self._check_joint(*args)
+        if len(self._scheduled) >= MAX_SCHEDULED:
+            raise TargetError(f'{MAX_SCHEDULED} commands already scheduled (the next at '
+                              f'{self._scheduled[0][0]:.6f} s)')
+        bisect.insort(self._scheduled, (t_apply, next(self._seq), command, args, tag))
+
+    @property
+    def scheduled(self) -> list:
+        """The commands waiting for their time: ``[(t_apply_s, command, args)]``, soonest first."""
+        return [(t, c, a) for t, _, c, a, _ in self._scheduled]
+
+    def _apply_due(self, t: float) -> None:
+        while self._scheduled and self._scheduled[0][0] <= t + STAMP_TOLERANCE_S:
+            t_apply, _, command, args, tag = self._scheduled.pop(0)
+            try:
+                result, error = self.apply(t, command, *args), ''
+            except TargetError as exc:
+                result, error = None, str(exc)
+            self.command_events.append(CommandEvent(t, t_apply, command, args, result, error,
+                                                    tag))
+
     def _retarget(self, goal, t) -> float:
         self.slew.set_limits(self.profile, self.limits)
         try:
@@ -185,9 +268,15 @@ class OuterLoop:
         return inverse_kinematics(u_w, float(q[0]))
 
     def resynchronize(self) -> None:
-        """Forget the last IMU time (the stream restarted): the next step takes ``dt = 0``."""
+        """Forget the last IMU time (the stream restarted): the next step takes ``dt = 0``.
+        Scheduled commands are dropped (their times belong to the old stream), each reported
+        in :attr:`command_events`."""
         self.t_last = None
         self.attitude.resynchronize()
+        for t_apply, _, command, args, tag in self._scheduled:
+            self.command_events.append(CommandEvent(math.nan, t_apply, command, args, None,
+                                                    'dropped: the IMU stream restarted', tag))
+        self._scheduled.clear()
 
     # ------------------------------------------------------------------ per IMU sample
     def base_attitude(self, t: float, rotation_imu, gyro_rad_s, specific_force_m_s2):
@@ -203,7 +292,8 @@ class OuterLoop:
         ``payload``: ``(omega_C, q, q_dot)``, the payload gyro sample (rad/s, camera frame) and
         the joint state (rad, rad/s) of this stamp, for ``direct`` and ``hybrid``; ``None`` when
         there is none (a payload mode then holds the last gyro sample up to
-        ``payload_timeout_s``, and runs ``indirect`` after that)."""
+        ``payload_timeout_s``, and runs ``indirect`` after that). The commands scheduled for
+        ``t`` or earlier (:meth:`schedule`) are applied first, at ``t``."""
         if not self.initialized:
             raise TargetError('not initialized')
         dt = 0.0 if self.t_last is None else t - self.t_last
@@ -216,6 +306,7 @@ class OuterLoop:
                 raise TargetError(f'payload gyro needs 3 finite rates, got {omega_c.tolist()}')
             self._payload_last = (t, omega_c, np.asarray(payload[1], dtype=float),
                                   np.asarray(payload[2], dtype=float))
+        self._apply_due(t)          # scheduled commands act on this sample's reference
         mode = self._effective_mode(t)
         aligned = False
         if mode != self.active_mode:

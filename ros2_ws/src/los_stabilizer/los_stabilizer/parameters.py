@@ -98,6 +98,17 @@ STABILIZER_SCHEMA = Schema('los_stabilizer', {
                                    'limits): /gimbal/neutral', [0.0, 1.5707963267948966]),
     'pointing.retract_joint_rad': ('Retract (stowed) pose [az, el] (rad, joint angles; within '
                                    'the URDF limits): /gimbal/retract', [0.0, 0.15]),
+    'command_timing': ('When a command takes effect: on_arrival (at the IMU sample after it '
+                       'arrives; stamps ignored) or at_stamp (at the first IMU sample at or '
+                       'after its time: header.stamp of the stamped commands, the stamp_s of a '
+                       '3-value target [az, el, stamp_s]; a zero stamp, or one already past, '
+                       'acts on arrival). at_stamp makes a run step-exact: a command sent '
+                       'ahead acts on the same step whenever it is delivered', 'on_arrival',
+                       {'choices': ('on_arrival', 'at_stamp')}),
+    'command_max_lead_s': ('command_timing at_stamp: a command stamped further ahead of the '
+                           'loop\'s time than this (s) is rejected (a clock mix-up, e.g. a '
+                           'wall-clock stamp on a sim-time run)', 60.0,
+                           {'minimum': 1e-3, 'maximum': 3600.0}),
     'model.params_file': ('YAML overrides of the URDF (joint limits)', '', {'read_only': True}),
     'min_reference_subscribers': min_subscribers_parameter(
         '/gimbal/joint_reference', 'the controller, plus e.g. a bag recorder'),

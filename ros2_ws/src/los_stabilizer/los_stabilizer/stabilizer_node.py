@@ -21,8 +21,15 @@ rate mode; a roll about the LOS is reported as not achieved), ``/gimbal/roi``
 (``geometry_msgs/PoseStamped``: the vehicle's position, for the ROI), the services
 ``/gimbal/neutral`` and ``/gimbal/retract`` (``std_srvs/Trigger``), and ``/gimbal/status``
 (``diagnostic_msgs/DiagnosticArray``, 10 Hz: mode, frame, per-axis lock, the command source,
-roll not achieved, elevation limit reached). Commands take the time of the newest IMU sample.
-All algorithms live in :mod:`los_stabilizer.outer_loop` (no rclpy there).
+roll not achieved, elevation limit reached, scheduled and late commands).
+
+When a command acts (``command_timing``): ``on_arrival`` (default), at the newest IMU sample's
+time; ``at_stamp``, at the first IMU sample at or after the command's own time (``header.stamp``;
+for the Float64MultiArray targets a third value ``stamp_s`` under the layout label
+``field:azimuth,elevation,stamp_s``), so that a command sent ahead of its time (the scenario
+commander's ``lead_s``) acts on the same step of a lockstep run however late it was delivered.
+A stamp already past acts on arrival (counted late); one more than ``command_max_lead_s``
+ahead is rejected. All algorithms live in :mod:`los_stabilizer.outer_loop` (no rclpy there).
 """
 from __future__ import annotations
 
@@ -41,7 +48,8 @@ from gimbal_model.kinematics import inverse_kinematics, los_vector
 from gimbal_model.params import load_params
 from gimbal_model.frames import CAMERA_FRAME as PAYLOAD_FRAME
 from gimbal_ros.cdr import Float64ArrayCodec, decode_imu, decode_joint_state
-from gimbal_ros.messages import (MAX_RATE_RAD_S, REFERENCE_LAYOUT, MessageError, Throttle,
+from gimbal_ros.messages import (MAX_RATE_RAD_S, REFERENCE_LAYOUT, TIMED_TARGET_LABEL,
+                                 MessageError, Throttle,
                                  quaternion_matrix, vector3,
                                  bounded, finite_array, labelled_array,
                                  parse_joint_state, stamp_to_ns, stamp_to_s)
@@ -52,7 +60,7 @@ from gimbal_ros.start_gate import StartGate
 from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
 
 from .attitude_source import AttitudeSourceError
-from .outer_loop import OuterLoop, TargetError, los_error
+from .outer_loop import STAMP_TOLERANCE_S, OuterLoop, TargetError, los_error
 from .payload_reference import PAYLOAD_MODES
 from .parameters import STABILIZER_SCHEMA, make_outer_loop
 
@@ -132,6 +140,7 @@ class LosStabilizerNode(Node):
     # ------------------------------------------------------------------ gimbal manager
     def _manager_interfaces(self) -> None:
         self.command_source = 'none'
+        self.late_commands = 0       # at_stamp: commands that arrived after their stamp
         self.create_subscription(Vector3Stamped, '/gimbal/rate_command', self._on_rate,
                                  CONTROL_QOS)
         self.create_subscription(QuaternionStamped, '/gimbal/attitude_target',
@@ -145,19 +154,68 @@ class LosStabilizerNode(Node):
         self.pub_status = self.create_publisher(DiagnosticArray, '/gimbal/status', 10)
         self.create_timer(0.1, self._publish_status, clock=steady_clock())
 
-    def _manage(self, source: str, command: str, *args):
-        """Hand a command to the loop at the newest IMU time; log and return None if it is
-        rejected (the current target is kept)."""
+    def _command(self, source: str, stamp_s, command: str, *args):
+        """Hand ``command`` (:meth:`OuterLoop.apply`) to the loop: with ``command_timing``
+        ``at_stamp`` and a stamp ahead of the newest IMU sample, scheduled for ``stamp_s``;
+        otherwise now, at the newest IMU time. Logs and returns None if it is rejected (the
+        current target is kept), else the command's result (True if it has none; 'scheduled'
+        if it waits for its time)."""
+        if self.values['command_timing'] == 'at_stamp' and stamp_s:
+            # The loop's time is the IMU stamps' (sim time from 0, in real time too); before
+            # the first sample there is none to judge the stamp by: it waits for its time.
+            now = self.t_imu
+            if now is None or stamp_s > now + STAMP_TOLERANCE_S:
+                lead = 0.0 if now is None else stamp_s - now
+                if lead > self.values['command_max_lead_s']:
+                    self.get_logger().warning(
+                        f'rejected {source}: stamped {stamp_s:.6f} s, {lead:.3f} s ahead of the '
+                        f'loop\'s time {now:.6f} s (command_max_lead_s '
+                        f'{self.values["command_max_lead_s"]}: another clock?)')
+                    return None
+                try:
+                    self.loop.schedule(stamp_s, command, *args, tag=source)
+                except TargetError as exc:
+                    self.get_logger().warning(f'rejected {source}: {exc}')
+                    return None
+                self.get_logger().info(f'{source}: scheduled for t={stamp_s:.6f} s')
+                return 'scheduled'
+            if now - stamp_s > STAMP_TOLERANCE_S:
+                self.late_commands += 1
+                self.throttle.warn('late', f'{source} stamped {stamp_s:.6f} s arrived at '
+                                   f'{now:.6f} s ({now - stamp_s:.3f} s late): applied now '
+                                   f'({self.late_commands} late so far)')
         if self.t_imu is None:
             self.get_logger().warning(f'rejected {source}: no IMU sample yet')
             return None
         try:
-            out = self.loop.manage(self.t_imu, command, *args)
+            out = self.loop.apply(self.t_imu, command, *args)
         except TargetError as exc:
             self.get_logger().warning(f'rejected {source}, keeping the current target: {exc}')
             return None
-        self.command_source = source
+        self._report(source, command, out)
         return out if out is not None else True
+
+    def _report(self, source: str, command: str, out, t_apply=None) -> None:
+        """Log what a command did; the gimbal manager's commands become the command source."""
+        when = '' if t_apply is None else f' at t={t_apply:.6f} s'
+        if command in ('joint_target', 'los_target'):
+            self.get_logger().info(f'{source}{when}: {self.loop.profile} slew of {out:.3f} s')
+            return
+        self.command_source = source
+        if command == 'attitude_target' and out is not None and abs(out) > 1e-3:
+            self.get_logger().warning(f'attitude target: roll {out:.4f} rad about the LOS not '
+                                      'achieved (2-axis gimbal); /gimbal/status reports it')
+
+    def _scheduled_events(self) -> None:
+        """Report the scheduled commands the last step applied (or rejected)."""
+        events = self.loop.command_events
+        while events:
+            ev = events.popleft()
+            if ev.error:
+                self.get_logger().warning(f'{ev.tag or ev.command} scheduled for '
+                                          f'{ev.t_apply_s:.6f} s rejected: {ev.error}')
+            else:
+                self._report(ev.tag or ev.command, ev.command, ev.result, ev.t_s)
 
     def _on_rate(self, msg: Vector3Stamped) -> None:
         v = msg.vector
@@ -165,15 +223,13 @@ class LosStabilizerNode(Node):
         if rates[0] == rates[0] and abs(rates[0]) > 1e-9:  # a roll rate, not NaN
             self.throttle.warn('roll_rate', f'roll rate {rates[0]} rad/s not achieved: a 2-axis '
                                'gimbal has no roll')
-        self._manage('/gimbal/rate_command', 'rate_command', rates, msg.header.frame_id)
+        self._command('/gimbal/rate_command', stamp_to_s(msg.header.stamp), 'rate_command',
+                      rates, msg.header.frame_id)
 
     def _on_attitude(self, msg: QuaternionStamped) -> None:
         q = msg.quaternion
-        roll = self._manage('/gimbal/attitude_target', 'attitude_target',
-                            (q.x, q.y, q.z, q.w), msg.header.frame_id)
-        if roll not in (None, True) and abs(roll) > 1e-3:
-            self.get_logger().warning(f'attitude target: roll {roll:.4f} rad about the LOS not '
-                                      'achieved (2-axis gimbal); /gimbal/status reports it')
+        self._command('/gimbal/attitude_target', stamp_to_s(msg.header.stamp),
+                      'attitude_target', (q.x, q.y, q.z, q.w), msg.header.frame_id)
 
     def _on_roi(self, msg: PointStamped) -> None:
         p = (msg.point.x, msg.point.y, msg.point.z)
@@ -182,7 +238,7 @@ class LosStabilizerNode(Node):
                                       "want 'world' (ENU)")
             return
         point = None if all(math.isnan(c) for c in p) else p
-        self._manage('/gimbal/roi', 'roi', point)
+        self._command('/gimbal/roi', stamp_to_s(msg.header.stamp), 'roi', point)
 
     def _on_pose(self, msg: PoseStamped) -> None:
         try:
@@ -193,7 +249,7 @@ class LosStabilizerNode(Node):
             self.throttle.warn('pose', f'rejected /sim/base_pose: {exc}')
 
     def _on_pose_service(self, which: str, response):
-        ok = self._manage(f'/gimbal/{which}', 'pose', which) is not None
+        ok = self._command(f'/gimbal/{which}', None, 'pose', which) is not None
         response.success = ok
         pose = list(getattr(self.loop.pointing.cfg, which + '_joint_rad'))
         response.message = f'{which} pose {pose} rad' if ok else 'rejected: no IMU sample yet'
@@ -211,6 +267,8 @@ class LosStabilizerNode(Node):
             lo, hi = self.joint_limits[1]
             limit = el <= lo + 1e-6 or el >= hi - 1e-6
         values = dict(st, source=self.command_source, elevation_limit_reached=limit,
+                      command_timing=self.values['command_timing'],
+                      scheduled_commands=len(loop.scheduled), late_commands=self.late_commands,
                       stabilization=loop.stabilization,
                       stabilization_running=loop.active_mode or 'starting')
         values['roll_not_achieved_rad'] = round(float(st['roll_not_achieved_rad']), 6)
@@ -272,18 +330,25 @@ class LosStabilizerNode(Node):
             _remember(self.recent_states, key, self.q)
 
     def _on_target(self, msg: Float64MultiArray, kind: str) -> None:
+        """``[az, el]`` (rad), or ``[az, el, stamp_s]`` under the layout label
+        ``TIMED_TARGET_LABEL`` (``command_timing`` ``at_stamp``)."""
+        source = f'{kind} target'
         try:
-            target = finite_array(msg, 2, f'{kind} target')
-            t = self.t_imu if self.t_imu is not None else 0.0
-            if kind == 'joint':
-                duration = self.loop.command_joint_target(target, t)
-            else:
-                duration = self.loop.command_los_target(target, t)
-        except (MessageError, TargetError) as exc:
-            self.get_logger().warning(f'rejected {kind} target, keeping the current one: {exc}')
+            timed = len(msg.data) == 3 and len(msg.layout.dim) == 1 and \
+                msg.layout.dim[0].label == TIMED_TARGET_LABEL
+            if len(msg.data) == 3 and not timed:
+                raise MessageError(f'{source}: 3 values need the layout label '
+                                   f'{TIMED_TARGET_LABEL!r} ([az, el, stamp_s])')
+            data = finite_array(msg, 3 if timed else 2, source)
+            if timed and self.values['command_timing'] != 'at_stamp':
+                raise MessageError(f'{source}: a timed target [az, el, stamp_s] needs '
+                                   'command_timing at_stamp (now on_arrival)')
+        except MessageError as exc:
+            self.get_logger().warning(f'rejected {source}, keeping the current one: {exc}')
             return
-        self.get_logger().info(f'{kind} target {target.round(4).tolist()} rad: '
-                               f'{self.loop.profile} slew of {duration:.3f} s')
+        target, stamp = data[:2], (float(data[2]) if timed else None)
+        self._command(f'{source} {target.round(4).tolist()} rad', stamp, f'{kind}_target',
+                      target)
 
     def _on_imu(self, raw: bytes) -> None:
         try:
@@ -393,6 +458,9 @@ class LosStabilizerNode(Node):
         except TargetError as exc:
             self.throttle.warn('step', f'rejected sample: {exc}')
             return
+        finally:
+            if self.loop.command_events:
+                self._scheduled_events()
         if self.loop.active_mode != before and before is not None:
             self.get_logger().info(f'stabilization now runs {self.loop.active_mode}'
                                    + ('' if self.loop.active_mode == self.loop.stabilization

@@ -11,8 +11,14 @@ gimbal_sim:
     base_motion.start_s: 1.0
     base_motion.stop_s: 13.0
     base_motion.ramp_s: 0.5
+los_stabilizer:
+  ros__parameters:
+    # Commands act at their stamps (the commander sends each 0.5 s ahead): the step a
+    # command acts on does not depend on when DDS delivered it, so runs are step-exact.
+    command_timing: at_stamp
 scenario_commander:
   ros__parameters:
+    lead_s: 0.5
     commands: ["0.05 /los/target 0.3 1.2"]
 gimbal_controller:
   ros__parameters:

@@ -12,12 +12,16 @@ gimbal_sim:
     base_motion.ramp_s: 0.5
 los_stabilizer:
   ros__parameters:
+    # Commands act at their stamps (the commander sends each 0.5 s ahead): the step a
+    # command acts on does not depend on when DDS delivered it, so runs are step-exact.
+    command_timing: at_stamp
     trajectory.profile: scurve
     trajectory.max_velocity_rad_s: 0.5
     trajectory.max_acceleration_rad_s2: 0.8
     trajectory.max_jerk_rad_s3: 4.0
 scenario_commander:
   ros__parameters:
+    lead_s: 0.5
     commands: ["0.05 /los/target 0.3 1.2", "3.0 /los/target 0.9 0.9"]
 gimbal_controller:
   ros__parameters:

@@ -10,11 +10,15 @@ gimbal_sim:
     base_motion.seed: 3
 los_stabilizer:
   ros__parameters:
+    # Commands act at their stamps (the commander sends each 0.5 s ahead): the step a
+    # command acts on does not depend on when DDS delivered it, so runs are step-exact.
+    command_timing: at_stamp
     scan.enabled: true
     scan.amplitude_rad: [0.2, 0.1]
     scan.frequency_hz: [0.2, 0.3]
 scenario_commander:
   ros__parameters:
+    lead_s: 0.5
     commands: ["0.05 /los/target 0.3 1.2"]
 gimbal_controller:
   ros__parameters:

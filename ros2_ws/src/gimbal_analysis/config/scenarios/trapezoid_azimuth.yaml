@@ -6,6 +6,9 @@ gimbal_sim:
     duration_s: 4.0
 los_stabilizer:
   ros__parameters:
+    # Commands act at their stamps (the commander sends each 0.5 s ahead): the step a
+    # command acts on does not depend on when DDS delivered it, so runs are step-exact.
+    command_timing: at_stamp
     # A joint-space experiment on a static base: no IMU compensation. With it, the hold before
     # the command follows gyro noise, and the slew starts from that noisy reference state at
     # whichever step the command lands on: identical runs then differed 15x in the idle
@@ -16,6 +19,7 @@ los_stabilizer:
     trajectory.max_acceleration_rad_s2: 0.8
 scenario_commander:
   ros__parameters:
+    lead_s: 0.5
     commands: ["0.2 /gimbal/joint_target 1.0 1.2"]
 gimbal_controller:
   ros__parameters:
