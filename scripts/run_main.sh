@@ -3,7 +3,7 @@
 # on the whole stack over DDS in lockstep, record each run to an MCAP bag, analyse all bags and
 # print the comparison table; then the LOS error budget of the world (offline, compiled loop).
 #
-#   bash scripts/run_main.sh [--out DIR] [--world NAME] [--separate] [--under-load N]
+#   bash scripts/run_main.sh [--out DIR] [--world NAME] [--separate] [--jobs N] [--under-load N]
 #
 # --world NAME (default realistic: friction, cable and drive the controller does not know, base
 # vibration, an industrial IMU with an estimated attitude, an 18-bit encoder; run_stack.sh
@@ -15,6 +15,9 @@
 # process (gimbal_bringup gimbal_stack: 1.7-1.8x real time in lockstep against 0.6-0.7x as
 # separate processes on a slow machine; README, "Lockstep throughput"); --separate runs them
 # as three processes. --under-load N runs N bounded CPU hogs beside it (scripts/load.sh).
+# --jobs N (default 2, 1..8) runs N stacks at a time, each on a ROS domain of its own: lockstep
+# runs are step-exact (commands act at their stamps), so the table does not depend on N or on
+# the machine's load; a run's output is printed when it ends, in the order of the runs.
 #
 # Output (default runs/<timestamp>/): <scenario>__<label>/bag (rosbag2 + MCAP) and node logs;
 # analysis/comparison.md, analysis/metrics.json, analysis/<run>/{report.md, *.png}.
@@ -24,21 +27,24 @@ set -euo pipefail
 out="$GIMBAL_ROOT/runs/$(date +%Y%m%d-%H%M%S)"
 load_parse_args "$@"
 set -- ${GIMBAL_ARGS[@]+"${GIMBAL_ARGS[@]}"}
-composed=(--composed); world=realistic
+composed=(--composed); world=realistic; jobs=2
 while [ $# -gt 0 ]; do
   case "$1" in
     --out) out=$2; shift 2;;
     --separate) composed=(); shift;;
     --world) world=$2; shift 2;;
+    --jobs) jobs=$2; shift 2;;
     *) echo "run_main.sh: unknown option $1" >&2; exit 2;;
   esac
 done
+case "$jobs" in [1-8]) ;; *) echo "run_main.sh: --jobs takes 1..8" >&2; exit 2;; esac
 bash "$GIMBAL_ROOT/scripts/bootstrap.sh"
 trap load_stop EXIT
 load_start "$GIMBAL_UNDER_LOAD"
 gimbal_activate
 mkdir -p "$out"
-export ROS_DOMAIN_ID=${ROS_DOMAIN_ID:-$(( ( $$ % 90 ) + 10 ))}
+# Run i uses domain base + i % jobs, free again by then: run i starts once run i - jobs ended.
+base_domain=${ROS_DOMAIN_ID:-$(( ( $$ % 90 ) + 10 ))}
 
 # world  scenario[+overlay]  law  gains  stabilization  label
 runs=()
@@ -78,17 +84,42 @@ add_runs "$world" \
   "shake_hold robust tuned true robust" \
   "shake_hold adaptive tuned true adaptive"
 t0=$(date +%s)
-bags=(); laws=()
-for r in "${runs[@]}"; do
-  read -r w scenario law gains stab label <<<"$r"
+bags=(); laws=(); dirs=(); pids=(); failed=0; started=0; next=0
+finish_next() {  # wait for the oldest run still going, print its output, note a failure
+  local rc=0
+  wait "${pids[$next]}" || rc=$?
+  cat "${dirs[$next]}/run_stack.out"
+  [ $rc = 0 ] || { echo "run_main.sh: run ${dirs[$next]} failed ($rc)" >&2; failed=1; }
+  next=$(( next + 1 ))
+}
+stop_runs() {  # SIGTERM to the runs still going (run_stack.sh stops its nodes), then wait
+  local pid
+  for pid in ${pids[@]+"${pids[@]}"}; do kill -TERM "$pid" 2>/dev/null || true; done
+  for pid in ${pids[@]+"${pids[@]}"}; do wait "$pid" 2>/dev/null || true; done
+}
+# A background job of a script ignores SIGINT: Ctrl-C reaches the runs through this trap.
+trap 'echo "run_main.sh: interrupted, stopping the runs" >&2; stop_runs; exit 130' INT
+trap 'echo "run_main.sh: terminated, stopping the runs" >&2; stop_runs; exit 143' TERM HUP
+trap 'stop_runs; load_stop' EXIT
+for i in "${!runs[@]}"; do
+  while [ $(( i - next )) -ge "$jobs" ]; do finish_next; done
+  [ $failed = 0 ] || break
+  read -r w scenario law gains stab label <<<"${runs[$i]}"
   overlay_args=()
   case "$scenario" in *+*) overlay_args=(--overlay "${scenario#*+}");; esac
   dir="$out/${w}__${scenario/+/_}__${label}"
-  bash "$GIMBAL_ROOT/scripts/run_stack.sh" --scenario "${scenario%%+*}" --law "$law" \
+  mkdir -p "$dir"
+  ROS_DOMAIN_ID=$(( base_domain + i % jobs )) bash "$GIMBAL_ROOT/scripts/run_stack.sh" \
+    --scenario "${scenario%%+*}" --law "$law" \
     --gains "$gains" --stabilization "$stab" --mode lockstep --out "$dir" --world "$w" \
-    ${overlay_args[@]+"${overlay_args[@]}"} ${composed[@]+"${composed[@]}"}
+    ${overlay_args[@]+"${overlay_args[@]}"} ${composed[@]+"${composed[@]}"} \
+    > "$dir/run_stack.out" 2>&1 &
+  pids[$i]=$!; dirs[$i]=$dir; started=$(( i + 1 ))
   bags+=("$dir/bag"); laws+=("$law")
 done
+while [ "$next" -lt "$started" ]; do finish_next; done
+pids=()
+[ $failed = 0 ] || exit 1
 echo "[main] ${#runs[@]} runs recorded in $(( $(date +%s) - t0 )) s; analysing"
 python -m gimbal_analysis.analyze "${bags[@]}" --out "$out/analysis" --quiet \
   --expect-laws "${laws[@]}" --strict

@@ -76,7 +76,8 @@ class ScenarioCommander(Node):
             raise SystemExit(f'scenario_commander: {exc}') from exc
         self.min_readers = v['min_command_subscribers']
         self.lead_s = v['lead_s']
-        if not self.get_parameter('use_sim_time').value and self.pending:
+        self.sim_time = self.get_parameter('use_sim_time').value
+        if not self.sim_time and self.pending:
             # Command times are read on the node's clock: the system clock's epoch time is far
             # past every scenario time, so each command is due at once. Stamped with its own
             # time (lead_s), it still acts on time at a stabilizer with command_timing
@@ -127,7 +128,9 @@ class ScenarioCommander(Node):
             self.pubs[topic].publish(self._message(topic, values, t))
             self.published[topic] += 1
             due = t - self.lead_s
-            late = '' if self.held_since is None else f' ({now - due:.3f} s late: held)'
+            # (On the system clock every scenario time is long past: no lateness to tell.)
+            late = '' if self.held_since is None or not self.sim_time else \
+                f' ({now - due:.3f} s late: held)'
             self.held_since = None
             ahead = f', to act at t={t:.3f} s' if self.lead_s > 0 else ''
             self.get_logger().info(f't={now:.3f} s: {topic} {values}{ahead}{late}')
