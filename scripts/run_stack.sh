@@ -96,14 +96,16 @@ run() {  # run PKG EXE ARGS... : the command line for one node
 }
 sim_time=false; sync=false
 [ "$mode" = lockstep ] && { sim_time=true; sync=true; }
-# The first step waits for the controller, the stabilizer and the recorder on
-# /gimbal/joint_states (min_subscribers), so the bag starts with state 0.
+# The first step waits for the controller, the stabilizer, the recorder and the commander on
+# /gimbal/joint_states (min_subscribers), so the bag starts with state 0; the commander
+# subscribes only once the commands due at start are out (its start_gate), so they reach the
+# stabilizer before the step of their stamp.
 # The IMU likewise waits for the stabilizer and the recorder (min_imu_subscribers).
 # The controller and the stabilizer in turn take joint states only once their first torque
 # and reference reach the recorder as well as the simulator and the controller
 # (min_torque_subscribers, min_reference_subscribers): the loop is matched end to end before
 # state 0.
-sim_args=(-p "mode:=$mode" -p exit_when_done:=true -p min_subscribers:=3
+sim_args=(-p "mode:=$mode" -p exit_when_done:=true -p min_subscribers:=4
           -p min_imu_subscribers:=2)
 ctrl_args=(-p min_torque_subscribers:=2)
 stab_args=(-p min_reference_subscribers:=2)

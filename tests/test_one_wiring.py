@@ -65,8 +65,7 @@ def node_path(world: str, gravity: str = 'upright', attitude: str = 'imu',
               commands=()):
     """Joint states ``{step: (q, q_dot, effort)}`` of the three nodes in lockstep, the
     simulator on the world's parameter file (as ``run_stack.sh --world``); ``commands``
-    (:data:`COMMANDS`) from a scenario commander, sent before the simulator starts, acting at
-    their stamps."""
+    (:data:`COMMANDS`) from a scenario commander, acting at their stamps."""
     probe = Probe()
     states = {}
     done = threading.Event()
@@ -89,20 +88,19 @@ def node_path(world: str, gravity: str = 'upright', attitude: str = 'imu',
                               **{'attitude.source': attitude}))]
     try:
         if commands:
-            # Every command goes out at sim time 0 (lead_s beyond the last), to a matched
-            # stabilizer, before the simulator starts: it then acts by its stamp alone.
-            lead = max(c[0] for c in commands) + 0.5
+            # The first command goes out at sim time 0 (lead_s 0.5 s), the second at 0.1 s,
+            # while the loop runs; the simulator starts only once the first is out (the
+            # commander's start_gate: it is the 4th subscriber of the joint states).
             commander = NodeProcess('gimbal_analysis', 'scenario_commander', dict(
-                sim_time, lead_s=lead, min_command_subscribers=1,
+                sim_time, lead_s=0.5, min_command_subscribers=1,
                 commands=[f'{t} {topic} {target[0]} {target[1]}'
                           for t, topic, _, target in commands]))
             nodes.insert(0, commander)
-            probe.wait_for(lambda: commander.output().count('to act at') == len(commands),
-                           timeout=120, what='the commands sent: ' + commander.output()[-800:])
         nodes.append(NodeProcess('gimbal_sim', 'gimbal_sim_node', {
             'mode': 'lockstep', 'duration_s': DURATION_S, 'start_delay_s': 1.0,
             # The controller reads the IMU too when its gravity term comes from it.
-            'min_subscribers': 3, 'min_imu_subscribers': 1 + (gravity != 'upright'),
+            'min_subscribers': 3 + bool(commands),
+            'min_imu_subscribers': 1 + (gravity != 'upright'),
             'initial_position_rad': list(X0[:2]), 'initial_velocity_rad_s': list(X0[2:]),
             'base_motion.profile': SHAKE.profile,
             'base_motion.amplitude_rad': list(SHAKE.amplitude_rad),

@@ -14,17 +14,25 @@ lockstep run is step-exact. With ``lead_s`` 0 (default) a command goes out at it
 with the clock's time, and acts on arrival. Times are read on the node's clock: with
 ``use_sim_time`` (lockstep) the simulator's; without, the system clock, on which every command is
 due at once (said at start): there only stamped commands (``lead_s`` > 0) act at their time.
+
+``start_gate`` (default true): the commander subscribes to ``/gimbal/joint_states`` only once
+the commands due at start (time up to ``lead_s``) are out, and drops that subscription at the
+first joint state; a lockstep ``gimbal_sim`` whose ``min_subscribers`` counts it
+(``run_stack.sh``) sends state 0 only after them, so they reach the stabilizer before the step
+of their stamp however slowly discovery matched the commander (seen without: two stacks at a
+time, the first command of a run 66-258 ms late).
 """
 from __future__ import annotations
 
 from geometry_msgs.msg import PointStamped
 from rclpy.node import Node
+from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from gimbal_ros.messages import TARGET_LAYOUT, TIMED_TARGET_LAYOUT, float_array
 from gimbal_ros.parameters import declare_all
 from gimbal_ros.schema import Schema
-from gimbal_ros.qos import STREAM_QOS
+from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
 from gimbal_ros.runtime import steady_clock
 
 #: Command topic -> (message type, number of values).
@@ -45,6 +53,10 @@ PARAMETERS = Schema('scenario_commander', {
                'for a stabilizer with command_timing at_stamp (step-exact runs); 0: publish at '
                'its time, to act on arrival', 0.0,
                {'read_only': True, 'minimum': 0.0, 'maximum': 60.0}),
+    'start_gate': ('Subscribe to /gimbal/joint_states once the commands due at start (time up to '
+                   'lead_s) are out, until the first joint state: a lockstep gimbal_sim whose '
+                   'min_subscribers counts this node sends state 0 only after them', True,
+                   {'read_only': True}),
 })
 
 
@@ -92,6 +104,10 @@ class ScenarioCommander(Node):
         self.pubs = {t: self.create_publisher(cls, t, STREAM_QOS)
                      for t, (cls, _) in COMMANDS.items()}
         self.published = {t: 0 for t in TOPICS}
+        # start_gate: None (not yet subscribed), a subscription (until the first state), or
+        # 'done'.
+        self.gate = None if v['start_gate'] else 'done'
+        self.first_state = False
         # A steady 1 ms timer that reads the node's clock (sim time with use_sim_time): a timer
         # on sim time stalls whenever /clock does.
         self.create_timer(0.001, self._tick, clock=steady_clock())
@@ -114,6 +130,25 @@ class ScenarioCommander(Node):
 
     def _tick(self) -> None:
         now = self.get_clock().now().nanoseconds * 1e-9
+        try:
+            self._publish_due(now)
+        finally:
+            self._start_gate(now)
+
+    def _start_gate(self, now: float) -> None:
+        """Subscribe once nothing is due any more at start; drop it after the first state."""
+        if self.gate is None:
+            if not self.pending or self.pending[0][0] - self.lead_s > max(now, 0.0):
+                self.gate = self.create_subscription(JointState, '/gimbal/joint_states',
+                                                     self._on_state, CONTROL_QOS, raw=True)
+        elif self.gate != 'done' and self.first_state:
+            self.destroy_subscription(self.gate)
+            self.gate = 'done'
+
+    def _on_state(self, raw: bytes) -> None:
+        self.first_state = True
+
+    def _publish_due(self, now: float) -> None:
         while self.pending and self.pending[0][0] - self.lead_s <= now:
             t, topic, values = self.pending[0]
             readers = self.pubs[topic].get_subscription_count()

@@ -11,7 +11,8 @@ One control step ``k`` (``t_k = k dt``), the order every path follows:
    (:meth:`Simulator.payload_imu_ready`)
    (:class:`los_stabilizer.outer_loop.OuterLoop`, initialized on the first sample with the first
    measured joint angles: it holds the LOS where the gimbal points); between samples the last
-   reference holds;
+   reference holds; a command scheduled for ``t`` (:meth:`OuterLoop.schedule`; the node's
+   ``command_timing`` ``at_stamp``) acts within the step of the first sample at or after ``t``;
 3. **controller**: the law's torque for the measured state and the reference, with ``dt`` the
    time since the last state (0 at the first); with ``gravity_compensation`` other than
    ``upright``, the model's gravity from the step's newest IMU sample first
