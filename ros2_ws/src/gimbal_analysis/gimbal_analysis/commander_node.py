@@ -109,8 +109,9 @@ class ScenarioCommander(Node):
         self.gate = None if v['start_gate'] else 'done'
         self.first_state = False
         # A steady 1 ms timer that reads the node's clock (sim time with use_sim_time): a timer
-        # on sim time stalls whenever /clock does.
-        self.create_timer(0.001, self._tick, clock=steady_clock())
+        # on sim time stalls whenever /clock does. It is cancelled once every command is out and
+        # the start gate is done: idle at 1 kHz it took 8 % of a core for nothing.
+        self.timer = self.create_timer(0.001, self._tick, clock=steady_clock())
 
     def _message(self, topic: str, values, t_s: float):
         """The command of time ``t_s`` (s): stamped ``t_s`` with a lead, else now."""
@@ -134,6 +135,9 @@ class ScenarioCommander(Node):
             self._publish_due(now)
         finally:
             self._start_gate(now)
+        if not self.pending and self.gate == 'done':
+            self.timer.cancel()
+            self.get_logger().info('every command is out')
 
     def _start_gate(self, now: float) -> None:
         """Subscribe once nothing is due any more at start; drop it after the first state."""
