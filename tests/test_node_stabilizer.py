@@ -238,3 +238,34 @@ def test_at_stamp_a_target_acts_at_its_stamp_and_a_far_one_is_rejected():
         rc = node.stop()
         probe.close()
     assert rc == 0, node.output()
+
+
+def test_at_stamp_a_zero_stamp_before_the_first_sample_acts_at_that_sample():
+    """A command at time 0 (a zero stamp), delivered before any IMU sample: before, it was
+    rejected ("no IMU sample yet"); it waits for the first sample and acts there."""
+    probe = Probe()
+    pub = probe.node.create_publisher(Float64MultiArray, '/gimbal/joint_target', RELIABLE)
+    node = NodeProcess('los_stabilizer', 'los_stabilizer_node', {'command_timing': 'at_stamp'})
+    gimbal = None
+    try:
+        probe.wait_for(lambda: pub.get_subscription_count() >= 1, timeout=20,
+                       what='the stabilizer subscribed')
+        pub.publish(_timed(0.6, 1.3, 0.0))
+        probe.wait_for(lambda: 'scheduled for t=0.000000 s' in node.output(), timeout=10,
+                       what='the target scheduled')
+        gimbal = FakeGimbal(probe)
+        probe.wait_for(lambda: gimbal.refs, timeout=20, what='references')
+        wait_settled(probe, gimbal, [0.6, 1.3])
+        out = node.output()
+        line = next(s for s in out.splitlines() if 'joint target [0.6, 1.3] rad at t=' in s)
+        # At the first sample the node took (the fake gimbal's first ones go out before its
+        # topics match): the first reference it sent already accelerates into the slew.
+        assert float(line.split('at t=')[1].split()[0]) < 0.5, line
+        assert np.all(np.abs(gimbal.refs[0][1][4:6]) > 0.1), gimbal.refs[0]
+        assert 'no IMU sample yet' not in out and 'late so far' not in out
+    finally:
+        if gimbal is not None:
+            gimbal.stop()
+        rc = node.stop()
+        probe.close()
+    assert rc == 0, node.output()

@@ -10,7 +10,7 @@ from rosbags.highlevel import AnyReader
 
 from gimbal_model.rotations import quaternion_matrices
 from gimbal_ros.accounting import ACCOUNTING_KEY
-from gimbal_ros.messages import TIMED_TARGET_LABEL
+from gimbal_ros.messages import is_timed_target
 
 NEEDED = ('/gimbal/joint_states', '/gimbal/controller_state', '/gimbal/torque_command',
           '/sim/base_truth', '/los/error', '/gimbal/joint_target', '/los/target',
@@ -99,8 +99,7 @@ def read_bag(path: str, progress: bool = True) -> BagData:
                         data.sim_status['message'] = status.message
             elif topic in ('/gimbal/joint_target', '/los/target'):
                 # A timed target [az, el, stamp_s] acts at its stamp, not when it was logged.
-                timed = len(msg.data) == 3 and len(msg.layout.dim) == 1 and \
-                    msg.layout.dim[0].label == TIMED_TARGET_LABEL
+                timed = is_timed_target(msg)
                 data.commands.append((float(msg.data[2]) if timed else t_ns * 1e-9, topic,
                                       list(msg.data[:2])))
             else:

@@ -34,6 +34,13 @@ TIMED_TARGET_LABEL = 'field:azimuth,elevation,stamp_s'
 TIMED_TARGET_LAYOUT = layout((TIMED_TARGET_LABEL, 3))
 
 
+def is_timed_target(msg) -> bool:
+    """Whether a Float64MultiArray (rclpy's, or a bag reader's of the same fields) is a timed
+    target: 3 values under the one dimension labelled :data:`TIMED_TARGET_LABEL`."""
+    dims = msg.layout.dim
+    return len(msg.data) == 3 and len(dims) == 1 and dims[0].label == TIMED_TARGET_LABEL
+
+
 def float_array(values, msg_layout: MultiArrayLayout) -> Float64MultiArray:
     msg = Float64MultiArray()
     msg.layout = msg_layout

@@ -24,7 +24,8 @@ Commands take effect at once (the ``command_*`` methods and :meth:`OuterLoop.man
 time the caller gives) or at a set time (:meth:`OuterLoop.schedule`): a scheduled command is
 applied within :meth:`OuterLoop.step` of the first IMU sample at or after its time, before that
 sample's reference, so on the step grid the instant a command acts on does not depend on when
-it was delivered (the ``header.stamp`` of a ``trajectory_msgs`` command: the time to act).
+it was delivered (the time to act: a ``PointStamped`` ROI's ``header.stamp``, a timed
+target's ``stamp_s``).
 """
 from __future__ import annotations
 

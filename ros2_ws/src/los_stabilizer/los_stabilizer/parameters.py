@@ -102,7 +102,8 @@ STABILIZER_SCHEMA = Schema('los_stabilizer', {
                        'arrives; stamps ignored) or at_stamp (at the first IMU sample at or '
                        'after its time: header.stamp of the stamped commands, the stamp_s of a '
                        '3-value target [az, el, stamp_s]; a zero stamp, or one already past, '
-                       'acts on arrival). at_stamp makes a run step-exact: a command sent '
+                       'acts on arrival; a zero one before the first IMU sample, at that '
+                       'sample). at_stamp makes a run step-exact: a command sent '
                        'ahead acts on the same step whenever it is delivered', 'on_arrival',
                        {'choices': ('on_arrival', 'at_stamp')}),
     'command_max_lead_s': ('command_timing at_stamp: a command stamped further ahead of the '

@@ -29,7 +29,8 @@ for the Float64MultiArray targets a third value ``stamp_s`` under the layout lab
 ``field:azimuth,elevation,stamp_s``), so that a command sent ahead of its time (the scenario
 commander's ``lead_s``) acts on the same step of a lockstep run however late it was delivered.
 A stamp already past acts on arrival (counted late); one more than ``command_max_lead_s``
-ahead is rejected. All algorithms live in :mod:`los_stabilizer.outer_loop` (no rclpy there).
+ahead is rejected; a zero stamp (unset, or time 0) acts on arrival, or at the first IMU sample
+if it arrives before any. All algorithms live in :mod:`los_stabilizer.outer_loop` (no rclpy there).
 """
 from __future__ import annotations
 
@@ -49,7 +50,7 @@ from gimbal_model.params import load_params
 from gimbal_model.frames import CAMERA_FRAME as PAYLOAD_FRAME
 from gimbal_ros.cdr import Float64ArrayCodec, decode_imu, decode_joint_state
 from gimbal_ros.messages import (MAX_RATE_RAD_S, REFERENCE_LAYOUT, TIMED_TARGET_LABEL,
-                                 MessageError, Throttle,
+                                 MessageError, Throttle, is_timed_target,
                                  quaternion_matrix, vector3,
                                  bounded, finite_array, labelled_array,
                                  parse_joint_state, stamp_to_ns, stamp_to_s)
@@ -160,11 +161,12 @@ class LosStabilizerNode(Node):
         otherwise now, at the newest IMU time. Logs and returns None if it is rejected (the
         current target is kept), else the command's result (True if it has none; 'scheduled'
         if it waits for its time)."""
-        if self.values['command_timing'] == 'at_stamp' and stamp_s:
+        if self.values['command_timing'] == 'at_stamp' and stamp_s is not None:
             # The loop's time is the IMU stamps' (sim time from 0, in real time too); before
-            # the first sample there is none to judge the stamp by: it waits for its time.
+            # the first sample there is none to judge the stamp by: it waits for its time. A
+            # zero stamp (unset, or time 0) means now: at the first sample if none came yet.
             now = self.t_imu
-            if now is None or stamp_s > now + STAMP_TOLERANCE_S:
+            if now is None or (stamp_s != 0.0 and stamp_s > now + STAMP_TOLERANCE_S):
                 lead = 0.0 if now is None else stamp_s - now
                 if lead > self.values['command_max_lead_s']:
                     self.get_logger().warning(
@@ -179,7 +181,7 @@ class LosStabilizerNode(Node):
                     return None
                 self.get_logger().info(f'{source}: scheduled for t={stamp_s:.6f} s')
                 return 'scheduled'
-            if now - stamp_s > STAMP_TOLERANCE_S:
+            if stamp_s != 0.0 and now - stamp_s > STAMP_TOLERANCE_S:
                 self.late_commands += 1
                 self.throttle.warn('late', f'{source} stamped {stamp_s:.6f} s arrived at '
                                    f'{now:.6f} s ({now - stamp_s:.3f} s late): applied now '
@@ -334,8 +336,7 @@ class LosStabilizerNode(Node):
         ``TIMED_TARGET_LABEL`` (``command_timing`` ``at_stamp``)."""
         source = f'{kind} target'
         try:
-            timed = len(msg.data) == 3 and len(msg.layout.dim) == 1 and \
-                msg.layout.dim[0].label == TIMED_TARGET_LABEL
+            timed = is_timed_target(msg)
             if len(msg.data) == 3 and not timed:
                 raise MessageError(f'{source}: 3 values need the layout label '
                                    f'{TIMED_TARGET_LABEL!r} ([az, el, stamp_s])')
