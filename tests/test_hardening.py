@@ -61,6 +61,11 @@ def test_controller_kill9_zero_torque_then_clean_resume():
     ctl, stab, sim = realtime_stack()
     try:
         probe.wait_for(lambda: watch.running(1500), timeout=30, what='loop running')
+        # Where the loop holds the gimbal: the median of the last second's states. Not the
+        # start [0.3, 1.2]: on a loaded machine the simulator can step in real time before the
+        # controller runs, and the stabilizer then holds the LOS where the unpowered elevation
+        # had sagged to (seen: 1.2084 rad, 8 mrad off; the test waited for 1.2 in vain).
+        q_held = np.median([q for _, q, _, _ in watch.states[-1000:]], axis=0)
         ctl.proc.kill()  # SIGKILL: no goodbye
         t_kill = time.monotonic()
         probe.wait_for(lambda: watch.states[-1][0] > t_kill and watch.states[-1][2] == [0.0, 0.0],
@@ -88,8 +93,9 @@ def test_controller_kill9_zero_torque_then_clean_resume():
             # Back on the held LOS: a handshake on the state, not a fixed time. On a loaded
             # machine the unpowered elevation can have fallen several radians before the
             # restart; the error clamp brings it back at about 1.5 rad/s.
-            probe.wait_for(lambda: np.all(np.abs(np.array(watch.states[-1][1]) - [0.3, 1.2])
-                                          < 5e-3), timeout=40, what='back on the held LOS')
+            probe.wait_for(lambda: np.all(np.abs(np.median(
+                [q for _, q, _, _ in watch.states[-200:]], axis=0) - q_held) < 5e-3),
+                timeout=40, what=f'back on the held LOS {q_held.tolist()}')
             after = np.array([tau for _, tau in watch.torques[n_before:]])
             assert np.all(np.isfinite(after)) and np.abs(after).max() <= LIMIT_NM
         finally:
