@@ -29,7 +29,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from gimbal_ros.messages import TARGET_LAYOUT, TIMED_TARGET_LAYOUT, float_array
+from gimbal_ros.messages import TARGET_LAYOUT, TIMED_TARGET_LAYOUT, float_array, s_to_stamp
 from gimbal_ros.parameters import declare_all
 from gimbal_ros.schema import Schema
 from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
@@ -119,8 +119,7 @@ class ScenarioCommander(Node):
             msg = PointStamped()
             msg.header.frame_id = 'world'
             if self.lead_s > 0:
-                ns = int(round(t_s * 1e9))
-                msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(ns, 1_000_000_000)
+                s_to_stamp(t_s, msg.header.stamp)
             else:
                 msg.header.stamp = self.get_clock().now().to_msg()
             msg.point.x, msg.point.y, msg.point.z = values
