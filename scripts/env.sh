@@ -5,6 +5,10 @@ export GIMBAL_ROOT
 # DDS never leaves this machine.
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export PYTHONUNBUFFERED=1
+# Fast DDS participants announce themselves every 0.2 s instead of every 3 s, so that a node
+# that starts after another is matched within about 0.2 s, not at the older one's next
+# announcement (2-3 s; see the file). A profile file of your own wins.
+export FASTRTPS_DEFAULT_PROFILES_FILE=${FASTRTPS_DEFAULT_PROFILES_FILE:-$GIMBAL_ROOT/ros2_ws/src/gimbal_bringup/config/fastdds_discovery.xml}
 # numba cache of the compiled offline loop (gimbal_loop.compiled_loop), inside the checkout.
 export GIMBAL_NUMBA_CACHE=${GIMBAL_NUMBA_CACHE:-$GIMBAL_ROOT/.cache/numba}
 
