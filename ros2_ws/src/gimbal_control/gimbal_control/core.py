@@ -17,6 +17,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from gimbal_model.checks import all_finite
 from gimbal_model.params import GimbalParams, load_params
 from gimbal_ros.schema import ParameterValueError
 
@@ -86,7 +87,7 @@ class ControllerCore:
             self.gravity.update(self.selector, *imu_sample)
         out = self.selector.compute(state, reference, dt)
         tau = out.torque_nm
-        non_finite = not np.all(np.isfinite(tau))
+        non_finite = not all_finite(tau)
         if non_finite:
             tau = np.zeros(2)
             self.selector.reset()

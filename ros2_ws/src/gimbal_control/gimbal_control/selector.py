@@ -101,7 +101,7 @@ class LawSelector:
         elif dt > 0:
             self.offset *= math.exp(-dt / self.tau_b)
         self._pending = False
-        if np.any(self.offset):
+        if self.offset.any():
             limit = self.active.common.torque_limit_nm
             raw = out.torque_nm + self.offset
             out.torque_nm = np.clip(raw, -limit, limit)

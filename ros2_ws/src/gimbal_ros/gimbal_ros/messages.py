@@ -6,6 +6,7 @@ import math
 import numpy as np
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, MultiArrayLayout
 
+from gimbal_model.checks import all_finite, any_exceeds
 from gimbal_model.params import JOINT_NAMES  # noqa: E402  (the one definition)
 
 
@@ -58,14 +59,14 @@ def finite_array(msg: Float64MultiArray, n: int, what: str) -> np.ndarray:
     data = np.asarray(msg.data, dtype=float)
     if data.shape != (n,):
         raise MessageError(f'{what}: expected {n} values, got {data.size}')
-    if not np.all(np.isfinite(data)):
+    if not all_finite(data):
         raise MessageError(f'{what}: values must be finite, got {data.tolist()}')
     return data
 
 
 def bounded(values: np.ndarray, limit: float, what: str) -> np.ndarray:
     """``values`` unchanged, or :class:`MessageError` if any magnitude exceeds ``limit``."""
-    if np.any(np.abs(values) > limit):
+    if any_exceeds(values, limit):
         raise MessageError(f'{what}: implausible magnitude {np.abs(values).max():.3g} '
                            f'(limit {limit:g})')
     return values
@@ -91,7 +92,7 @@ def parse_joint_state(msg, *, need_velocity: bool = True) -> tuple[np.ndarray, n
                            f'and {len(msg.velocity)} velocities')
     q = np.array([msg.position[i] for i in idx], dtype=float)
     qd = np.array([msg.velocity[i] for i in idx], dtype=float) if need_velocity else np.zeros(2)
-    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
+    if not all_finite(q, qd):
         raise MessageError(f'joint_states: non-finite values q={q.tolist()} qd={qd.tolist()}')
     bounded(q, MAX_ANGLE_RAD, 'joint_states position')
     bounded(qd, MAX_RATE_RAD_S, 'joint_states velocity')
@@ -112,7 +113,7 @@ def vector3(v, what: str, limit: float) -> np.ndarray:
     """A finite ``geometry_msgs/Vector3`` within ``limit`` as an array; :class:`MessageError`
     otherwise."""
     out = np.array([v.x, v.y, v.z], dtype=float)
-    if not np.all(np.isfinite(out)):
+    if not all_finite(out):
         raise MessageError(f'{what}: non-finite {out.tolist()}')
     return bounded(out, limit, what)
 

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gimbal_model.base_state import BaseState
+from gimbal_model.checks import all_finite
 from gimbal_model.frames import GimbalFrames
 from gimbal_model.jit import kernel
 from gimbal_model.params import GimbalParams
@@ -242,7 +243,7 @@ class Simulator:
         than publish NaN."""
         t = self.t_s
         x_new = self.plant.step(t, self.x, torque_nm, self.dt, self.cfg.substeps)
-        diverged = not np.all(np.isfinite(x_new))
+        diverged = not all_finite(x_new)
         if diverged:
             x_new = np.concatenate((self.x[:2], np.zeros(2)))
         self.x = x_new

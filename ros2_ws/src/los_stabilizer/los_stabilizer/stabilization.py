@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gimbal_model.checks import all_finite
 from gimbal_model.jit import jitable, kernel
 from gimbal_model.kinematics import (damped_joint_rates, inverse_kinematics_unchecked,
                                      los_acceleration_bias, los_jacobian, los_vector,
@@ -239,7 +240,7 @@ class LosStabilizer:
         u_w, u_w_dot, u_w_ddot = f(u_w), f(u_w_dot), f(u_w_ddot)
         rotation, omega = f(rotation_world_from_base), f(omega_b)
         require_los_vector(u_w)
-        if not all(np.all(np.isfinite(v)) for v in (u_w_dot, u_w_ddot, rotation, omega)):
+        if not all_finite(u_w_dot, u_w_ddot, rotation, omega):
             raise ValueError('LOS target derivatives, attitude and body rate must be finite')
         cfg, est = self.cfg, self.accel
         lo, hi = cfg.elevation_limits_rad

@@ -45,6 +45,7 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
+from gimbal_model.checks import all_finite
 from gimbal_model.kinematics import inverse_kinematics, los_vector
 from gimbal_model.params import load_params
 from gimbal_model.frames import CAMERA_FRAME as PAYLOAD_FRAME
@@ -365,7 +366,7 @@ class LosStabilizerNode(Node):
                      if estimate else None)
             w = msg.angular_velocity
             omega = np.array([w.x, w.y, w.z], dtype=float)
-            if not np.all(np.isfinite(omega)):
+            if not all_finite(omega):
                 raise MessageError(f'base_imu: non-finite angular velocity {omega.tolist()}')
             bounded(omega, MAX_RATE_RAD_S, 'base_imu angular velocity')
             t = stamp_to_s(msg.header.stamp)
@@ -395,7 +396,7 @@ class LosStabilizerNode(Node):
             msg = decode_imu(raw)
             w = msg.angular_velocity
             omega = np.array([w.x, w.y, w.z], dtype=float)
-            if not np.all(np.isfinite(omega)):
+            if not all_finite(omega):
                 raise MessageError(f'payload_imu: non-finite angular velocity {omega.tolist()}')
             bounded(omega, MAX_RATE_RAD_S, 'payload_imu angular velocity')
             if msg.header.frame_id not in ('', PAYLOAD_FRAME):
@@ -467,8 +468,7 @@ class LosStabilizerNode(Node):
                                    + ('' if self.loop.active_mode == self.loop.stabilization
                                       else f' (configured {self.loop.stabilization}: no fresh '
                                       'payload gyro sample)'))
-        if not (np.all(np.isfinite(q_d)) and np.all(np.isfinite(qd_d)) and
-                np.all(np.isfinite(qdd_d))):
+        if not all_finite(q_d, qd_d, qdd_d):
             self.throttle.warn('nan', 'non-finite reference suppressed')
             return
         self.pub_ref.publish(self.ref_codec.encode((*q_d, *qd_d, *qdd_d)))

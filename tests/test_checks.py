@@ -1,0 +1,45 @@
+"""gimbal_model.checks: the per-step finite and magnitude checks give numpy's answers."""
+import math
+
+import numpy as np
+import pytest
+
+from gimbal_model.checks import all_finite, any_exceeds
+
+SPECIAL = [0.0, -0.0, 1.0, -2.5, 1e308, -1e308, 5e-324, math.inf, -math.inf, math.nan]
+
+
+def _cases(rng):
+    out = [np.array([]), np.array([1.0]), np.zeros(2), np.zeros((3, 3)), np.ones(40)]
+    for n in (1, 2, 3, 6, 16, 17, 40):
+        for _ in range(30):
+            out.append(rng.choice(SPECIAL, size=n) * rng.choice([1.0, 1e-3, 1e3]))
+    for _ in range(30):
+        out.append(rng.choice(SPECIAL, size=(3, 3)))
+    return out
+
+
+def test_all_finite_matches_numpy(rng):
+    cases = _cases(rng)
+    for v in cases:
+        assert all_finite(v) == bool(np.all(np.isfinite(v))), v
+        assert all_finite(v.tolist() if v.ndim == 1 else v) == bool(np.all(np.isfinite(v)))
+    for a, b in zip(cases[:-1], cases[1:]):
+        assert all_finite(a, b) == bool(np.all(np.isfinite(a)) and np.all(np.isfinite(b)))
+
+
+@pytest.mark.parametrize('limit', [0.0, 1.0, 100.0, 1e308])
+def test_any_exceeds_matches_numpy(rng, limit):
+    for v in _cases(rng):
+        want = bool(np.any(np.abs(v) > limit))
+        assert any_exceeds(v, limit) == want, (v, limit)
+        if v.ndim == 1:
+            assert any_exceeds(v.tolist(), limit) == want
+
+
+def test_nan_exceeds_nothing_but_is_not_finite():
+    v = np.array([math.nan, 200.0])
+    assert any_exceeds(v, 100.0) and not any_exceeds(v, 300.0)
+    assert not any_exceeds(np.array([math.nan, 1.0]), 100.0)
+    assert not all_finite(v) and all_finite(np.array([1.0, 2.0]), [3.0])
+    assert all_finite()
