@@ -9,7 +9,8 @@
 #
 # Starts gimbal_controller, los_stabilizer, bag_recorder, scenario_commander and gimbal_sim
 # (with `ros2 run` where ros2cli exists, else from ros2_ws/install/<pkg>/lib/<pkg>/<exe>),
-# waits until the simulator has run the scenario, then stops every node (the bag is finalized)
+# waits until the simulator has run the scenario (the commander exits by itself once every
+# command is out), then stops every node (the bag is finalized)
 # and prints, per stream, what the bag stored against what the nodes published (in lockstep the
 # two must be equal: the run fails otherwise). Ctrl-C stops everything cleanly. Exits non-zero
 # if a node died. The bag is DIR/bag (default runs/<timestamp>/<scenario>__<law>), node logs
@@ -53,7 +54,7 @@ while [ $# -gt 0 ]; do
     --composed) composed=true; shift;;
     --view) view_port=$2; shift 2;;
     --mavlink) mavlink_url=$2; shift 2;;
-    -h|--help) sed -n '2,32p' "$0"; exit 0;;
+    -h|--help) sed -n '2,33p' "$0"; exit 0;;
     *) echo "run_stack.sh: unknown option $1" >&2; exit 2;;
   esac
 done
@@ -178,7 +179,8 @@ trap 'trap "" PIPE; stop_all' EXIT
 common=(--ros-args "${scen_files[@]}" -p "use_sim_time:=$sim_time")
 start recorder - gimbal_analysis bag_recorder "${common[@]}" -p "output_dir:=$out/bag" \
   ${rec_args[@]+"${rec_args[@]}"}
-start commander - gimbal_analysis scenario_commander "${common[@]}" -p min_command_subscribers:=2
+start commander - gimbal_analysis scenario_commander "${common[@]}" -p min_command_subscribers:=2 \
+  -p exit_when_done:=true
 [ -z "$view_port" ] || start view - gimbal_analysis gimbal_view "${common[@]}" -p "port:=$view_port"
 [ -z "$mavlink_url" ] || start mavlink - gimbal_mavlink mavlink_gimbal "${common[@]}" \
   -p "url:=$mavlink_url"
@@ -199,11 +201,16 @@ echo "[run_stack] $scenario${overlay:++$overlay} world=$world law=$law gains=$ga
   "rt_priority=$rt_priority domain=$ROS_DOMAIN_ID -> $out"
 
 status=0
+declare -A exited  # node -> exit code, for a node that ended by itself during the run
 while kill -0 "${pids[sim]}" 2>/dev/null; do
   for name in controller stabilizer recorder commander view mavlink; do
-    [ -n "${pids[$name]:-}" ] || continue
+    [ -n "${pids[$name]:-}" ] && [ -z "${exited[$name]:-}" ] || continue
     if ! kill -0 "${pids[$name]}" 2>/dev/null; then
-      echo "run_stack.sh: node $name died (see $out/$name.log)" >&2; status=1
+      rc=0; wait "${pids[$name]}" || rc=$?
+      exited[$name]=$rc
+      # The commander exits by itself (code 0) once every command is out (exit_when_done).
+      [ "$name" = commander ] && [ "$rc" = 0 ] && continue
+      echo "run_stack.sh: node $name died ($rc; see $out/$name.log)" >&2; status=1
     fi
   done
   [ $status = 0 ] || break
@@ -216,7 +223,8 @@ fi
 stop_all
 for name in controller stabilizer recorder commander view mavlink; do
   [ -n "${pids[$name]:-}" ] || continue
-  rc=0; wait "${pids[$name]}" 2>/dev/null || rc=$?
+  if [ -n "${exited[$name]:-}" ]; then rc=${exited[$name]}
+  else rc=0; wait "${pids[$name]}" 2>/dev/null || rc=$?; fi
   if [ $rc != 0 ]; then echo "run_stack.sh: $name exited with $rc (see $out/$name.log)" >&2; status=1; fi
 done
 grep -h "done:" "$out/sim.log" | sed 's/^/[run_stack] /' || true

@@ -51,3 +51,29 @@ def test_commands_out_then_gate_then_idle(tmp_path):
     finally:
         assert node.stop() == 0, node.output()
         probe.close()
+
+
+def test_exit_when_done_exits_zero_after_every_reader_acknowledged(tmp_path):
+    probe = Probe('commander_exit_probe')
+    got = []
+    probe.node.create_subscription(Float64MultiArray, '/los/target',
+                                   lambda m: got.append(list(m.data)), RELIABLE)
+    pub_js = probe.node.create_publisher(JointState, '/gimbal/joint_states', RELIABLE)
+    node = NodeProcess('gimbal_analysis', 'scenario_commander', params={
+        'commands': ['0.0 /los/target 0.3 1.2'], 'lead_s': 0.5, 'exit_when_done': True},
+        log_dir=str(tmp_path))
+    try:
+        probe.wait_for(lambda: got, what='the command')
+        probe.wait_for(lambda: pub_js.get_subscription_count() >= 1, what='the start gate')
+        # Not before the start gate is done: the simulator may still count it.
+        assert node.alive()
+        pub_js.publish(JointState(name=['azimuth', 'elevation'], position=[0.0, 0.0]))
+        probe.wait_for(lambda: not node.alive(), what='the commander to exit', timeout=20.0)
+        assert node.proc.wait(timeout=5) == 0, node.output()
+        out = node.output()
+        assert 'exit_when_done: exiting' in out and 'not every reader' not in out
+        assert 'published: /gimbal/joint_target=0 /gimbal/roi=0 /los/target=1' in out
+        assert got == [[0.3, 1.2, 0.0]]
+    finally:
+        node.stop()
+        probe.close()

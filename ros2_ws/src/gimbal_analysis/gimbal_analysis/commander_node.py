@@ -21,10 +21,17 @@ first joint state; a lockstep ``gimbal_sim`` whose ``min_subscribers`` counts it
 (``run_stack.sh``) sends state 0 only after them, so they reach the stabilizer before the step
 of their stamp however slowly discovery matched the commander (seen without: two stacks at a
 time, the first command of a run 66-258 ms late).
+
+``exit_when_done`` (default false; ``run_stack.sh`` sets it): the node exits with code 0 once
+every command is out and acknowledged and the start gate is done. Left running with
+``use_sim_time``, it would take every ``/clock`` message (1 kHz in lockstep) to the end of the
+run: about 0.1 core for nothing.
 """
 from __future__ import annotations
 
+import rclpy
 from geometry_msgs.msg import PointStamped
+from rclpy.duration import Duration
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -57,7 +64,14 @@ PARAMETERS = Schema('scenario_commander', {
                    'lead_s) are out, until the first joint state: a lockstep gimbal_sim whose '
                    'min_subscribers counts this node sends state 0 only after them', True,
                    {'read_only': True}),
+    'exit_when_done': ('Exit (code 0) once every command is out and acknowledged by its readers '
+                       'and the start gate is done (scripts): nothing is left to do, and with '
+                       'use_sim_time the node would go on taking /clock at the simulator\'s rate',
+                       False, {'read_only': True}),
 })
+
+#: How long an exiting commander waits for its readers to acknowledge its commands (s).
+ACK_TIMEOUT_S = 5.0
 
 
 def parse_commands(entries) -> list[tuple[float, str, list[float]]]:
@@ -88,6 +102,7 @@ class ScenarioCommander(Node):
             raise SystemExit(f'scenario_commander: {exc}') from exc
         self.min_readers = v['min_command_subscribers']
         self.lead_s = v['lead_s']
+        self.exit_when_done = v['exit_when_done']
         self.sim_time = self.get_parameter('use_sim_time').value
         if not self.sim_time and self.pending:
             # Command times are read on the node's clock: the system clock's epoch time is far
@@ -137,6 +152,19 @@ class ScenarioCommander(Node):
         if not self.pending and self.gate == 'done':
             self.timer.cancel()
             self.get_logger().info('every command is out')
+            if self.exit_when_done:
+                self._exit()
+
+    def _exit(self) -> None:
+        """Shut down once every reader has acknowledged every command (reliable QoS: a
+        command still in flight would be lost with the process)."""
+        for topic, pub in self.pubs.items():
+            if self.published[topic] and not pub.wait_for_all_acked(
+                    Duration(seconds=ACK_TIMEOUT_S)):
+                self.get_logger().warning(f'{topic}: not every reader acknowledged the commands '
+                                          f'within {ACK_TIMEOUT_S:g} s')
+        self.get_logger().info('exit_when_done: exiting')
+        rclpy.try_shutdown()
 
     def _start_gate(self, now: float) -> None:
         """Subscribe once nothing is due any more at start; drop it after the first state."""
