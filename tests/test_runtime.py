@@ -34,6 +34,92 @@ def test_a_signal_during_start_up_is_a_clean_stop(sig):
                           timeout=60, env=env)
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert 'Traceback' not in proc.stderr, proc.stderr[-2000:]
-    if sig == 'SIGTERM':  # (SIGINT may also end it as a KeyboardInterrupt: a clean stop too)
-        assert 'stopped by a signal during start-up' in proc.stderr, proc.stderr[-2000:]
-    assert 'constructed' not in proc.stderr
+    # The stop flag is set; the constructor finishes and the node stops before it spins.
+    assert 'constructed' in proc.stderr
+
+
+#: A node whose callback is publishing when the signal comes (the signal is sent by the
+#: callback itself, so it always lands mid-callback).
+BUSY = '''
+import os, signal, sys, time
+from rclpy.node import Node
+from std_msgs.msg import Float64MultiArray
+from gimbal_ros.runtime import spin_node
+
+class Busy(Node):
+    def __init__(self):
+        super().__init__('busy_at_the_signal')
+        self.pub = self.create_publisher(Float64MultiArray, '/busy/out', 10)
+        self.create_timer(0.01, self.tick)
+        self.sent = False
+
+    def tick(self):
+        if not self.sent:
+            self.sent = True
+            os.kill(os.getpid(), getattr(signal, sys.argv[1]))
+            time.sleep(0.2)
+            self.pub.publish(Float64MultiArray(data=[1.0]))
+            print('published after the signal', file=sys.stderr)
+
+spin_node(Busy)
+'''
+
+
+@pytest.mark.parametrize('sig', ['SIGINT', 'SIGTERM', 'SIGHUP'])
+def test_a_signal_during_a_callback_lets_it_finish(sig):
+    """With rclpy's own handlers the context was shut down under the running callback: its
+    publish raised "publisher's context is invalid" and rclpy's EventsExecutor logged
+    ``[FATAL] Exception in ... callback`` with a traceback (the node then exited 0)."""
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    proc = subprocess.run([sys.executable, '-c', BUSY, sig], capture_output=True, text=True,
+                          timeout=60, env=env)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert 'published after the signal' in proc.stderr, proc.stderr[-2000:]
+    assert 'Traceback' not in proc.stderr and 'FATAL' not in proc.stderr, proc.stderr[-2000:]
+
+
+#: A node that ends by itself (as exit_when_done does) and is slow to finish exiting.
+SELF_EXIT = '''
+import atexit, sys, time
+import rclpy
+from rclpy.node import Node
+from gimbal_ros.runtime import spin_node
+
+def slow_exit():
+    print('finalizing', file=sys.stderr, flush=True)
+    time.sleep(1.0)
+
+atexit.register(slow_exit)
+
+class Done(Node):
+    def __init__(self):
+        super().__init__('done_by_itself')
+        self.create_timer(0.05, lambda: rclpy.try_shutdown())
+
+    def close(self):
+        print('closing', file=sys.stderr, flush=True)
+        time.sleep(1.0)
+
+spin_node(Done)
+'''
+
+
+@pytest.mark.parametrize('when', ['closing', 'finalizing'])
+def test_a_stop_signal_while_a_node_exits_by_itself_is_harmless(when):
+    """run_stack.sh sends SIGINT to every node still there at the end, among them a commander
+    that is exiting by itself: SIGINT during the interpreter's finalization (which restores
+    SIG_DFL) killed it (exit -2, 254 through `ros2 run`)."""
+    import signal as sig
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    proc = subprocess.Popen([sys.executable, '-c', SELF_EXIT], stderr=subprocess.PIPE, text=True,
+                            env=env)
+    try:
+        for line in proc.stderr:
+            if when in line:
+                proc.send_signal(sig.SIGINT)
+                break
+        rest = proc.stderr.read()
+        assert proc.wait(timeout=30) == 0, rest[-2000:]
+        assert 'Traceback' not in rest, rest[-2000:]
+    finally:
+        proc.kill()

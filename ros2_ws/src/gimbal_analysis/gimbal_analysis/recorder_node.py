@@ -132,11 +132,10 @@ def rosbags_qos(profile):
 
 
 class BagRecorder(Node):
-    """Serialized subscriptions -> queue -> writer thread -> rosbag2/MCAP."""
+    """Serialized subscriptions -> queue -> writer thread -> rosbag2/MCAP.
 
-    #: spin_node: stop on SIGINT/SIGTERM/SIGHUP by draining (:meth:`drain`), not by cutting the
-    #: queue.
-    DRAIN_ON_SIGNAL = True
+    spin_node stops it on SIGINT/SIGTERM/SIGHUP through :meth:`drain`, not by cutting the
+    queue."""
 
     def __init__(self, **kwargs):
         super().__init__('bag_recorder', **kwargs)

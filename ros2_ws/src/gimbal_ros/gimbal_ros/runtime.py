@@ -69,11 +69,16 @@ def spin_node(node_cls, args=None, executor_cls=None) -> None:
     """Create ``node_cls()`` and spin it until SIGINT, SIGTERM or SIGHUP; exit code 0 on a clean
     stop.
 
-    rclpy's own handlers (SIGINT and SIGTERM) shut the context down; SIGHUP (a closed terminal)
-    ends the loop the same way. The executor spins with a 0.1 s timeout and re-checks the
-    context, so a wake-up that is missed while a signal races with a callback delays the exit
-    by at most 0.1 s instead of hanging (seen with both sim-time timers and plain
-    subscriptions). SIGUSR1 dumps every thread's stack to stderr.
+    Each of the three signals sets a stop flag (Python handlers; rclpy's own, which shut the
+    context down at once, are not installed): the loop ends after the callback under way, the
+    nodes are destroyed while the context is still valid, then it is shut down. With rclpy's
+    handlers a callback that was publishing when the signal came raised "publisher's context is
+    invalid", and rclpy's EventsExecutor logged it as ``[FATAL] Exception in 'subscriptions'
+    callback`` with a traceback (seen in 8 of 67 controller logs of the suite), though the node
+    then exited cleanly. A second SIGINT while the stop is under way raises KeyboardInterrupt
+    (a Ctrl-C that insists). The executor spins with a 0.1 s timeout and re-checks the flag, so
+    a stop takes at most 0.1 s to be seen even with no traffic (a Python handler runs only
+    between callbacks). SIGUSR1 dumps every thread's stack to stderr.
     """
     spin_nodes([node_cls], args, executor_cls)
 
@@ -83,19 +88,21 @@ def spin_nodes(node_classes, args=None, executor_cls=None) -> None:
     each keeps its own name, parameters and topics; they are created in the order given and
     stopped in reverse."""
     faulthandler.register(signal.SIGUSR1, all_threads=True)
-    # A node with DRAIN_ON_SIGNAL (the bag recorder) is stopped by a flag instead of rclpy's
-    # context shutdown, so that it can still take what DDS has queued for it (node.drain).
-    drain = any(getattr(cls, 'DRAIN_ON_SIGNAL', False) for cls in node_classes)
     stop = threading.Event()
-    rclpy.init(args=args, signal_handler_options=(SignalHandlerOptions.NO if drain else
-                                                  SignalHandlerOptions.ALL))
-    if drain:
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, lambda *_: stop.set())
-    # A closed terminal (SIGHUP, e.g. an SSH session that dropped, with the node started by
-    # `ros2 run` in it) stops the nodes as SIGINT does, instead of killing the process: the
-    # recorder drains and finalizes its bag. rclpy handles only SIGINT and SIGTERM.
-    signal.signal(signal.SIGHUP, lambda *_: stop.set())
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+
+    tearing_down = threading.Event()
+
+    def on_signal(signum, _frame):
+        if signum == signal.SIGINT and stop.is_set() and not tearing_down.is_set():
+            raise KeyboardInterrupt
+        stop.set()
+
+    # SIGHUP: a closed terminal (e.g. an SSH session that dropped, with the node started by
+    # `ros2 run` in it) stops the nodes as SIGINT does, instead of killing the process. A node
+    # with ``drain`` (the bag recorder) still takes what DDS has queued for it after the stop.
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, on_signal)
     nodes, executor = [], None
     try:
         executor = (executor_cls or executor_from_env())()
@@ -105,9 +112,9 @@ def spin_nodes(node_classes, args=None, executor_cls=None) -> None:
             except Exception:  # noqa: BLE001
                 if rclpy.ok():
                     raise
-                # SIGINT/SIGTERM shut the context down while the node was being built (its next
+                # The context was shut down while the node was being built (its next
                 # create_publisher raised "context is invalid"): a stop, not a failure.
-                print(f'{cls.__name__}: stopped by a signal during start-up', file=sys.stderr)
+                print(f'{cls.__name__}: stopped during start-up', file=sys.stderr)
                 return
             executor.add_node(nodes[-1])
         while rclpy.ok() and not stop.is_set():
@@ -115,8 +122,9 @@ def spin_nodes(node_classes, args=None, executor_cls=None) -> None:
                 executor.spin_once(timeout_sec=0.1)
             except Exception:  # noqa: BLE001
                 # rclpy raises from inside the executor while a shutdown is under way (RCLError
-                # "context is not valid"; a pybind11 conversion error in take_message). Give a
-                # shutdown in progress a moment to complete; a real error still propagates.
+                # "context is not valid"; a pybind11 conversion error in take_message), e.g.
+                # a node's own rclpy.try_shutdown (exit_when_done). Give a shutdown in progress
+                # a moment to complete; a real error still propagates.
                 time.sleep(0.2)
                 if rclpy.ok():
                     raise
@@ -131,6 +139,7 @@ def spin_nodes(node_classes, args=None, executor_cls=None) -> None:
         rclpy.try_shutdown()
         sys.exit(2)
     finally:
+        tearing_down.set()
         # Release the nodes from the executor first: destroy_node() waits until no executor
         # holds the node's handle (seen hanging there in rclpy's destroy_when_not_in_use()).
         if executor is not None:
@@ -143,6 +152,11 @@ def spin_nodes(node_classes, args=None, executor_cls=None) -> None:
         for node in reversed(nodes):
             _close(node)
         rclpy.try_shutdown()
+        # The process is ending: a stop signal now (a script stopping a node that is exiting by
+        # itself, e.g. the commander's exit_when_done) must not kill it during the interpreter's
+        # finalization, which puts SIG_DFL back for every Python handler (seen: exit -2).
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+            signal.signal(sig, signal.SIG_IGN)
 
 
 def _close(node) -> None:
