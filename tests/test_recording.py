@@ -190,3 +190,15 @@ def test_analysis_writes_metrics_plots_report(lockstep_bag, tmp_path):
         assert (tmp_path / png).stat().st_size > 10_000
     assert 'track RMS' in (tmp_path / 'report.md').read_text()
     assert rows[0]['rate_hz'] == pytest.approx(1000.0, rel=1e-6)
+
+
+def test_lockstep_controller_states_are_timed_by_the_state_they_answer(lockstep_bag):
+    """controller_state carries no stamp: in lockstep its time is the stamp of the joint state
+    it answers (the i-th of each, stored = published), so the settling time does not move with
+    the recorder's receive order (it printed 0.585 s and 0.587 s for one trajectory)."""
+    from gimbal_analysis.bag_io import read_bag
+    d = read_bag(str(lockstep_bag / 'bag'), progress=False)
+    assert d.sim_status['mode'] == 'lockstep'
+    assert len(d.ctl_t) == len(d.js_t) == published_states(lockstep_bag)
+    np.testing.assert_array_equal(d.ctl_t, d.js_t)
+    np.testing.assert_allclose(np.diff(d.ctl_t), 1e-3, atol=1e-9)

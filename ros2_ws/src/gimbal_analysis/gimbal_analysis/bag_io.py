@@ -30,7 +30,7 @@ class BagData:
     q: np.ndarray = None             # (N, 2) rad
     qd: np.ndarray = None
     effort: np.ndarray = None        # applied torque (N m)
-    ctl_t: np.ndarray = None         # bag receive time of controller_state
+    ctl_t: np.ndarray = None         # time of each controller_state (see read_bag)
     ctl_fields: tuple = ()
     ctl: np.ndarray = None           # (M, k) controller_state, common fields only
     law_extra: dict = field(default_factory=dict)
@@ -127,4 +127,11 @@ def read_bag(path: str, progress: bool = True) -> BagData:
         np.zeros((0, 6))
     data.los = los[:, :5]
     data.los_stamp = los[:, 5] if width >= 6 else None
+    # controller_state carries no stamp. In lockstep each one answers one joint state, in order
+    # (stored = published on both), so its time is that state's stamp; the recorder's receive
+    # time moves by a step or two with the order in which /clock and it arrive (a settling time
+    # of one step-exact trajectory printed 0.585 s in one run, 0.587 s in another). Otherwise
+    # (real time, or counts that differ) the receive time.
+    if data.sim_status.get('mode') == 'lockstep' and len(data.ctl_t) == len(data.js_t):
+        data.ctl_t = data.js_t.copy()
     return data
