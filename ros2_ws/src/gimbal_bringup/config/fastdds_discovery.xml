@@ -6,7 +6,7 @@
   Why: a participant announces itself 5 times in its first 0.5 s and then every
   leaseAnnouncement period (Fast DDS default 3 s). A participant that starts later
   than another was often matched only at the older one's next periodic announcement:
-  1.3 s apart, a publisher waited 2.2 s for its subscriber in 4 of 10 tries here
+  1.3 s apart, a publisher waited about 2.2 s for its subscriber in 5 of 10 tries here
   (benchmarks/discovery.py), and every run of the main job waited about 2.5 s for it.
   With a 0.2 s announcement period the wait is at most about 0.2 s.
 
