@@ -53,7 +53,7 @@ from gimbal_ros.cdr import Float64ArrayCodec, decode_imu, decode_joint_state
 from gimbal_ros.messages import (MAX_RATE_RAD_S, REFERENCE_LAYOUT, TIMED_TARGET_LABEL,
                                  MessageError, Throttle, is_timed_target,
                                  quaternion_matrix, vector3,
-                                 bounded, finite_array, labelled_array,
+                                 finite_array, labelled_array,
                                  parse_joint_state, stamp_to_ns, stamp_to_s)
 from gimbal_ros.parameters import declare_all, guarded
 from gimbal_ros.diagnostics import OK, WARN, diagnostic_array
@@ -364,11 +364,7 @@ class LosStabilizerNode(Node):
             rot = None if estimate else quaternion_matrix(msg.orientation)
             force = (vector3(msg.linear_acceleration, 'base_imu linear acceleration', 1e3)
                      if estimate else None)
-            w = msg.angular_velocity
-            omega = np.array([w.x, w.y, w.z], dtype=float)
-            if not all_finite(omega):
-                raise MessageError(f'base_imu: non-finite angular velocity {omega.tolist()}')
-            bounded(omega, MAX_RATE_RAD_S, 'base_imu angular velocity')
+            omega = vector3(msg.angular_velocity, 'base_imu angular velocity', MAX_RATE_RAD_S)
             t = stamp_to_s(msg.header.stamp)
             key = stamp_to_ns(msg.header.stamp)
             if self.t_imu is not None and t <= self.t_imu:
@@ -394,11 +390,7 @@ class LosStabilizerNode(Node):
     def _on_payload(self, raw: bytes) -> None:
         try:
             msg = decode_imu(raw)
-            w = msg.angular_velocity
-            omega = np.array([w.x, w.y, w.z], dtype=float)
-            if not all_finite(omega):
-                raise MessageError(f'payload_imu: non-finite angular velocity {omega.tolist()}')
-            bounded(omega, MAX_RATE_RAD_S, 'payload_imu angular velocity')
+            omega = vector3(msg.angular_velocity, 'payload_imu angular velocity', MAX_RATE_RAD_S)
             if msg.header.frame_id not in ('', PAYLOAD_FRAME):
                 raise MessageError(f'payload_imu: frame_id {msg.header.frame_id!r}, want '
                                    f'{PAYLOAD_FRAME!r} (the rates are taken in the camera frame)')
