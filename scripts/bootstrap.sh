@@ -7,7 +7,20 @@ cd "$GIMBAL_ROOT"
 
 PY=${PYTHON:-python3}
 venv_stamp_src() {
-  cat requirements.txt requirements-ros-wheels.txt; echo "ros_distro=${ROS_DISTRO:-none}"
+  cat requirements-bootstrap.txt requirements.txt requirements-ros-wheels.txt
+  echo "ros_distro=${ROS_DISTRO:-none}"
+}
+install_requirements() {  # install_requirements FILE...: with uv (requirements-bootstrap.txt), else pip
+  local f args=()
+  for f in "$@"; do args+=(-r "$f"); done
+  if [ "${GIMBAL_INSTALLER:-uv}" = uv ]; then
+    if .venv/bin/pip install -q --disable-pip-version-check -r requirements-bootstrap.txt \
+       && .venv/bin/uv pip install -q --compile-bytecode --python .venv/bin/python "${args[@]}"; then
+      return 0
+    fi
+    echo "[bootstrap] uv failed (above); installing with pip instead"
+  fi
+  .venv/bin/pip install -q --disable-pip-version-check "${args[@]}"
 }
 want=$(venv_stamp_src | sha256sum | cut -d' ' -f1)
 have=$(cat .venv/.bootstrap-stamp 2>/dev/null || true)
@@ -16,10 +29,10 @@ if [ "$want" != "$have" ]; then
   if [ "${ROS_DISTRO:-}" = "jazzy" ]; then
     # Use the sourced ROS 2 Jazzy (rclpy, messages) instead of the PyPI wheels.
     "$PY" -m venv --system-site-packages .venv
-    .venv/bin/pip install -q --disable-pip-version-check -r requirements.txt
+    install_requirements requirements.txt
   else
     "$PY" -m venv .venv
-    .venv/bin/pip install -q --disable-pip-version-check -r requirements.txt -r requirements-ros-wheels.txt
+    install_requirements requirements.txt requirements-ros-wheels.txt
   fi
   echo "$want" > .venv/.bootstrap-stamp
 fi
@@ -37,5 +50,5 @@ fi
 # Compile (or, when the numba cache is current, just load) the kernels the nodes run, so that no
 # node stalls on a compile at its first step.
 gimbal_activate
-python -m gimbal_loop.warm_kernels | sed 's/^/[bootstrap] /'
+python -m gimbal_loop.warm_kernels --jobs "${GIMBAL_WARM_JOBS:-2}" | sed 's/^/[bootstrap] /'
 echo "[bootstrap] ready: $(cd ros2_ws && colcon list 2>/dev/null | wc -l) packages"

@@ -5,89 +5,166 @@ first call compiles (seconds), which would stall a node's first control step. Th
 this once per build, so the nodes only load from the cache. It calls each kernel the way its
 users do (same argument types), and the compiled offline loop once. A second run only loads
 (about 2 s).
+
+The kernels fall into groups (:data:`GROUPS`) that share no compiled dispatcher, so ``--jobs N``
+compiles the groups in ``N`` processes at once (numba compiles on one core) and no two processes
+write the same cache entry. The parent then calls every kernel once more; with the cache full
+that only loads, and a kernel that compiled again there is named in the report (the run still
+succeeds: the check has just filled the cache).
 """
 from __future__ import annotations
 
 import argparse
+import multiprocessing
+import os
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from gimbal_control.laws import LAW_NAMES, make_law
-from gimbal_control.laws.settings import load_gain_set
-from gimbal_model.base_state import BaseState
-from gimbal_model.jit import kernel_cache_dir, kernel_mode
-from gimbal_model.params import GimbalParams
-from gimbal_sim.base_motion import BaseMotion, BaseMotionConfig
-from gimbal_sim.compiled_plant import CompiledPlant
-from gimbal_sim.encoder import Encoder, EncoderConfig
-from gimbal_sim.imu import ImuConfig, ImuModel
-from gimbal_model.frames import GimbalFrames
-from gimbal_sim.payload_imu import PayloadImu, PayloadImuConfig
-from los_stabilizer.outer_loop import OuterLoop
-from los_stabilizer.stabilization import LosStabilizer, StabilizerConfig
-
-from .experiments import shake_scenario
+#: A kernel that takes longer than this to become ready was compiled, not loaded (the first
+#: kernel loaded from the cache takes about 0.6 s: numba starts up).
+COMPILED_S = 1.0
 
 
-def warm() -> list[tuple[str, float]]:
-    """Call every compiled kernel once; returns ``(what, seconds)`` per kernel."""
-    timings = []
+def _timed(timings, what, fn):
+    t0 = time.perf_counter()
+    fn()
+    timings.append((what, time.perf_counter() - t0))
 
-    def timed(what, fn):
-        t0 = time.perf_counter()
-        fn()
-        timings.append((what, time.perf_counter() - t0))
 
+def _state():
+    return (np.array([0.1, 1.0]), np.array([0.01, -0.02]))
+
+
+def _warm_offline_loop(timings):
+    from .experiments import shake_scenario
+    _timed(timings, 'offline compiled loop', lambda: shake_scenario(
+        'robust', 'tuned', True, 0.002, engine='compiled'))
+    _timed(timings, 'offline compiled loop, realistic world', lambda: shake_scenario(
+        'adaptive', 'tuned', True, 0.002, engine='compiled', world='realistic'))
+
+
+def _warm_sensors(timings):
+    from gimbal_model.base_state import BaseState
+    from gimbal_model.frames import GimbalFrames
+    from gimbal_model.params import GimbalParams
+    from gimbal_sim.base_motion import BaseMotion, BaseMotionConfig
+    from gimbal_sim.imu import ImuConfig, ImuModel
+    from gimbal_sim.payload_imu import PayloadImu, PayloadImuConfig
     params = GimbalParams.from_urdf()
-    state = (np.array([0.1, 1.0]), np.array([0.01, -0.02]))
+    state = _state()
+    motion = BaseMotion(BaseMotionConfig(profile='sinusoid'))
+    _timed(timings, 'base motion', lambda: motion(0.001))
+    imu = ImuModel(ImuConfig(), params.gravity_m_s2)
+    _timed(timings, 'IMU', lambda: imu.measure(0.0, motion(0.0)))
+    _timed(timings, 'IMU, static base', lambda: imu.measure(0.001, BaseState.static()))
+    _timed(timings, 'IMU, GNSS/INS with a history', lambda: ImuModel(ImuConfig(
+        grade='industrial', estimator='gnss_ins', ground_alignment_s=0.01, in_flight_s=0.01),
+        params.gravity_m_s2, motion).measure(0.0, motion(0.0)))
+    payload_imu = PayloadImu(PayloadImuConfig(enabled=True),
+                             GimbalFrames.from_urdf().camera.rotation, params.gravity_m_s2)
+    _timed(timings, 'payload IMU', lambda: payload_imu.measure(0.0, state[0], state[1],
+                                                               motion(0.0)))
+
+
+def _warm_plant(timings):
+    from gimbal_model.params import GimbalParams
+    from gimbal_sim.base_motion import BaseMotion, BaseMotionConfig
+    from gimbal_sim.compiled_plant import CompiledPlant
+    plant = CompiledPlant(GimbalParams.from_urdf(), BaseMotion(BaseMotionConfig(profile='sinusoid')))
+    _timed(timings, 'plant step', lambda: plant.step(0.0, np.array([0.0, 1.0, 0.0, 0.0]),
+                                                     np.zeros(2), 1e-3, 2))
+
+
+def _warm_controller(timings):
+    from gimbal_control.laws import LAW_NAMES, make_law
+    from gimbal_control.laws.settings import load_gain_set
+    from gimbal_model.params import GimbalParams
+    from gimbal_sim.encoder import Encoder, EncoderConfig
+    from los_stabilizer.outer_loop import OuterLoop
+    from los_stabilizer.stabilization import LosStabilizer, StabilizerConfig
+    params = GimbalParams.from_urdf()
+    state = _state()
     reference = (np.array([0.11, 1.01]), np.zeros(2), np.zeros(2))
     for name in LAW_NAMES:
         law = make_law(name, params, load_gain_set('tuned'))
-        timed(f'law {name}', lambda: law.compute(state, reference, 1e-3))
+        _timed(timings, f'law {name}', lambda: law.compute(state, reference, 1e-3))
     stabilizer = LosStabilizer(StabilizerConfig())
     u = np.array([0.3, 0.2, 0.9]) / np.linalg.norm([0.3, 0.2, 0.9])
-    timed('stabilizer', lambda: stabilizer.reference(u, np.zeros(3), np.zeros(3), np.eye(3),
-                                                     np.zeros(3), 1e-3))
-    timed('acceleration estimator', lambda: stabilizer.accel.update(np.zeros(3), 1e-3, 0.01))
+    _timed(timings, 'stabilizer', lambda: stabilizer.reference(
+        u, np.zeros(3), np.zeros(3), np.eye(3), np.zeros(3), 1e-3))
+    _timed(timings, 'acceleration estimator', lambda: stabilizer.accel.update(
+        np.zeros(3), 1e-3, 0.01))
     outer = OuterLoop(StabilizerConfig(), stabilization='hybrid')
     outer.initialize(0.0, state[0], np.eye(3))
     payload = (np.zeros(3), state[0], state[1])
-    timed('stabilizer, payload modes', lambda: (outer.step(1e-3, np.eye(3), np.zeros(3), payload),
-                                                outer.step(2e-3, np.eye(3), np.zeros(3), payload)))
-    motion = BaseMotion(BaseMotionConfig(profile='sinusoid'))
-    timed('base motion', lambda: motion(0.001))
-    imu = ImuModel(ImuConfig(), params.gravity_m_s2)
-    timed('IMU', lambda: imu.measure(0.0, motion(0.0)))
-    timed('IMU, static base', lambda: imu.measure(0.001, BaseState.static()))
-    timed('IMU, GNSS/INS with a history', lambda: ImuModel(ImuConfig(
-        grade='industrial', estimator='gnss_ins', ground_alignment_s=0.01, in_flight_s=0.01),
-        params.gravity_m_s2, motion).measure(0.0, motion(0.0)))
-    payload_imu = PayloadImu(PayloadImuConfig(enabled=True), GimbalFrames.from_urdf().camera.rotation,
-                             params.gravity_m_s2)
-    timed('payload IMU', lambda: payload_imu.measure(0.0, state[0], state[1], motion(0.0)))
+    _timed(timings, 'stabilizer, payload modes', lambda: (
+        outer.step(1e-3, np.eye(3), np.zeros(3), payload),
+        outer.step(2e-3, np.eye(3), np.zeros(3), payload)))
     encoder = Encoder(EncoderConfig(resolution_bits=18))
-    timed('encoder', lambda: encoder.measure(state[0], state[1], 1e-3))
-    plant = CompiledPlant(params, motion)
-    timed('plant step', lambda: plant.step(0.0, np.array([0.0, 1.0, 0.0, 0.0]), np.zeros(2),
-                                           1e-3, 2))
-    timed('offline compiled loop', lambda: shake_scenario('robust', 'tuned', True, 0.002,
-                                                          engine='compiled'))
-    timed('offline compiled loop, realistic world', lambda: shake_scenario(
-        'adaptive', 'tuned', True, 0.002, engine='compiled', world='realistic'))
+    _timed(timings, 'encoder', lambda: encoder.measure(state[0], state[1], 1e-3))
+
+
+def _warm_nodes(timings):
+    _warm_sensors(timings)
+    _warm_plant(timings)
+    _warm_controller(timings)
+
+
+#: Group name -> function that calls the group's kernels. The groups share no compiled
+#: dispatcher (the offline loop is one, with every kernel inlined). They do share the compiled
+#: code of the kernels inside them only within one process: alone, the offline loop takes about
+#: 100 s on a fresh cache (2-core machine) and the nodes' kernels about 90 s, one after the
+#: other about 130 s in all.
+GROUPS = {
+    'nodes': _warm_nodes,
+    'offline loop': _warm_offline_loop,
+}
+
+
+def warm_group(name: str) -> list[tuple[str, float]]:
+    """Call the kernels of group ``name`` of :data:`GROUPS`; returns ``(what, seconds)`` each."""
+    timings = []
+    GROUPS[name](timings)
     return timings
 
 
+def warm(jobs: int = 1) -> list[tuple[str, float]]:
+    """Call every compiled kernel once; returns ``(what, seconds)`` per kernel.
+
+    ``jobs > 1``: the groups compile in that many spawned processes first; the kernels are then
+    called here again, which loads them (the returned timings are the groups' own, plus any
+    kernel that compiled here again, named ``... (again)``).
+    """
+    if jobs < 1:
+        raise ValueError(f'jobs must be >= 1, got {jobs}')
+    if jobs == 1:
+        return [t for name in GROUPS for t in warm_group(name)]
+    with ProcessPoolExecutor(max_workers=min(jobs, len(GROUPS)),
+                             mp_context=multiprocessing.get_context('spawn')) as pool:
+        timings = [t for group in pool.map(warm_group, GROUPS) for t in group]
+    again = [(f'{what} (again)', s) for what, s in warm(1) if s > COMPILED_S]
+    return timings + again
+
+
 def main(argv=None) -> int:
-    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args(argv)
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--jobs', type=int, default=min(os.cpu_count() or 1, len(GROUPS)),
+                        help='processes that compile at once (default: the cores, at most '
+                             f'{len(GROUPS)}, the number of kernel groups)')
+    args = parser.parse_args(argv)
+    if args.jobs < 1:
+        parser.error(f'--jobs must be >= 1, got {args.jobs}')
+    from gimbal_model.jit import kernel_cache_dir, kernel_mode
     if kernel_mode() != 'compiled':
         print('warm_kernels: GIMBAL_KERNELS=interpreted, nothing to compile')
     t0 = time.perf_counter()
-    timings = warm()
-    slow = ', '.join(f'{w} {s:.1f} s' for w, s in timings if s > 0.5)
+    timings = warm(args.jobs)
+    slow = ', '.join(f'{w} {s:.1f} s' for w, s in timings if s > COMPILED_S)
     print(f'warm_kernels: {len(timings)} kernels ready in {time.perf_counter() - t0:.1f} s '
-          f'({slow or "all from the cache"}); cache {kernel_cache_dir()}')
+          f'with {args.jobs} job(s) ({slow or "all from the cache"}); cache {kernel_cache_dir()}')
     return 0
 
 
