@@ -50,5 +50,5 @@ fi
 # Compile (or, when the numba cache is current, just load) the kernels the nodes run, so that no
 # node stalls on a compile at its first step.
 gimbal_activate
-python -m gimbal_loop.warm_kernels --jobs "${GIMBAL_WARM_JOBS:-2}" | sed 's/^/[bootstrap] /'
+python -m gimbal_loop.warm_kernels ${GIMBAL_WARM_JOBS:+--jobs "$GIMBAL_WARM_JOBS"} | sed 's/^/[bootstrap] /'
 echo "[bootstrap] ready: $(cd ros2_ws && colcon list 2>/dev/null | wc -l) packages"

@@ -22,6 +22,7 @@ from std_msgs.msg import Float64MultiArray
 from gimbal_ros.cdr import (Float64ArrayCodec, decode_float64_array, decode_imu,
                             decode_joint_state)
 from gimbal_ros.diagnostics import OK, STALE, WARN, RollingStats, diagnostic_array
+from gimbal_ros.gc_pauses import process_gc_pauses
 from gimbal_ros.messages import (MAX_ACCELERATION_RAD_S2, MAX_ANGLE_RAD, MAX_RATE_RAD_S,
                                  TORQUE_LAYOUT, MessageError, Throttle, bounded, finite_array,
                                  float_array, labelled_array, parse_joint_state,
@@ -278,7 +279,8 @@ class GimbalControllerNode(Node):
                       'state_rate_hz_wall': f'{rate_hz:.1f}',
                       'compute_time_p50_s': f'{c50:.3g}', 'compute_time_p99_s': f'{c99:.3g}',
                       'state_to_torque_latency_p50_s': f'{l50:.3g}',
-                      'state_to_torque_latency_p99_s': f'{l99:.3g}'}))
+                      'state_to_torque_latency_p99_s': f'{l99:.3g}',
+                      **process_gc_pauses().values()}))
 
     def _now_s(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9

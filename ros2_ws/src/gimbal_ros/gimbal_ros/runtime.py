@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import faulthandler
+import gc
 import os
 import signal
 import sys
@@ -14,6 +15,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
 from gimbal_ros.accounting import format_published
+from gimbal_ros.gc_pauses import process_gc_pauses
 
 
 EXECUTORS = ('events', 'single_threaded')
@@ -65,6 +67,21 @@ def executor_from_env():
     raise SystemExit(f'GIMBAL_EXECUTOR={name!r} is not one of {EXECUTORS}')
 
 
+def freeze_heap() -> int:
+    """Collect, then move every object alive now out of the cyclic collector's reach
+    (``gc.freeze``); returns how many were frozen.
+
+    A node's heap after start-up (rclpy, numpy, scipy, numba, Pinocchio, the nodes: about
+    85 000 tracked objects) lives until the process ends. A collection of the oldest
+    generation scans all of it with the GIL held: 25-80 ms on this machine kind, that is 25-80
+    missed cycles of a 1 kHz loop, whenever the collector gets there. Frozen objects are never
+    scanned again, so such a collection looks only at what was allocated since.
+    """
+    gc.collect()
+    gc.freeze()
+    return gc.get_freeze_count()
+
+
 def spin_node(node_cls, args=None, executor_cls=None) -> None:
     """Create ``node_cls()`` and spin it until SIGINT, SIGTERM or SIGHUP; exit code 0 on a clean
     stop.
@@ -78,7 +95,8 @@ def spin_node(node_cls, args=None, executor_cls=None) -> None:
     then exited cleanly. A second SIGINT while the stop is under way raises KeyboardInterrupt
     (a Ctrl-C that insists). The executor spins with a 0.1 s timeout and re-checks the flag, so
     a stop takes at most 0.1 s to be seen even with no traffic (a Python handler runs only
-    between callbacks). SIGUSR1 dumps every thread's stack to stderr.
+    between callbacks). SIGUSR1 dumps every thread's stack to stderr. Once the nodes are built,
+    the heap is frozen (:func:`freeze_heap`), so that no collection of it stalls a callback.
     """
     spin_nodes([node_cls], args, executor_cls)
 
@@ -117,6 +135,8 @@ def spin_nodes(node_classes, args=None, executor_cls=None) -> None:
                 print(f'{cls.__name__}: stopped during start-up', file=sys.stderr)
                 return
             executor.add_node(nodes[-1])
+        freeze_heap()
+        process_gc_pauses()  # times every collection from here on (the nodes' diagnostics)
         while rclpy.ok() and not stop.is_set():
             try:
                 executor.spin_once(timeout_sec=0.1)

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from gimbal_ros.diagnostics import ERROR, OK, WARN
+from gimbal_ros.gc_pauses import process_gc_pauses
 
 
 def plant_status(node, elapsed_wall_s: float) -> tuple[int, str, dict]:
@@ -27,7 +28,7 @@ def plant_status(node, elapsed_wall_s: float) -> tuple[int, str, dict]:
               'recorder_waits': window.waits, 'recorder_timeouts': window.timeouts,
               'invalid_fraction': f'{fraction:.6f}',
               'valid_realtime': 'n/a' if valid is None else str(valid).lower(),
-              'finished': str(node.finished).lower()}
+              'finished': str(node.finished).lower(), **process_gc_pauses().values()}
     return level, message, values
 
 
