@@ -6,9 +6,9 @@ this once per build, so the nodes only load from the cache. It calls each kernel
 users do (same argument types), and the compiled offline loop once. A second run only loads
 (about 2 s).
 
-The kernels fall into groups (:data:`GROUPS`) that share no compiled dispatcher, so ``--jobs N``
-compiles the groups in ``N`` processes at once (numba compiles on one core) and no two processes
-write the same cache entry. The parent then calls every kernel once more; with the cache full
+The kernels fall into groups (:data:`GROUPS`). With ``--jobs N`` the dispatchers that two groups
+call compile first; the other groups then compile in ``N`` processes at once (numba compiles on
+one core), so that no two processes write one function's cache. The parent then calls every kernel once more; with the cache full
 that only loads, and a kernel that compiled again there is named in the report (the run still
 succeeds: the check has just filled the cache).
 """
@@ -38,6 +38,17 @@ def _state():
     return (np.array([0.1, 1.0]), np.array([0.01, -0.02]))
 
 
+def _warm_shared(timings):
+    from gimbal_sim.base_motion import BaseMotion, BaseMotionConfig
+    from los_stabilizer.stabilization import LosStabilizer, StabilizerConfig
+    motion = BaseMotion(BaseMotionConfig(profile='sinusoid'))
+    _timed(timings, 'base motion', lambda: motion(0.001))
+    stabilizer = LosStabilizer(StabilizerConfig())
+    u = np.array([0.3, 0.2, 0.9]) / np.linalg.norm([0.3, 0.2, 0.9])
+    _timed(timings, 'stabilizer', lambda: stabilizer.reference(
+        u, np.zeros(3), np.zeros(3), np.eye(3), np.zeros(3), 1e-3))
+
+
 def _warm_offline_loop(timings):
     from .experiments import shake_scenario
     _timed(timings, 'offline compiled loop', lambda: shake_scenario(
@@ -56,7 +67,6 @@ def _warm_sensors(timings):
     params = GimbalParams.from_urdf()
     state = _state()
     motion = BaseMotion(BaseMotionConfig(profile='sinusoid'))
-    _timed(timings, 'base motion', lambda: motion(0.001))
     imu = ImuModel(ImuConfig(), params.gravity_m_s2)
     _timed(timings, 'IMU', lambda: imu.measure(0.0, motion(0.0)))
     _timed(timings, 'IMU, static base', lambda: imu.measure(0.001, BaseState.static()))
@@ -73,7 +83,8 @@ def _warm_plant(timings):
     from gimbal_model.params import GimbalParams
     from gimbal_sim.base_motion import BaseMotion, BaseMotionConfig
     from gimbal_sim.compiled_plant import CompiledPlant
-    plant = CompiledPlant(GimbalParams.from_urdf(), BaseMotion(BaseMotionConfig(profile='sinusoid')))
+    motion = BaseMotion(BaseMotionConfig(profile='sinusoid'))
+    plant = CompiledPlant(GimbalParams.from_urdf(), motion)
     _timed(timings, 'plant step', lambda: plant.step(0.0, np.array([0.0, 1.0, 0.0, 0.0]),
                                                      np.zeros(2), 1e-3, 2))
 
@@ -92,9 +103,6 @@ def _warm_controller(timings):
         law = make_law(name, params, load_gain_set('tuned'))
         _timed(timings, f'law {name}', lambda: law.compute(state, reference, 1e-3))
     stabilizer = LosStabilizer(StabilizerConfig())
-    u = np.array([0.3, 0.2, 0.9]) / np.linalg.norm([0.3, 0.2, 0.9])
-    _timed(timings, 'stabilizer', lambda: stabilizer.reference(
-        u, np.zeros(3), np.zeros(3), np.eye(3), np.zeros(3), 1e-3))
     _timed(timings, 'acceleration estimator', lambda: stabilizer.accel.update(
         np.zeros(3), 1e-3, 0.01))
     outer = OuterLoop(StabilizerConfig(), stabilization='hybrid')
@@ -113,15 +121,21 @@ def _warm_nodes(timings):
     _warm_controller(timings)
 
 
-#: Group name -> function that calls the group's kernels. The groups share no compiled
-#: dispatcher (the offline loop is one, with every kernel inlined). They do share the compiled
-#: code of the kernels inside them only within one process: alone, the offline loop takes about
-#: 100 s on a fresh cache (2-core machine) and the nodes' kernels about 90 s, one after the
-#: other about 130 s in all.
+#: Group name -> function that calls the group's kernels. ``shared`` holds the compiled
+#: dispatchers that both other groups call (the offline loop's set-up calls the base motion's
+#: state and the LOS reference): with ``jobs > 1`` it compiles first, alone, so that the two
+#: processes after it only load those and each writes cache entries of its own (numba's index of
+#: a function is read, updated and written back, so two processes that each add an entry to one
+#: index can lose one, or give two entries one data file). The other two groups share compiled
+#: code only within one process: alone, the offline loop takes about 100 s on a fresh cache
+#: (2-core machine) and the nodes' kernels about 80 s; one after the other, about 130 s.
 GROUPS = {
+    'shared': _warm_shared,
     'nodes': _warm_nodes,
     'offline loop': _warm_offline_loop,
 }
+#: The groups that compile first, in this process, before the others compile in parallel.
+SERIAL_FIRST = ('shared',)
 
 
 def warm_group(name: str) -> list[tuple[str, float]]:
@@ -134,17 +148,19 @@ def warm_group(name: str) -> list[tuple[str, float]]:
 def warm(jobs: int = 1) -> list[tuple[str, float]]:
     """Call every compiled kernel once; returns ``(what, seconds)`` per kernel.
 
-    ``jobs > 1``: the groups compile in that many spawned processes first; the kernels are then
-    called here again, which loads them (the returned timings are the groups' own, plus any
+    ``jobs > 1``: :data:`SERIAL_FIRST` compiles here, then the other groups in that many spawned
+    processes; the kernels are then called here again, which loads them (the returned timings are the groups' own, plus any
     kernel that compiled here again, named ``... (again)``).
     """
     if jobs < 1:
         raise ValueError(f'jobs must be >= 1, got {jobs}')
     if jobs == 1:
         return [t for name in GROUPS for t in warm_group(name)]
-    with ProcessPoolExecutor(max_workers=min(jobs, len(GROUPS)),
+    timings = [t for name in SERIAL_FIRST for t in warm_group(name)]
+    parallel = [name for name in GROUPS if name not in SERIAL_FIRST]
+    with ProcessPoolExecutor(max_workers=min(jobs, len(parallel)),
                              mp_context=multiprocessing.get_context('spawn')) as pool:
-        timings = [t for group in pool.map(warm_group, GROUPS) for t in group]
+        timings += [t for group in pool.map(warm_group, parallel) for t in group]
     again = [(f'{what} (again)', s) for what, s in warm(1) if s > COMPILED_S]
     return timings + again
 
