@@ -71,11 +71,12 @@ def freeze_heap() -> int:
     """Collect, then move every object alive now out of the cyclic collector's reach
     (``gc.freeze``); returns how many were frozen.
 
-    A node's heap after start-up (rclpy, numpy, scipy, numba, Pinocchio, the nodes: about
-    85 000 tracked objects) lives until the process ends. A collection of the oldest
-    generation scans all of it with the GIL held: 25-80 ms on this machine kind, that is 25-80
-    missed cycles of a 1 kHz loop, whenever the collector gets there. Frozen objects are never
-    scanned again, so such a collection looks only at what was allocated since.
+    A node's heap after start-up lives until the process ends: about 85 000 tracked objects
+    after the imports (rclpy, numpy, scipy, numba, Pinocchio), 140 000-155 000 with the
+    composed nodes built. A collection of the oldest generation scans all of it with the GIL
+    held: 50-80 ms for the 85 000 (measured on this machine kind beside another job), that is
+    50-80 missed cycles of a 1 kHz loop, whenever the collector gets there. Frozen objects are
+    never scanned again, so such a collection looks only at what was allocated since.
     """
     gc.collect()
     gc.freeze()
