@@ -4,7 +4,7 @@ The nodes call the compiled kernels (:func:`gimbal_model.jit.kernel`); in a fres
 first call compiles (seconds), which would stall a node's first control step. The bootstrap runs
 this once per build, so the nodes only load from the cache. It calls each kernel the way its
 users do (same argument types), and the compiled offline loop once. A second run only loads
-(about 2 s).
+(3-5 s).
 
 The kernels fall into groups (:data:`GROUPS`). With ``--jobs N`` the dispatchers that two groups
 call compile first; the other groups then compile in ``N`` processes at once (numba compiles on
@@ -136,6 +136,8 @@ GROUPS = {
 }
 #: The groups that compile first, in this process, before the others compile in parallel.
 SERIAL_FIRST = ('shared',)
+#: The groups that compile in parallel (``jobs > 1``): at most this many processes are useful.
+PARALLEL = tuple(name for name in GROUPS if name not in SERIAL_FIRST)
 
 
 def warm_group(name: str) -> list[tuple[str, float]]:
@@ -157,19 +159,18 @@ def warm(jobs: int = 1) -> list[tuple[str, float]]:
     if jobs == 1:
         return [t for name in GROUPS for t in warm_group(name)]
     timings = [t for name in SERIAL_FIRST for t in warm_group(name)]
-    parallel = [name for name in GROUPS if name not in SERIAL_FIRST]
-    with ProcessPoolExecutor(max_workers=min(jobs, len(parallel)),
+    with ProcessPoolExecutor(max_workers=min(jobs, len(PARALLEL)),
                              mp_context=multiprocessing.get_context('spawn')) as pool:
-        timings += [t for group in pool.map(warm_group, parallel) for t in group]
+        timings += [t for group in pool.map(warm_group, PARALLEL) for t in group]
     again = [(f'{what} (again)', s) for what, s in warm(1) if s > COMPILED_S]
     return timings + again
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('--jobs', type=int, default=min(os.cpu_count() or 1, len(GROUPS)),
+    parser.add_argument('--jobs', type=int, default=min(os.cpu_count() or 1, len(PARALLEL)),
                         help='processes that compile at once (default: the cores, at most '
-                             f'{len(GROUPS)}, the number of kernel groups)')
+                             f'{len(PARALLEL)}, the groups that compile in parallel)')
     args = parser.parse_args(argv)
     if args.jobs < 1:
         parser.error(f'--jobs must be >= 1, got {args.jobs}')
