@@ -69,3 +69,13 @@ def test_freeze_heap_frees_garbage_then_puts_the_live_heap_out_of_reach():
     finally:
         gc.unfreeze()
     assert id(live) in {id(o) for o in gc.get_objects()}
+
+
+def test_the_report_says_what_was_frozen_without_walking_the_frozen_heap(monkeypatch):
+    """``gc.get_freeze_count()`` walks the frozen objects (0.5 ms for 150 000): the report, sent
+    with every node's diagnostics, carries the count its freeze returned instead."""
+    monitor = GcPauses()
+    assert monitor.values()['gc_frozen_objects'] == 0  # nothing frozen yet
+    monitor.frozen_objects = 151_234
+    monkeypatch.setattr(gc, 'get_freeze_count', lambda: pytest.fail('walked the frozen heap'))
+    assert monitor.values()['gc_frozen_objects'] == 151_234

@@ -57,6 +57,8 @@ def test_realistic_world_file_reaches_the_imu_and_the_diagnostics():
     values = {kv.key: kv.value for a in diags for s in a.status if s.name.startswith('gimbal_sim')
               for kv in s.values}
     assert values.get('world') == 'realistic', values
+    # The node's heap was frozen once it was built, and the report says how much of it.
+    assert int(values['gc_frozen_objects']) > 10_000, values
 
 
 @pytest.mark.parametrize('param,value,reason', [

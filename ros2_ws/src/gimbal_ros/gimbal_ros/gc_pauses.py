@@ -20,7 +20,11 @@ class GcPauses:
     """Counts and times the collections of this process (after :meth:`install`).
 
     Attributes: ``collections`` per generation (0, 1, 2), ``max_s`` the longest pause,
-    ``long_pauses`` the pauses of at least ``long_pause_s`` and ``long_total_s`` their sum.
+    ``long_pauses`` the pauses of at least ``long_pause_s`` and ``long_total_s`` their sum;
+    ``frozen_objects``, what :func:`gimbal_ros.runtime.freeze_heap` froze (set by its caller,
+    once). It is not asked of ``gc.get_freeze_count()`` at each report: CPython counts the
+    frozen objects by walking their list, 0.5 ms for 150 000 objects, and the walk ran in
+    every node's diagnostics, 2.6 % of the composed stack's main thread in lockstep (py-spy).
     """
 
     def __init__(self, long_pause_s: float = LONG_PAUSE_S):
@@ -31,6 +35,7 @@ class GcPauses:
         self.max_s = 0.0
         self.long_pauses = 0
         self.long_total_s = 0.0
+        self.frozen_objects = 0
         self._t0 = None
         self._installed = False
 
@@ -67,7 +72,7 @@ class GcPauses:
                 'gc_pause_max_ms': f'{1e3 * self.max_s:.3f}',
                 'gc_pauses_over_1ms': self.long_pauses,
                 'gc_pauses_over_1ms_total_ms': f'{1e3 * self.long_total_s:.1f}',
-                'gc_frozen_objects': gc.get_freeze_count()}
+                'gc_frozen_objects': self.frozen_objects}
 
 
 _process = None

@@ -136,8 +136,8 @@ def spin_nodes(node_classes, args=None, executor_cls=None) -> None:
                 print(f'{cls.__name__}: stopped during start-up', file=sys.stderr)
                 return
             executor.add_node(nodes[-1])
-        freeze_heap()
-        process_gc_pauses()  # times every collection from here on (the nodes' diagnostics)
+        # Times every collection from here on (the nodes' diagnostics) and says what was frozen.
+        process_gc_pauses().frozen_objects = freeze_heap()
         while rclpy.ok() and not stop.is_set():
             try:
                 executor.spin_once(timeout_sec=0.1)
