@@ -192,6 +192,51 @@ def test_analysis_writes_metrics_plots_report(lockstep_bag, tmp_path):
     assert rows[0]['rate_hz'] == pytest.approx(1000.0, rel=1e-6)
 
 
+def test_a_recorded_bag_reads_the_same_at_once_and_message_by_message(lockstep_bag):
+    """The 1 kHz streams of a bag the stack recorded are read as columns (bag_columns): the
+    BagData is the per-message reading's, every array equal bit for bit."""
+    import dataclasses
+    from gimbal_analysis.bag_io import read_bag
+    bag = str(lockstep_bag / 'bag')
+    fast, slow = read_bag(bag, progress=False), read_bag(bag, progress=False, at_once=False)
+    for f in dataclasses.fields(fast):
+        x, y = getattr(fast, f.name), getattr(slow, f.name)
+        if isinstance(x, np.ndarray):
+            assert x.shape == y.shape and np.array_equal(x, y, equal_nan=True), f.name
+        else:
+            assert x == y, f.name
+    assert len(fast.js_t) == published_states(lockstep_bag)
+
+
+def test_analysis_in_worker_processes_equals_one_process(lockstep_bag, tmp_path):
+    """--jobs: two runs analysed at once, each in a process of its own, write what one process
+    writes (the same comparison table, metrics but for the time each took, plots), in the order
+    of the bags; a bad --jobs is refused with the reason."""
+    import shutil
+    from gimbal_analysis.analyze import main as analyze_main
+    bags = []
+    for name in ('run_a', 'run_b'):
+        shutil.copytree(lockstep_bag / 'bag', tmp_path / name / 'bag')
+        bags.append(str(tmp_path / name / 'bag'))
+    rows_1 = analyze(bags, str(tmp_path / 'one'), progress=False, jobs=1)
+    rows_2 = analyze(bags, str(tmp_path / 'two'), progress=False, jobs=2)
+    assert [r['run'] for r in rows_2] == ['run_a', 'run_b']
+    assert json.dumps(rows_1) == json.dumps(rows_2)
+    one, two = tmp_path / 'one', tmp_path / 'two'
+    assert (one / 'comparison.md').read_text() == (two / 'comparison.md').read_text()
+
+    def metrics(folder):
+        m = json.load(open(folder / 'metrics.json'))
+        for run in m.values():
+            assert run.pop('analysis_time_s') > 0
+        return m
+    assert metrics(one) == metrics(two)
+    for run in ('run_a', 'run_b'):
+        for png in ('tracking.png', 'error.png', 'torque.png', 'los_error.png'):
+            assert (two / run / png).stat().st_size > 10_000
+    assert analyze_main([*bags, '--jobs', '0', '--out', str(tmp_path / 'bad')]) == 2
+
+
 def test_lockstep_controller_states_are_timed_by_the_state_they_answer(lockstep_bag):
     """controller_state carries no stamp: in lockstep its time is the stamp of the joint state
     it answers (the i-th of each, stored = published), so the settling time does not move with

@@ -248,35 +248,77 @@ def plain_table(rows: list[dict]) -> str:
     return '\n'.join(out)
 
 
-def analyze(bags: list[str], out: str, plots: bool = True, progress: bool = True) -> list[dict]:
+def _run_name(bag: str) -> str:
+    """A run's name: the folder holding its ``bag`` folder, else the bag folder's own."""
+    path = os.path.abspath(bag)
+    return os.path.basename(os.path.dirname(path)) if os.path.basename(path) == 'bag' \
+        else os.path.basename(bag)
+
+
+def analyze_one(bag: str, run_dir: str, plots: bool = True, progress: bool = True):
+    """Read one bag, write its ``metrics.json``, ``report.md`` and plots into ``run_dir``;
+    returns ``(name, summary row, metrics)``."""
+    name = _run_name(bag)
+    t0 = time.perf_counter()
+    data = read_bag(bag, progress=progress)
+    m = bag_metrics(data)
+    m['analysis_time_s'] = time.perf_counter() - t0
+    os.makedirs(run_dir, exist_ok=True)
+    files = plot_bag(data, run_dir, name) if plots else []
+    with open(os.path.join(run_dir, 'metrics.json'), 'w') as fh:
+        json.dump(m, fh, indent=2)
+    row = summary_row(name, m)
+    with open(os.path.join(run_dir, 'report.md'), 'w') as fh:
+        fh.write(f'# {name}\n\nBag: `{bag}`\n\n{markdown_table([row])}\n\n')
+        fh.write(f"Loop: {json.dumps(m['loop'])}\n\nMessage counts: "
+                 f"{json.dumps(m['message_counts'])} (metadata matches: "
+                 f"{m['metadata_counts_match']})\n\n")
+        fh.write(''.join(f'![{f}]({f})\n\n' for f in files))
+    return name, row, m
+
+
+def default_jobs(n_bags: int) -> int:
+    """Worker processes for ``n_bags`` bags: one per core this process may run on, at most
+    one per bag."""
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, 'sched_getaffinity') else os.cpu_count()
+    return max(1, min(n_bags, cores or 1))
+
+
+def analyze(bags: list[str], out: str, plots: bool = True, progress: bool = True,
+            jobs: int = 1) -> list[dict]:
+    """Analyse ``bags`` into ``out`` (a folder per run when there are several, and the
+    comparison); returns the summary rows in the order of ``bags``.
+
+    ``jobs > 1`` analyses that many bags at a time, each in a worker process (the bags are
+    independent; each one's figures are what one process gives: the same files, rows in the same
+    order). The progress bar is then replaced by a line per bag done.
+    """
+    if jobs < 1:
+        raise ValueError(f'jobs must be >= 1, got {jobs}')
     os.makedirs(out, exist_ok=True)
-    rows, all_metrics = [], {}
-    for bag in bags:
-        name = os.path.basename(os.path.dirname(os.path.abspath(bag))) \
-            if os.path.basename(os.path.abspath(bag)) == 'bag' else os.path.basename(bag)
-        t0 = time.perf_counter()
-        data = read_bag(bag, progress=progress)
-        m = bag_metrics(data)
-        m['analysis_time_s'] = time.perf_counter() - t0
-        run_dir = os.path.join(out, name) if len(bags) > 1 else out
-        os.makedirs(run_dir, exist_ok=True)
-        files = plot_bag(data, run_dir, name) if plots else []
-        with open(os.path.join(run_dir, 'metrics.json'), 'w') as fh:
-            json.dump(m, fh, indent=2)
-        row = summary_row(name, m)
-        with open(os.path.join(run_dir, 'report.md'), 'w') as fh:
-            fh.write(f'# {name}\n\nBag: `{bag}`\n\n{markdown_table([row])}\n\n')
-            fh.write(f"Loop: {json.dumps(m['loop'])}\n\nMessage counts: "
-                     f"{json.dumps(m['message_counts'])} (metadata matches: "
-                     f"{m['metadata_counts_match']})\n\n")
-            fh.write(''.join(f'![{f}]({f})\n\n' for f in files))
-        rows.append(row)
-        all_metrics[name] = m
+    dirs = [os.path.join(out, _run_name(bag)) if len(bags) > 1 else out for bag in bags]
+    if jobs == 1 or len(bags) == 1:
+        results = [analyze_one(bag, d, plots, progress) for bag, d in zip(bags, dirs)]
+    else:
+        import concurrent.futures
+        import multiprocessing
+        # spawn: a worker starts from a clean interpreter (no fork of this process's threads).
+        with concurrent.futures.ProcessPoolExecutor(
+                max_workers=min(jobs, len(bags)),
+                mp_context=multiprocessing.get_context('spawn')) as pool:
+            futures = [pool.submit(analyze_one, bag, d, plots, False)
+                       for bag, d in zip(bags, dirs)]
+            if progress:
+                for i, f in enumerate(concurrent.futures.as_completed(futures), 1):
+                    print(f'  analysed {f.result()[0]} ({i}/{len(bags)})', file=sys.stderr,
+                          flush=True)
+            results = [f.result() for f in futures]
+    rows = [row for _, row, _ in results]
     if len(bags) > 1:
         with open(os.path.join(out, 'comparison.md'), 'w') as fh:
             fh.write('# Comparison\n\n' + markdown_table(rows) + '\n')
         with open(os.path.join(out, 'metrics.json'), 'w') as fh:
-            json.dump(all_metrics, fh, indent=2)
+            json.dump({name: m for name, _, m in results}, fh, indent=2)
     return rows
 
 
@@ -286,6 +328,9 @@ def main(argv=None) -> int:
     ap.add_argument('--out', default=None, help='output folder (default: next to the bag)')
     ap.add_argument('--no-plots', action='store_true')
     ap.add_argument('--quiet', action='store_true', help='no progress bar')
+    ap.add_argument('--jobs', type=int, default=None, metavar='N',
+                    help='bags analysed at a time, each in a process of its own (default: '
+                         'the cores, at most one per bag; 1: all in this process)')
     ap.add_argument('--expect-laws', nargs='+', metavar='LAW',
                     help='fail (exit 3) unless bag i was recorded with law i')
     ap.add_argument('--strict', action='store_true',
@@ -302,7 +347,12 @@ def main(argv=None) -> int:
                   file=sys.stderr)
             return 2
     out = args.out or (os.path.join(os.path.dirname(os.path.abspath(args.bags[0])), 'analysis'))
-    rows = analyze(args.bags, out, plots=not args.no_plots, progress=not args.quiet)
+    jobs = default_jobs(len(args.bags)) if args.jobs is None else args.jobs
+    if jobs < 1:
+        print(f'analyze_bag: --jobs must be >= 1, got {jobs}', file=sys.stderr)
+        return 2
+    rows = analyze(args.bags, out, plots=not args.no_plots, progress=not args.quiet,
+                   jobs=jobs)
     print(plain_table(rows))
     invalid = []
     for r in rows:

@@ -10,7 +10,10 @@ from rosbags.highlevel import AnyReader
 
 from gimbal_model.rotations import quaternion_matrices
 from gimbal_ros.accounting import ACCOUNTING_KEY
+from gimbal_ros.cdr import decode_float64_array, decode_imu, decode_joint_state
 from gimbal_ros.messages import is_timed_target
+
+from .bag_columns import read_columns
 
 NEEDED = ('/gimbal/joint_states', '/gimbal/controller_state', '/gimbal/torque_command',
           '/sim/base_truth', '/los/error', '/gimbal/joint_target', '/los/target',
@@ -51,8 +54,13 @@ class BagData:
     recording: dict = field(default_factory=dict)    # the recorder's accounting (custom_data)
 
 
-def read_bag(path: str, progress: bool = True) -> BagData:
-    """Deserialize the topics the analysis needs (others are only counted)."""
+def read_bag(path: str, progress: bool = True, at_once: bool = True) -> BagData:
+    """Deserialize the topics the analysis needs (others are only counted).
+
+    ``at_once``: the 1 kHz streams whose messages are all alike are read as columns
+    (:mod:`.bag_columns`; 15 s of a run in about 0.1 s instead of 2 s), the others message by
+    message; ``False`` reads every message on its own. The result is the same.
+    """
     import yaml
     data = BagData(str(path))
     meta = yaml.safe_load(open(Path(path) / 'metadata.yaml'))['rosbag2_bagfile_information']
@@ -65,6 +73,7 @@ def read_bag(path: str, progress: bool = True) -> BagData:
     total = max(meta['message_count'], 1)
     rows = {k: [] for k in NEEDED}
     times = {k: [] for k in NEEDED}
+    raws = {k: [] for k in COLUMNS}  # the 1 kHz streams, decoded at once after the loop
     counts: dict[str, int] = {}
     with AnyReader([Path(path)]) as reader:
         seen, next_report = 0, 0.1
@@ -79,33 +88,18 @@ def read_bag(path: str, progress: bool = True) -> BagData:
                 next_report += 0.1
             if topic not in rows:
                 continue
-            msg = reader.deserialize(raw, conn.msgtype)
             times[topic].append(t_ns * 1e-9)
-            if topic == '/gimbal/joint_states':
-                rows[topic].append((msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec,
-                                    *msg.position[:2], *msg.velocity[:2], *msg.effort[:2]))
-            elif topic == '/sim/base_truth':
-                o, w = msg.orientation, msg.angular_velocity
-                rows[topic].append((msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec,
-                                    o.x, o.y, o.z, o.w, w.x, w.y, w.z))
-            elif topic == '/gimbal/controller_state':
-                if not data.ctl_fields:
-                    data.ctl_fields = tuple(msg.layout.dim[0].label.split(':', 1)[1].split(','))
-                rows[topic].append(np.asarray(msg.data[:10], float))
-            elif topic == '/diagnostics':
-                for status in msg.status:
-                    if status.name == SIM_STATUS_NAME:
-                        data.sim_status = {kv.key: kv.value for kv in status.values}
-                        data.sim_status['message'] = status.message
-            elif topic in ('/gimbal/joint_target', '/los/target'):
-                # A timed target [az, el, stamp_s] acts at its stamp, not when it was logged.
-                timed = is_timed_target(msg)
-                data.commands.append((float(msg.data[2]) if timed else t_ns * 1e-9, topic,
-                                      list(msg.data[:2])))
-            else:
-                rows[topic].append(np.asarray(msg.data, float))
+            if topic in raws:
+                if conn.msgtype == COLUMNS[topic][0]:
+                    raws[topic].append(raw)
+                    continue
+                # Another type on this topic: the stream is read message by message, in order.
+                _add_stream(data, rows, topic, raws.pop(topic), reader, at_once)
+            _add_row(data, rows, topic, reader.deserialize(raw, conn.msgtype), t_ns)
         if progress:
             print(file=sys.stderr)
+        for topic, stream in raws.items():
+            _add_stream(data, rows, topic, stream, reader, at_once)
     data.counts = counts
     js = np.array(rows['/gimbal/joint_states']).reshape(-1, 7)
     data.js_t, data.q, data.qd, data.effort = js[:, 0], js[:, 1:3], js[:, 3:5], js[:, 5:7]
@@ -135,3 +129,73 @@ def read_bag(path: str, progress: bool = True) -> BagData:
     if data.sim_status.get('mode') == 'lockstep' and len(data.ctl_t) == len(data.js_t):
         data.ctl_t = data.js_t.copy()
     return data
+
+
+#: The 1 kHz streams that :func:`read_bag` reads at once (:mod:`.bag_columns`): type, decoder.
+COLUMNS = {'/gimbal/joint_states': ('sensor_msgs/msg/JointState', decode_joint_state),
+           '/sim/base_truth': ('sensor_msgs/msg/Imu', decode_imu),
+           '/gimbal/controller_state': ('std_msgs/msg/Float64MultiArray', decode_float64_array),
+           '/gimbal/torque_command': ('std_msgs/msg/Float64MultiArray', decode_float64_array),
+           '/gimbal/joint_reference': ('std_msgs/msg/Float64MultiArray', decode_float64_array),
+           '/los/error': ('std_msgs/msg/Float64MultiArray', decode_float64_array)}
+
+
+def _add_row(data: BagData, rows: dict, topic: str, msg, t_ns: int) -> None:
+    """One deserialized message into ``rows`` (or ``data``, for the diagnostics and targets)."""
+    if topic == '/gimbal/joint_states':
+        rows[topic].append((msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec,
+                            *msg.position[:2], *msg.velocity[:2], *msg.effort[:2]))
+    elif topic == '/sim/base_truth':
+        o, w = msg.orientation, msg.angular_velocity
+        rows[topic].append((msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec,
+                            o.x, o.y, o.z, o.w, w.x, w.y, w.z))
+    elif topic == '/gimbal/controller_state':
+        if not data.ctl_fields:
+            data.ctl_fields = tuple(msg.layout.dim[0].label.split(':', 1)[1].split(','))
+        rows[topic].append(np.asarray(msg.data[:10], float))
+    elif topic == '/diagnostics':
+        for status in msg.status:
+            if status.name == SIM_STATUS_NAME:
+                data.sim_status = {kv.key: kv.value for kv in status.values}
+                data.sim_status['message'] = status.message
+    elif topic in ('/gimbal/joint_target', '/los/target'):
+        # A timed target [az, el, stamp_s] acts at its stamp, not when it was logged.
+        timed = is_timed_target(msg)
+        data.commands.append((float(msg.data[2]) if timed else t_ns * 1e-9, topic,
+                              list(msg.data[:2])))
+    else:
+        rows[topic].append(np.asarray(msg.data, float))
+
+
+def _stream_rows(topic: str, cols: list | None):
+    """The rows of a whole stream from its columns (:func:`.bag_columns.read_columns`), as
+    :func:`_add_row` builds them one by one; ``None`` if the columns are not of that shape."""
+    if cols is None:
+        return None
+    if topic == '/gimbal/joint_states':  # stamp, position, velocity, effort
+        if len(cols) != 4 or any(c.shape[1] < 2 for c in cols[1:]):
+            return None
+        return np.column_stack([cols[0], cols[1][:, :2], cols[2][:, :2], cols[3][:, :2]])
+    if topic == '/sim/base_truth':  # stamp, orientation, its covariance, angular velocity, ...
+        return np.column_stack([cols[0], cols[1], cols[3]]) if len(cols) == 6 else None
+    if len(cols) != 1:  # a Float64MultiArray: its data
+        return None
+    return list(cols[0][:, :10] if topic == '/gimbal/controller_state' else cols[0])
+
+
+def _add_stream(data: BagData, rows: dict, topic: str, stream: list, reader,
+                at_once: bool) -> None:
+    """A whole 1 kHz stream into ``rows``: at once when its messages are alike, else message by
+    message (:func:`_add_row`); the rows are the same either way (``tests/test_bag_columns.py``).
+    """
+    if not stream:
+        return
+    msgtype, decoder = COLUMNS[topic]
+    if topic == '/gimbal/controller_state' and not data.ctl_fields:  # the first one's labels
+        _add_row(data, {topic: []}, topic, reader.deserialize(stream[0], msgtype), 0)
+    whole = _stream_rows(topic, read_columns(stream, decoder)) if at_once else None
+    if whole is not None:
+        rows[topic].extend(whole)
+        return
+    for raw in stream:
+        _add_row(data, rows, topic, reader.deserialize(raw, msgtype), 0)

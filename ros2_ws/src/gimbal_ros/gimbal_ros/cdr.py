@@ -16,6 +16,7 @@ Alignment in CDR is relative to the end of the 4-byte encapsulation header.
 """
 from __future__ import annotations
 
+import functools
 import struct
 
 from .messages import MessageError
@@ -239,13 +240,56 @@ class _Reader:
 
 
 def _guard(decode):
+    @functools.wraps(decode)  # __wrapped__: the reader-level decoder, for field_offsets
     def wrapped(raw: bytes):
         try:
             return decode(_Reader(raw))
         except (struct.error, UnicodeDecodeError, CdrError, IndexError, TypeError) as exc:
             raise CdrError(f'malformed serialized message ({len(raw)} bytes): {exc}') from None
-    wrapped.__doc__ = decode.__doc__
     return wrapped
+
+
+class _OffsetReader(_Reader):
+    """A :class:`_Reader` that notes where each header stamp and each run of doubles lies."""
+    __slots__ = ('fields',)
+
+    def __init__(self, raw: bytes) -> None:
+        super().__init__(raw)
+        self.fields = []
+
+    def stamp(self) -> Stamp:
+        self.align(4)
+        self.fields.append(('stamp', self.at, 1))
+        return super().stamp()
+
+    def f64s(self, n: int | None = None) -> tuple:
+        if n is None:
+            n = self.u32()
+        if n:
+            self.align(8)
+            self.fields.append(('f64', self.at, n))
+        return super().f64s(n)
+
+
+def field_offsets(decoder, raw: bytes) -> tuple:
+    """Where the numbers of one serialized message lie, as ``decoder`` (one of the
+    ``decode_*`` functions here) reads it: ``(kind, byte offset, count)`` in reading order,
+    ``kind`` ``'stamp'`` (an ``int32`` sec and a ``uint32`` nanosec) or ``'f64'`` (``count``
+    doubles). Every other byte (encapsulation, lengths, strings, padding) is structure: two
+    messages of one length whose structure bytes are equal have their numbers at these same
+    offsets (what :mod:`gimbal_analysis.bag_columns` relies on to read a stream at once).
+
+    Raises
+    ------
+    CdrError
+        If ``raw`` is not a message that ``decoder`` reads.
+    """
+    reader = _OffsetReader(raw)  # CdrError unless little-endian CDR
+    try:
+        decoder.__wrapped__(reader)
+    except (struct.error, UnicodeDecodeError, IndexError, TypeError) as exc:
+        raise CdrError(f'malformed serialized message ({len(raw)} bytes): {exc}') from None
+    return tuple(reader.fields)
 
 
 @_guard
