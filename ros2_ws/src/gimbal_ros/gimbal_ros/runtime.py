@@ -13,12 +13,15 @@ import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 
 from gimbal_ros.accounting import format_published
 from gimbal_ros.gc_pauses import process_gc_pauses
 
 
 EXECUTORS = ('events', 'single_threaded')
+#: Seconds the executor runs callbacks between two looks at the stop flag.
+SPIN_SLICE_S = 0.1
 #: Seconds of a stuck ``destroy_node()`` after which every thread's stack goes to stderr.
 DESTROY_DIAGNOSE_AFTER_S = 5.0
 
@@ -88,15 +91,16 @@ def spin_node(node_cls, args=None, executor_cls=None) -> None:
     stop.
 
     Each of the three signals sets a stop flag (Python handlers; rclpy's own, which shut the
-    context down at once, are not installed): the loop ends after the callback under way, the
-    nodes are destroyed while the context is still valid, then it is shut down. With rclpy's
+    context down at once, are not installed): the callbacks stop within
+    :data:`SPIN_SLICE_S` (0.1 s), the nodes are destroyed while the context is still valid, then
+    it is shut down. With rclpy's
     handlers a callback that was publishing when the signal came raised "publisher's context is
     invalid", and rclpy's EventsExecutor logged it as ``[FATAL] Exception in 'subscriptions'
     callback`` with a traceback (seen in 8 of 67 controller logs of the suite), though the node
     then exited cleanly. A second SIGINT while the stop is under way raises KeyboardInterrupt
-    (a Ctrl-C that insists). The executor spins with a 0.1 s timeout and re-checks the flag, so
-    a stop takes at most 0.1 s to be seen even with no traffic (a Python handler runs only
-    between callbacks). SIGUSR1 dumps every thread's stack to stderr. Once the nodes are built,
+    (a Ctrl-C that insists). The executor runs callbacks for 0.1 s at a time and the flag is
+    re-checked in between, so a stop takes at most 0.1 s to be seen, with or without traffic (a
+    Python handler runs only between callbacks). SIGUSR1 dumps every thread's stack to stderr. Once the nodes are built,
     the heap is frozen (:func:`freeze_heap`), so that no collection of it stalls a callback.
     """
     spin_nodes([node_cls], args, executor_cls)
@@ -138,9 +142,13 @@ def spin_nodes(node_classes, args=None, executor_cls=None) -> None:
             executor.add_node(nodes[-1])
         # Times every collection from here on (the nodes' diagnostics) and says what was frozen.
         process_gc_pauses().frozen_objects = freeze_heap()
+        # A future that never completes: each call runs every callback due for 0.1 s, then the
+        # flag is looked at. One spin_once per callback (about 10 a lockstep step) cost the
+        # composed stack's main thread a call into the executor and rclpy.ok() each time.
+        never = Future()
         while rclpy.ok() and not stop.is_set():
             try:
-                executor.spin_once(timeout_sec=0.1)
+                executor.spin_until_future_complete(never, timeout_sec=SPIN_SLICE_S)
             except Exception:  # noqa: BLE001
                 # rclpy raises from inside the executor while a shutdown is under way (RCLError
                 # "context is not valid"; a pybind11 conversion error in take_message), e.g.
