@@ -182,7 +182,7 @@ class GimbalControllerNode(Node):
         self.reference = (data[0:2].copy(), data[2:4].copy(), data[4:6].copy())
         self.reference_time = self._now_s()
         self.reference_fresh = True
-        self._release_pending()
+        self._release_pending(self.reference_time)
 
     def _inputs_ready(self, stamp: float) -> bool:
         """reference_sync: the reference of the step is in, and so is its IMU sample while the
@@ -190,11 +190,13 @@ class GimbalControllerNode(Node):
         return self.reference_fresh and (not self.core.gravity.active or
                                          round(stamp * 1e9) in self.imu_samples)
 
-    def _release_pending(self) -> None:
+    def _release_pending(self, now_s: float | None = None) -> None:
+        """Control the state held for its inputs (reference_sync) once they are in; ``now_s``
+        the node clock's time, if the caller has read it."""
         if self.pending_state is not None and self._inputs_ready(self.pending_state[1]):
             state, stamp, t_rx = self.pending_state
             self.pending_state = None
-            self._control(state, stamp, t_rx)
+            self._control(state, stamp, t_rx, self._now_s() if now_s is None else now_s)
 
     def _on_state(self, raw: bytes) -> None:
         t_rx = time.perf_counter()
@@ -210,17 +212,20 @@ class GimbalControllerNode(Node):
             self.throttle.warn('order', f'rejected out-of-order joint state (stamp {stamp:.6f} '
                                         f'<= {last:.6f})')
             return
-        self.last_state_clock = self._now_s()
+        now = self.last_state_clock = self._now_s()
         if self.node_values['reference_sync'] and not self._inputs_ready(stamp):
             if self.pending_state is not None:  # reference never came: use the last one
-                self._control(*self.pending_state)
+                self._control(*self.pending_state, now)
             self.pending_state = (state, stamp, t_rx)
             return
-        self._control(state, stamp, t_rx)
+        self._control(state, stamp, t_rx, now)
 
-    def _control(self, state, stamp: float, t_rx: float) -> None:
+    def _control(self, state, stamp: float, t_rx: float, now_s: float) -> None:
+        """The law's torque for ``state`` (stamped ``stamp``, taken at ``t_rx``, perf counter),
+        published; ``now_s`` the node clock's time of the callback (one reading per callback:
+        ``Clock.now`` costs 5-15 us, 4 % of the composed stack in real time with three)."""
         t0 = time.perf_counter()
-        reference = self._current_reference(state)
+        reference = self._current_reference(state, now_s)
         step = self.core.step(stamp, state, reference, self._imu_sample(round(stamp * 1e9)))
         out, tau = step.output, step.torque_nm
         if step.non_finite:  # never publish a NaN
@@ -240,12 +245,12 @@ class GimbalControllerNode(Node):
             values + [float(v) for v in out.extra]))
         self.published['/gimbal/controller_state'] += 1
 
-    def _current_reference(self, state):
+    def _current_reference(self, state, now_s: float):
         if self.reference is None:  # no reference yet: hold the current position
             self.reference = (state[0].copy(), np.zeros(2), np.zeros(2))
-            self.reference_time = self._now_s()
+            self.reference_time = now_s
             self.get_logger().info('no reference yet: holding the current position')
-        elif self._now_s() - self.reference_time > self.node_values['reference_timeout_s'] and \
+        elif now_s - self.reference_time > self.node_values['reference_timeout_s'] and \
                 np.any(self.reference[1:]):
             self.throttle.warn('ref_timeout', 'reference timed out: holding its last position')
             self.reference = (self.reference[0], np.zeros(2), np.zeros(2))
