@@ -8,7 +8,7 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
 
 from gimbal_ros.cdr import (CdrError, ClockCodec, Float64ArrayCodec, ImuCodec, JointStateCodec,
-                            decode_float64_array, decode_imu, decode_joint_state)
+                            StreamDecoder, decode_float64_array, decode_imu, decode_joint_state)
 from gimbal_ros.messages import (JOINT_NAMES, REFERENCE_LAYOUT, TORQUE_LAYOUT, MessageError,
                                  labelled_array, s_to_ns)
 
@@ -85,3 +85,67 @@ def test_truncated_or_garbage_bytes_are_rejected_with_a_reason(decode, msg):
 def test_s_to_ns_never_rounds_the_seconds_up():
     assert s_to_ns(0.999_999_999_9) == 999_999_999
     assert s_to_ns(3.25) == 3_250_000_000
+
+
+def view_values(view):
+    """Every value of a decoded view, nested views flattened (for equality)."""
+    out = []
+    for name in type(view).__slots__:
+        value = getattr(view, name)
+        if hasattr(value, '__slots__'):
+            out.append(view_values(value))
+        else:
+            out.append((name, type(value), value))
+    return out
+
+
+def stream_of_joint_states(n, names=JOINT_NAMES, frame='', velocity=True):
+    codec = JointStateCodec(list(names), frame)
+    out = []
+    for k in range(n):
+        msg = JointState(name=list(names), position=[0.1 * k, -0.2], effort=[1.0, 1e-300 * k],
+                         velocity=[math.nan, 0.4 * k] if velocity else [])
+        msg.header.stamp.sec, msg.header.stamp.nanosec = k, 999_999_999 - k
+        msg.header.frame_id = frame
+        out.append(serialize_message(msg) if not velocity else
+                   codec.encode(k * 1_000_000_007, msg.position, msg.velocity, msg.effort))
+    return out
+
+
+def test_stream_decoder_gives_the_decoders_views_for_every_stream_and_layout_change():
+    """A stream of alike messages, then one of another layout of the same length (other names),
+    then one of another length, then back: every view is the full decoder's, value for value
+    (NaN compared as the same object's repr)."""
+    stream = (stream_of_joint_states(5) + stream_of_joint_states(3, ('yaw_axe', 'pitch_axe'))
+              + stream_of_joint_states(3, ('azimuth', 'elevation', 'roll')[:2], 'base_link')
+              + stream_of_joint_states(2, velocity=False) + stream_of_joint_states(4))
+    decode = StreamDecoder(decode_joint_state)
+    for raw in stream:
+        assert repr(view_values(decode(raw))) == repr(view_values(decode_joint_state(raw)))
+    imu = ImuCodec('base_link', [0.1] * 9, [0.2] * 9, [0.3] * 9)
+    other = ImuCodec('base_link', [0.5] * 9, [0.2] * 9, [0.3] * 9)  # another covariance
+    decode = StreamDecoder(decode_imu)
+    for k, codec in enumerate([imu] * 4 + [other] * 2 + [imu]):
+        raw = codec.encode(k * 1_000_000, (0.1 * k, 0.2, 0.3, 0.9), (1.0, 2.0, -k),
+                           (4.0, 5.0, 6.0 + k))
+        assert repr(view_values(decode(raw))) == repr(view_values(decode_imu(raw)))
+    decode = StreamDecoder(decode_float64_array)
+    for layout, n in [(TORQUE_LAYOUT, 2)] * 3 + [(REFERENCE_LAYOUT, 6), (TORQUE_LAYOUT, 0),
+                                                 (TORQUE_LAYOUT, 1), (TORQUE_LAYOUT, 2)]:
+        raw = Float64ArrayCodec(layout, n).encode([0.5 * i for i in range(n)])
+        assert decode(raw).data == decode_float64_array(raw).data
+
+
+def test_stream_decoder_rejects_what_the_decoder_rejects_and_goes_on():
+    decode = StreamDecoder(decode_joint_state)
+    good = stream_of_joint_states(3)
+    decode(good[0])
+    bad = bytearray(good[1])
+    bad[24:28] = (1000).to_bytes(4, 'little')  # the first name's length, past the message
+    with pytest.raises(CdrError):
+        decode(bytes(bad))  # same length as the layout learnt, other structure: decoded in full
+    with pytest.raises(CdrError):
+        decode(good[1][:40])
+    assert decode(good[2]).position == decode_joint_state(good[2]).position
+    with pytest.raises(ValueError, match='no stream form'):
+        StreamDecoder(len)

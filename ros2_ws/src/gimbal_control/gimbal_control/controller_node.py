@@ -19,8 +19,8 @@ from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
 
-from gimbal_ros.cdr import (Float64ArrayCodec, decode_float64_array, decode_imu,
-                            decode_joint_state)
+from gimbal_ros.cdr import (Float64ArrayCodec, StreamDecoder, decode_float64_array,
+                            decode_imu, decode_joint_state)
 from gimbal_ros.diagnostics import OK, STALE, WARN, RollingStats, diagnostic_array
 from gimbal_ros.gc_pauses import process_gc_pauses
 from gimbal_ros.messages import (MAX_ACCELERATION_RAD_S2, MAX_ANGLE_RAD, MAX_RATE_RAD_S,
@@ -49,6 +49,10 @@ class GimbalControllerNode(Node):
     def __init__(self, **kwargs):
         super().__init__('gimbal_controller', **kwargs)
         self.throttle = Throttle(self.get_logger())
+        # One decoder per 1 kHz stream: its messages are alike (gimbal_ros.cdr.StreamDecoder).
+        self.decode_state, self.decode_imu = (StreamDecoder(decode_joint_state),
+                                              StreamDecoder(decode_imu))
+        self.decode_reference = StreamDecoder(decode_float64_array)
         node_values = declare_all(self, NODE_SCHEMA)
         apply_realtime_priority(self, node_values['realtime_priority'],
                                 realtime=not self.get_parameter('use_sim_time').value)
@@ -150,7 +154,7 @@ class GimbalControllerNode(Node):
 
     def _on_imu(self, raw: bytes) -> None:
         try:
-            msg = decode_imu(raw)
+            msg = self.decode_imu(raw)
             rot = quaternion_matrix(msg.orientation)
             force = vector3(msg.linear_acceleration, 'base_imu linear acceleration', 1e3)
         except MessageError as exc:
@@ -172,7 +176,7 @@ class GimbalControllerNode(Node):
     # ------------------------------------------------------------------ callbacks
     def _on_reference(self, raw: bytes) -> None:
         try:
-            data = finite_array(decode_float64_array(raw), 6, 'joint_reference')
+            data = finite_array(self.decode_reference(raw), 6, 'joint_reference')
             bounded(data[0:2], MAX_ANGLE_RAD, 'joint_reference position')
             bounded(data[2:4], MAX_RATE_RAD_S, 'joint_reference rate')
             bounded(data[4:6], MAX_ACCELERATION_RAD_S2, 'joint_reference acceleration')
@@ -201,7 +205,7 @@ class GimbalControllerNode(Node):
     def _on_state(self, raw: bytes) -> None:
         t_rx = time.perf_counter()
         try:
-            msg = decode_joint_state(raw)
+            msg = self.decode_state(raw)
             state = parse_joint_state(msg)
         except MessageError as exc:
             self.throttle.warn('state', f'rejected joint state: {exc}')

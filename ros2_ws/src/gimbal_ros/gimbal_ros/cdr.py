@@ -17,6 +17,7 @@ Alignment in CDR is relative to the end of the 4-byte encapsulation header.
 from __future__ import annotations
 
 import functools
+import operator
 import struct
 
 from .messages import MessageError
@@ -332,3 +333,94 @@ def decode_float64_array(r: _Reader) -> ArrayView:
         r.u32()
     r.u32()  # data_offset
     return ArrayView(r.f64s())
+
+
+def _view_joint_state(template: JointStateView, numbers: tuple) -> JointStateView:
+    msg = JointStateView()
+    msg.header = Header(Stamp(numbers[0], numbers[1]), template.header.frame_id)
+    msg.name = template.name
+    a = 2 + len(template.position)
+    b = a + len(template.velocity)
+    msg.position, msg.velocity, msg.effort = numbers[2:a], numbers[a:b], numbers[b:]
+    return msg
+
+
+def _view_imu(template: ImuView, numbers: tuple) -> ImuView:
+    # numbers: sec, nanosec, orientation (4), its covariance (9), angular velocity (3), its
+    # covariance (9), linear acceleration (3)
+    msg = ImuView()
+    msg.header = Header(Stamp(numbers[0], numbers[1]), template.header.frame_id)
+    msg.orientation = Vec(numbers[2], numbers[3], numbers[4], numbers[5])
+    msg.orientation_covariance0 = numbers[6]
+    msg.angular_velocity = Vec(numbers[15], numbers[16], numbers[17])
+    msg.linear_acceleration = Vec(numbers[27], numbers[28], numbers[29])
+    return msg
+
+
+def _view_float64_array(template: ArrayView, numbers: tuple) -> ArrayView:
+    return ArrayView(numbers)
+
+
+def _getter(indices: list):
+    """``values -> tuple(values[i] for i in indices)``, fast (``operator.itemgetter`` of one
+    index gives the bare item, of none it does not exist)."""
+    if len(indices) > 1:
+        return operator.itemgetter(*indices)
+    if indices:
+        i = indices[0]
+        return lambda values: (values[i],)
+    return lambda values: ()
+
+
+_VIEWS = {decode_joint_state: _view_joint_state, decode_imu: _view_imu,
+          decode_float64_array: _view_float64_array}
+
+
+class StreamDecoder:
+    """``decoder`` (:func:`decode_joint_state`, :func:`decode_imu` or
+    :func:`decode_float64_array`) for a stream whose messages are alike, as a loop's are: the
+    same names, frame, layout and lengths, only the stamp and the numbers change.
+
+    The first message is decoded in full and its layout learnt (:func:`field_offsets`); a later
+    one of that length is unpacked at once by one ``struct`` that also returns its structure
+    bytes (lengths, strings, padding), and if they are the first one's its numbers are at the
+    same offsets: the view is built from them and the first view's strings. Anything else (a
+    new layout, a malformed message) goes to ``decoder`` itself, which then raises
+    :class:`CdrError` or becomes the new layout. The views are the decoder's, value for value
+    (``tests/test_cdr.py``); 1.5-3 us a message instead of 8-10 us (the composed stack decodes
+    five or six a step).
+    """
+
+    def __init__(self, decoder) -> None:
+        if decoder not in _VIEWS:
+            raise ValueError(f'no stream form of {getattr(decoder, "__name__", decoder)!r}')
+        self.decoder, self._view = decoder, _VIEWS[decoder]
+        self.size = -1  # no layout yet
+        self._struct = self._structure = self._numbers = self._template = None
+
+    def __call__(self, raw: bytes):
+        if len(raw) == self.size:
+            values = self._struct.unpack(raw)
+            if self._structure(values) == self._template_structure:
+                return self._view(self._template, self._numbers(values))
+        msg = self.decoder(raw)  # CdrError for a malformed message: no layout learnt
+        self._learn(raw, msg)
+        return msg
+
+    def _learn(self, raw: bytes, msg) -> None:
+        fmt, kinds, at = ['<'], [], 0
+        for kind, offset, count in field_offsets(self.decoder, raw):
+            if offset > at:
+                fmt.append(f'{offset - at}s')
+                kinds.append('s')
+            fmt.append('iI' if kind == 'stamp' else f'{count}d')
+            kinds += ['n'] * (2 if kind == 'stamp' else count)
+            at = offset + 8 * count
+        if len(raw) > at:
+            fmt.append(f'{len(raw) - at}s')
+            kinds.append('s')
+        self._structure = _getter([i for i, k in enumerate(kinds) if k == 's'])
+        self._numbers = _getter([i for i, k in enumerate(kinds) if k == 'n'])
+        self._struct = struct.Struct(''.join(fmt))
+        self._template, self._template_structure = msg, self._structure(self._struct.unpack(raw))
+        self.size = len(raw)

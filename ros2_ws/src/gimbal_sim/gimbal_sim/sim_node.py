@@ -26,7 +26,7 @@ from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 
 from gimbal_model.params import load_params
-from gimbal_ros.cdr import decode_float64_array
+from gimbal_ros.cdr import StreamDecoder, decode_float64_array
 from gimbal_ros.diagnostics import ERROR, RollingStats, diagnostic_array
 from gimbal_ros.messages import MessageError, Throttle, finite_array, s_to_ns
 from gimbal_ros.parameters import declare_all, guarded
@@ -51,6 +51,8 @@ class GimbalSimNode(LockstepStepping, RealtimeStepping, Node):
     def __init__(self, **kwargs):
         super().__init__('gimbal_sim', **kwargs)
         self.throttle = Throttle(self.get_logger())
+        # The torque stream's messages are alike (gimbal_ros.cdr.StreamDecoder).
+        self.decode_torque = StreamDecoder(decode_float64_array)
         v = self.values = declare_all(
             self, SIM_SCHEMA, overrides={'realtime_stepping': self.DEFAULT_REALTIME_STEPPING})
         try:
@@ -96,7 +98,7 @@ class GimbalSimNode(LockstepStepping, RealtimeStepping, Node):
 
     def _on_torque(self, raw: bytes) -> None:
         try:
-            tau = finite_array(decode_float64_array(raw), 2, 'torque_command')
+            tau = finite_array(self.decode_torque(raw), 2, 'torque_command')
         except MessageError as exc:
             self.throttle.warn('tau', f'rejected torque command, keeping the last one: {exc}')
             return

@@ -49,7 +49,7 @@ from gimbal_model.checks import all_finite
 from gimbal_model.kinematics import inverse_kinematics, los_vector
 from gimbal_model.params import load_params
 from gimbal_model.frames import CAMERA_FRAME as PAYLOAD_FRAME
-from gimbal_ros.cdr import Float64ArrayCodec, decode_imu, decode_joint_state
+from gimbal_ros.cdr import Float64ArrayCodec, StreamDecoder, decode_imu, decode_joint_state
 from gimbal_ros.messages import (MAX_RATE_RAD_S, REFERENCE_LAYOUT, TIMED_TARGET_LABEL,
                                  MessageError, Throttle, is_timed_target,
                                  quaternion_matrix, vector3,
@@ -90,6 +90,10 @@ class LosStabilizerNode(Node):
     def __init__(self, **kwargs):
         super().__init__('los_stabilizer', **kwargs)
         self.throttle = Throttle(self.get_logger())
+        # One decoder per 1 kHz stream: its messages are alike (gimbal_ros.cdr.StreamDecoder).
+        self.decode_state, self.decode_imu = (StreamDecoder(decode_joint_state),
+                                              StreamDecoder(decode_imu))
+        self.decode_payload = StreamDecoder(decode_imu)
         self.values = declare_all(self, STABILIZER_SCHEMA)
         apply_realtime_priority(self, self.values['realtime_priority'],
                                 realtime=not self.get_parameter('use_sim_time').value)
@@ -313,7 +317,7 @@ class LosStabilizerNode(Node):
     # ------------------------------------------------------------------ callbacks
     def _on_state(self, raw: bytes) -> None:
         try:
-            msg = decode_joint_state(raw)
+            msg = self.decode_state(raw)
             with_velocity = len(msg.velocity) == len(msg.name)
             self.q, qd = parse_joint_state(msg, need_velocity=with_velocity)
         except MessageError as exc:
@@ -354,7 +358,7 @@ class LosStabilizerNode(Node):
 
     def _on_imu(self, raw: bytes) -> None:
         try:
-            msg = decode_imu(raw)
+            msg = self.decode_imu(raw)
             # attitude.source estimate reads the raw gyro and accelerometer only.
             estimate = self.loop.attitude.cfg.estimate
             if not estimate and msg.orientation_covariance0 == -1.0:
@@ -389,7 +393,7 @@ class LosStabilizerNode(Node):
 
     def _on_payload(self, raw: bytes) -> None:
         try:
-            msg = decode_imu(raw)
+            msg = self.decode_payload(raw)
             omega = vector3(msg.angular_velocity, 'payload_imu angular velocity', MAX_RATE_RAD_S)
             if msg.header.frame_id not in ('', PAYLOAD_FRAME):
                 raise MessageError(f'payload_imu: frame_id {msg.header.frame_id!r}, want '
