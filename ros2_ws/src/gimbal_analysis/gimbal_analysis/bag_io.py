@@ -58,8 +58,9 @@ def read_bag(path: str, progress: bool = True, at_once: bool = True) -> BagData:
     """Deserialize the topics the analysis needs (others are only counted).
 
     ``at_once``: the 1 kHz streams whose messages are all alike are read as columns
-    (:mod:`.bag_columns`; 15 s of a run in about 0.1 s instead of 2 s), the others message by
-    message; ``False`` reads every message on its own. The result is the same.
+    (:mod:`.bag_columns`), the others message by message; ``False`` reads every message on its
+    own. The result is the same. A realistic 15 s ``shake_hold`` bag (120 000 messages): 0.97 s
+    against 1.73 s, of which the columns 0.07 s; the rest is rosbags' MCAP reader.
     """
     import yaml
     data = BagData(str(path))

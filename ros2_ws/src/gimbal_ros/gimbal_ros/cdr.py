@@ -387,8 +387,9 @@ class StreamDecoder:
     same offsets: the view is built from them and the first view's strings. Anything else (a
     new layout, a malformed message) goes to ``decoder`` itself, which then raises
     :class:`CdrError` or becomes the new layout. The views are the decoder's, value for value
-    (``tests/test_cdr.py``); 1.5-3 us a message instead of 8-10 us (the composed stack decodes
-    five or six a step).
+    (``tests/test_cdr.py``). Measured in the same minutes: a joint state 3.6 us against 13.7 us,
+    an IMU sample 5.5 against 12.6, a torque 1.8 against 6.8 (the composed stack decodes five or
+    six a step: 9.5 % of its main thread in real time before, py-spy).
     """
 
     def __init__(self, decoder) -> None:
@@ -397,6 +398,7 @@ class StreamDecoder:
         self.decoder, self._view = decoder, _VIEWS[decoder]
         self.size = -1  # no layout yet
         self._struct = self._structure = self._numbers = self._template = None
+        self._template_structure = None
 
     def __call__(self, raw: bytes):
         if len(raw) == self.size:

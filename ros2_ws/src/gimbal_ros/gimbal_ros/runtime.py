@@ -91,17 +91,16 @@ def spin_node(node_cls, args=None, executor_cls=None) -> None:
     stop.
 
     Each of the three signals sets a stop flag (Python handlers; rclpy's own, which shut the
-    context down at once, are not installed): the callbacks stop within
-    :data:`SPIN_SLICE_S` (0.1 s), the nodes are destroyed while the context is still valid, then
-    it is shut down. With rclpy's
-    handlers a callback that was publishing when the signal came raised "publisher's context is
-    invalid", and rclpy's EventsExecutor logged it as ``[FATAL] Exception in 'subscriptions'
-    callback`` with a traceback (seen in 8 of 67 controller logs of the suite), though the node
-    then exited cleanly. A second SIGINT while the stop is under way raises KeyboardInterrupt
-    (a Ctrl-C that insists). The executor runs callbacks for 0.1 s at a time and the flag is
-    re-checked in between, so a stop takes at most 0.1 s to be seen, with or without traffic (a
-    Python handler runs only between callbacks). SIGUSR1 dumps every thread's stack to stderr. Once the nodes are built,
-    the heap is frozen (:func:`freeze_heap`), so that no collection of it stalls a callback.
+    context down at once, are not installed): the callbacks stop within :data:`SPIN_SLICE_S`
+    (0.1 s), the nodes are destroyed while the context is still valid, then it is shut down.
+    With rclpy's handlers a callback that was publishing when the signal came raised
+    "publisher's context is invalid", and rclpy's EventsExecutor logged it as ``[FATAL]
+    Exception in 'subscriptions' callback`` with a traceback (seen in 8 of 67 controller logs of
+    the suite), though the node then exited cleanly. A second SIGINT while the stop is under way
+    raises KeyboardInterrupt (a Ctrl-C that insists). The executor runs callbacks for 0.1 s at
+    a time and the flag is re-checked in between, so a stop takes at most 0.1 s to be seen, with
+    or without traffic (a Python handler runs only between callbacks). SIGUSR1 dumps every
+    thread's stack to stderr. Once the nodes are built, the heap is frozen (:func:`freeze_heap`), so that no collection of it stalls a callback.
     """
     spin_nodes([node_cls], args, executor_cls)
 
