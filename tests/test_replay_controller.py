@@ -126,9 +126,23 @@ def test_realtime_bag_says_how_it_paired(tmp_path):
     # Each torque found its state and reference from the controller's own errors, and the
     # core fed those gives the recorded torque (the controller's dt spans skipped states).
     assert s['pairs_identified_exactly'] >= 0.95 * s['paired']
-    assert max(s['torque_difference_max_nm_exact_pairs']) <= 1e-6, s
+    # An exact pair whose every earlier core step (since the last restart) was replayed gives
+    # the recorded torque (the laws' memory is the node's); a start-up burst whose torques no
+    # state was paired with breaks that history up to the next watchdog restart (seen once in
+    # CI: 32 such pairs before the stall, 2.2e-4 N m off; all later ones 0.0).
+    assert s['exact_pairs_with_exact_history'] >= 0.9 * s['paired'], s
+    assert max(s['torque_difference_max_nm_exact_history']) <= 1e-9, s
     # The recorded law replays nearer the record than another law does.
     other = replay(bag, 'adaptive', values)['summary']
     assert max(s['torque_difference_rms_nm']) < max(other['torque_difference_rms_nm'])
     assert main([bag, '--params-file', SCENARIO, '--out', str(tmp_path / 'r'), '--no-plot']) == 0
     assert (tmp_path / 'r' / 'replay_pairs.csv').read_text().count('\n') == s['states'] + 1
+
+
+def test_exact_history_breaks_at_an_unpaired_torque_until_the_next_restart():
+    from gimbal_analysis.replay_controller import exact_history
+    # torques 0..7; torque 2 answers no state (a step the replay did not take), 5 is a stop.
+    tau_idx = np.array([0, 1, -1, 3, 4, 6, 7])  # per state: the torque it was paired with
+    stops = np.array([False, False, False, False, False, True, False, False])
+    ok = exact_history(tau_idx, stops, 8)
+    assert ok.tolist() == [True, True, False, False, False, False, True, True]

@@ -29,8 +29,13 @@ Pairing of each joint state with the reference and the torque of its step:
   on the answered states only (the controller's ``dt`` spans the ones it skipped); where the
   node's state watchdog published its zero torque (a stall longer than ``state_timeout_s``),
   the replay stops the core as the node did, so the next step restarts with the laws reset.
-  The summary says how many pairs were identified exactly, how many watchdog stops there were
-  and how far the replay is from the record; ``replay_pairs.csv`` lists, per state, the
+  A torque also depends on the laws' memory (integrals, adaptation, the last stamp), so an
+  exact pair replays to the recorded torque only if every core step since the last (re)start
+  was replayed: a torque that no state was paired with (a start-up burst, say) was a step of
+  the node that the replay did not take, and the pairs after it, up to the next watchdog
+  restart, have no exact history (:func:`exact_history`).
+  The summary says how many pairs were identified exactly and how many of them have an exact
+  history, how many watchdog stops there were and how far the replay is from the record; ``replay_pairs.csv`` lists, per state, the
   reference and torque it was paired with.
 """
 from __future__ import annotations
@@ -188,6 +193,25 @@ def pair_steps(d, lockstep: bool, max_error_rad: float = math.inf):
     return ref_idx, tau_idx, exact, stops
 
 
+def exact_history(tau_idx, stops, n_torques: int) -> np.ndarray:
+    """Per torque: was every core step since the node's last (re)start replayed? A torque that
+    is neither a watchdog stop (``stops``, :func:`watchdog_stops`) nor paired with a state
+    (``tau_idx``, per state the torque it was paired with, -1 none) was a step of the node's core
+    that the replay did not take; the laws' memory differs from there to the next stop."""
+    paired = np.zeros(n_torques, dtype=bool)
+    paired[tau_idx[tau_idx >= 0]] = True
+    ok = np.zeros(n_torques, dtype=bool)
+    broken = False
+    for i in range(n_torques):
+        if stops[i]:
+            broken = False  # the core restarts: no memory
+        elif not paired[i]:
+            broken = True
+        else:
+            ok[i] = not broken
+    return ok
+
+
 def replay(path: str, law: str = 'recorded', values: dict | None = None) -> dict:
     """Replay the bag at ``path`` (module docstring); returns the arrays and the summary."""
     d = read_bag(path, progress=False)
@@ -275,10 +299,17 @@ def replay(path: str, law: str = 'recorded', values: dict | None = None) -> dict
         summary['states_without_torque'] = int(n - have.sum())
         summary['pairs_identified_exactly'] = int(exact.sum())
         summary['watchdog_stops'] = int(stops.sum())
+        history = np.zeros(n, dtype=bool)
+        history[have] = exact_history(tau_idx, stops, len(d.tau))[tau_idx[have]]
+        history &= exact
+        summary['exact_pairs_with_exact_history'] = int(history.sum())
         if exact.any():
             ex = exact[have]
             summary['torque_difference_max_nm_exact_pairs'] = np.abs(diff[ex]).max(
                 axis=0).tolist()
+        if history.any():
+            summary['torque_difference_max_nm_exact_history'] = np.abs(
+                diff[history[have]]).max(axis=0).tolist()
     pairs = np.column_stack((d.js_t, d.js_rx, exact, ref_idx,
                              np.where(ref_idx >= 0, d.ref_t[np.maximum(ref_idx, 0)], np.nan),
                              tau_idx,
@@ -351,7 +382,10 @@ def main(argv=None) -> int:
         age = s['reference_age_ms_p50_p99']
         print(f"  real time: {s['pairs_identified_exactly']} of {s['paired']} pairs identified "
               f"exactly from the controller's output (max difference there "
-              f"{s.get('torque_difference_max_nm_exact_pairs', ['-', '-'])} N m); "
+              f"{s.get('torque_difference_max_nm_exact_pairs', ['-', '-'])} N m; "
+              f"{s['exact_pairs_with_exact_history']} of them with every core step before "
+              f"them replayed: max difference "
+              f"{s.get('torque_difference_max_nm_exact_history', ['-', '-'])} N m); "
               f"{s['states_without_torque']} states without a torque (skipped by the "
               f"controller); reference age at the state p50 {age[0]:.2f} ms, p99 "
               f"{age[1]:.2f} ms (per state: replay_pairs.csv)")
