@@ -139,10 +139,13 @@ def test_realtime_bag_says_how_it_paired(tmp_path):
     assert (tmp_path / 'r' / 'replay_pairs.csv').read_text().count('\n') == s['states'] + 1
 
 
-def test_exact_history_breaks_at_an_unpaired_torque_until_the_next_restart():
+def test_exact_history_breaks_at_an_unpaired_or_guessed_torque_until_the_next_restart():
     from gimbal_analysis.replay_controller import exact_history
-    # torques 0..7; torque 2 answers no state (a step the replay did not take), 5 is a stop.
-    tau_idx = np.array([0, 1, -1, 3, 4, 6, 7])  # per state: the torque it was paired with
-    stops = np.array([False, False, False, False, False, True, False, False])
-    ok = exact_history(tau_idx, stops, 8)
-    assert ok.tolist() == [True, True, False, False, False, False, True, True]
+    # torques 0..9; torque 2 answers no state (a step the replay did not take), 5 and 8 are
+    # stops, torque 7 was paired by the receive order alone (state 6, not exact).
+    tau_idx = np.array([0, 1, -1, 3, 4, 6, 7, 9])  # per state: the torque it was paired with
+    exact = np.array([True, True, False, True, True, True, False, True])
+    stops = np.zeros(10, dtype=bool)
+    stops[[5, 8]] = True
+    ok = exact_history(tau_idx, exact, stops, 10)
+    assert ok.tolist() == [True, True, False, False, False, False, True, False, False, True]

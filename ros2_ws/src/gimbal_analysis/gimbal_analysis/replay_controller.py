@@ -31,12 +31,13 @@ Pairing of each joint state with the reference and the torque of its step:
   the replay stops the core as the node did, so the next step restarts with the laws reset.
   A torque also depends on the laws' memory (integrals, adaptation, the last stamp), so an
   exact pair replays to the recorded torque only if every core step since the last (re)start
-  was replayed: a torque that no state was paired with (a start-up burst, say) was a step of
-  the node that the replay did not take, and the pairs after it, up to the next watchdog
-  restart, have no exact history (:func:`exact_history`).
-  The summary says how many pairs were identified exactly and how many of them have an exact
-  history, how many watchdog stops there were and how far the replay is from the record; ``replay_pairs.csv`` lists, per state, the
-  reference and torque it was paired with.
+  was replayed with its own state and reference: a torque that no state was paired with (a
+  start-up burst, say) was a step that the replay did not take, and one paired by the receive
+  order alone may have been fed another state; the pairs after either, up to the next watchdog
+  restart, have no exact history (:func:`exact_history`). The summary says how many pairs
+  were identified exactly and how many of them have an exact history, how many watchdog stops
+  there were and how far the replay is from the record; ``replay_pairs.csv`` lists, per
+  state, the reference and torque it was paired with.
 """
 from __future__ import annotations
 
@@ -193,13 +194,15 @@ def pair_steps(d, lockstep: bool, max_error_rad: float = math.inf):
     return ref_idx, tau_idx, exact, stops
 
 
-def exact_history(tau_idx, stops, n_torques: int) -> np.ndarray:
-    """Per torque: was every core step since the node's last (re)start replayed? A torque that
-    is neither a watchdog stop (``stops``, :func:`watchdog_stops`) nor paired with a state
-    (``tau_idx``, per state the torque it was paired with, -1 none) was a step of the node's core
-    that the replay did not take; the laws' memory differs from there to the next stop."""
+def exact_history(tau_idx, exact, stops, n_torques: int) -> np.ndarray:
+    """Per torque: was every core step since the node's last (re)start replayed with its own
+    state and reference? A torque that is not a watchdog stop (``stops``,
+    :func:`watchdog_stops`) was a step of the node's core; unless a state was paired with it
+    exactly (``tau_idx``: per state the torque it was paired with, -1 none; ``exact`` per state)
+    the replay did not take that step as the node did, and the laws' memory may differ from
+    there to the next stop."""
     paired = np.zeros(n_torques, dtype=bool)
-    paired[tau_idx[tau_idx >= 0]] = True
+    paired[tau_idx[(tau_idx >= 0) & exact]] = True
     ok = np.zeros(n_torques, dtype=bool)
     broken = False
     for i in range(n_torques):
@@ -300,7 +303,7 @@ def replay(path: str, law: str = 'recorded', values: dict | None = None) -> dict
         summary['pairs_identified_exactly'] = int(exact.sum())
         summary['watchdog_stops'] = int(stops.sum())
         history = np.zeros(n, dtype=bool)
-        history[have] = exact_history(tau_idx, stops, len(d.tau))[tau_idx[have]]
+        history[have] = exact_history(tau_idx, exact, stops, len(d.tau))[tau_idx[have]]
         history &= exact
         summary['exact_pairs_with_exact_history'] = int(history.sum())
         if exact.any():
