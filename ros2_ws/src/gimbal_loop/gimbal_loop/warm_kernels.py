@@ -8,8 +8,8 @@ users do (same argument types), and the compiled offline loop once. A second run
 
 The kernels fall into groups (:data:`GROUPS`). With ``--jobs N`` the dispatchers that two groups
 call compile first; the other groups then compile in ``N`` processes at once (numba compiles on
-one core), so that no two processes write one function's cache. The parent then calls every kernel once more; with the cache full
-that only loads, and a kernel that compiled again there is named in the report (the run still
+one core), so that no two processes write one function's cache. The parent then calls every
+kernel once more; with the cache full that only loads, and a kernel that compiled again there is named in the report (the run still
 succeeds: the check has just filled the cache).
 """
 from __future__ import annotations
@@ -151,8 +151,8 @@ def warm(jobs: int = 1) -> list[tuple[str, float]]:
     """Call every compiled kernel once; returns ``(what, seconds)`` per kernel.
 
     ``jobs > 1``: :data:`SERIAL_FIRST` compiles here, then the other groups in that many spawned
-    processes; the kernels are then called here again, which loads them (the returned timings are the groups' own, plus any
-    kernel that compiled here again, named ``... (again)``).
+    processes; the kernels are then called here again, which loads them (the returned timings
+    are the groups' own, plus any kernel that compiled here again, named ``... (again)``).
     """
     if jobs < 1:
         raise ValueError(f'jobs must be >= 1, got {jobs}')

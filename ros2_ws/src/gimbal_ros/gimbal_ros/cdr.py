@@ -293,6 +293,21 @@ def field_offsets(decoder, raw: bytes) -> tuple:
     return tuple(reader.fields)
 
 
+def message_runs(decoder, raw: bytes) -> tuple:
+    """:func:`field_offsets` with the structure in between: every byte of ``raw`` in order, as
+    runs ``(kind, byte offset, count)`` of kind ``'structure'`` (``count`` bytes), ``'stamp'``
+    or ``'f64'`` (as in :func:`field_offsets`). Raises :class:`CdrError` as it does."""
+    runs, at = [], 0
+    for kind, offset, count in field_offsets(decoder, raw):
+        if offset > at:
+            runs.append(('structure', at, offset - at))
+        runs.append((kind, offset, count))
+        at = offset + 8 * count  # a stamp is 8 bytes, like a double
+    if len(raw) > at:
+        runs.append(('structure', at, len(raw) - at))
+    return tuple(runs)
+
+
 @_guard
 def decode_joint_state(r: _Reader) -> JointStateView:
     """A serialized ``sensor_msgs/JointState`` as a view (names, positions... as tuples)."""
@@ -381,7 +396,7 @@ class StreamDecoder:
     :func:`decode_float64_array`) for a stream whose messages are alike, as a loop's are: the
     same names, frame, layout and lengths, only the stamp and the numbers change.
 
-    The first message is decoded in full and its layout learnt (:func:`field_offsets`); a later
+    The first message is decoded in full and its layout learnt (:func:`message_runs`); a later
     one of that length is unpacked at once by one ``struct`` that also returns its structure
     bytes (lengths, strings, padding), and if they are the first one's its numbers are at the
     same offsets: the view is built from them and the first view's strings. Anything else (a
@@ -410,17 +425,14 @@ class StreamDecoder:
         return msg
 
     def _learn(self, raw: bytes, msg) -> None:
-        fmt, kinds, at = ['<'], [], 0
-        for kind, offset, count in field_offsets(self.decoder, raw):
-            if offset > at:
-                fmt.append(f'{offset - at}s')
+        fmt, kinds = ['<'], []
+        for kind, _, count in message_runs(self.decoder, raw):
+            if kind == 'structure':
+                fmt.append(f'{count}s')
                 kinds.append('s')
-            fmt.append('iI' if kind == 'stamp' else f'{count}d')
-            kinds += ['n'] * (2 if kind == 'stamp' else count)
-            at = offset + 8 * count
-        if len(raw) > at:
-            fmt.append(f'{len(raw) - at}s')
-            kinds.append('s')
+            else:
+                fmt.append('iI' if kind == 'stamp' else f'{count}d')
+                kinds += ['n'] * (2 if kind == 'stamp' else count)
         self._structure = _getter([i for i, k in enumerate(kinds) if k == 's'])
         self._numbers = _getter([i for i, k in enumerate(kinds) if k == 'n'])
         self._struct = struct.Struct(''.join(fmt))
