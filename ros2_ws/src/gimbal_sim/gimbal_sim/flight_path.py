@@ -7,18 +7,24 @@ Profiles (world frame, ENU, z up):
 ``straight``
     straight and level: ``p(t) = V t [cos h, sin h, 0] + [0, 0, altitude]``;
 ``orbit``
-    a circle of radius ``R`` about ``center`` at ``altitude``, counter-clockwise at speed ``V``:
-    ``p(t) = c + R [cos(h + W t), sin(h + W t), 0]`` with ``W = V / R``; its acceleration
-    ``-R W^2 [cos, sin, 0]`` (centripetal) enters the moving-base dynamics
-    (:func:`gimbal_sim.base_motion.base_state_kernel`), acts on the mass imbalance and is
-    measured by the accelerometer.
+    a circle of radius ``R`` about ``center`` at ``altitude`` at speed ``V``, counter-clockwise
+    (``direction: ccw``) or clockwise (``cw``): ``p(t) = c + R [cos(h + W t), sin(h + W t), 0]``
+    with ``W = V / R`` or ``-V / R``; its acceleration ``-R W^2 [cos, sin, 0]`` (centripetal)
+    enters the moving-base dynamics (:func:`gimbal_sim.base_motion.base_state_kernel`), acts on
+    the mass imbalance and is measured by the accelerometer.
+
+With ``heave_amplitude_m`` ``A > 0`` the vehicle also climbs and descends, ``z += A sin(2 pi t /
+T)`` (``T`` ``heave_period_s``), its vertical acceleration ``-A (2 pi / T)^2 sin(2 pi t / T)``
+changing the specific force along the body z axis (the attitude does not pitch with it): the
+manoeuvre that lets an INS tell a body-fixed tilt from an accelerometer bias, which a level
+coordinated turn, whose specific force stays on the body z axis at one magnitude, cannot.
 
 ``attitude`` says how the vehicle flies it: ``level`` (the base attitude stays the
 ``base_motion`` profile's: a vehicle that holds its heading, as a multirotor can) or
-``coordinated`` (an aircraft: it faces along the path, ``psi = h`` straight or
-``h + W t + pi/2`` on the orbit, and banks into the turn by ``phi = -atan(V W / g)``, so the
-specific force stays on its z axis); the ``base_motion`` profile's attitude is then relative
-to that, ``R_WB = Rz(psi) Rx(phi) R_profile``, with the body rate
+``coordinated`` (an aircraft: it faces along the path, ``psi = h`` straight or ``h + W t +-
+pi/2`` on the orbit (``+`` counter-clockwise), and banks into the turn by ``phi = -atan(V W /
+g)``, so the specific force stays on its z axis); the ``base_motion`` profile's attitude is
+then relative to that, ``R_WB = Rz(psi) Rx(phi) R_profile``, with the body rate
 ``omega_B = R_profile^T Rx(phi)^T [0, 0, W] + omega_profile`` and its exact derivative
 (:func:`gimbal_sim.base_motion.base_state_kernel`).
 
@@ -27,6 +33,7 @@ error model yet).
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -35,6 +42,8 @@ import numpy as np
 from gimbal_model.jit import jitable
 
 FLIGHT_PATHS = ('none', 'straight', 'orbit')
+#: ``orbit`` directions: counter-clockwise (a left turn) or clockwise, seen from above.
+ORBIT_DIRECTIONS = ('ccw', 'cw')
 PATH_ATTITUDES = ('level', 'coordinated')
 PATH_NONE, PATH_STRAIGHT, PATH_ORBIT = range(3)
 
@@ -66,6 +75,10 @@ class FlightPathConfig:
         Rate of ``/sim/base_pose`` (Hz; must divide the step rate).
     attitude : str
         ``level`` or ``coordinated`` (see the module docstring).
+    direction : str
+        ``orbit``: one of :data:`ORBIT_DIRECTIONS`.
+    heave_amplitude_m, heave_period_s : float
+        A vertical oscillation of the path (m, >= 0; s, > 0; module docstring); 0 = level.
     """
 
     profile: str = 'none'
@@ -76,11 +89,21 @@ class FlightPathConfig:
     heading_rad: float = 0.0
     pose_rate_hz: float = 100.0
     attitude: str = 'level'
+    direction: str = 'ccw'
+    heave_amplitude_m: float = 0.0
+    heave_period_s: float = 12.0
 
     def __post_init__(self):
         if self.attitude not in PATH_ATTITUDES:
             raise FlightPathError(f'flight_path.attitude must be one of {PATH_ATTITUDES}, not '
                                   f'{self.attitude!r}')
+        if self.direction not in ORBIT_DIRECTIONS:
+            raise FlightPathError(f'flight_path.direction must be one of {ORBIT_DIRECTIONS}, '
+                                  f'not {self.direction!r}')
+        if not (math.isfinite(self.heave_amplitude_m) and self.heave_amplitude_m >= 0
+                and math.isfinite(self.heave_period_s) and self.heave_period_s > 0):
+            raise FlightPathError('flight_path: heave_amplitude_m >= 0 and heave_period_s > 0 '
+                                  'required')
         if self.profile not in FLIGHT_PATHS:
             raise FlightPathError(f'flight_path.profile must be one of {FLIGHT_PATHS}, not '
                                   f'{self.profile!r}')
@@ -97,14 +120,45 @@ class FlightPathConfig:
         """The path moves the base: an acceleration (the orbit's centripetal one) or an
         attitude (a coordinated path)."""
         return (self.profile == 'orbit' and self.speed_m_s > 0) or \
-            (self.profile != 'none' and self.attitude == 'coordinated')
+            (self.profile != 'none' and (self.attitude == 'coordinated'
+                                         or self.heave_amplitude_m > 0))
+
+    @property
+    def turn_rate_rad_s(self) -> float:
+        """``W`` of an orbit (rad/s, about world z: > 0 counter-clockwise); 0 otherwise."""
+        if self.profile != 'orbit':
+            return 0.0
+        return (1.0 if self.direction == 'ccw' else -1.0) * self.speed_m_s / self.radius_m
+
+    def reversed_orbit_at(self, t_s: float) -> 'FlightPathConfig':
+        """The orbit of the same radius, speed and altitude the other way round, through this
+        orbit's position at ``t_s`` with its velocity there (the two make a figure-eight): its
+        centre ``c + 2 R [cos a, sin a]`` and start angle ``a + pi + W t_s``, ``a = h + W t_s``
+        this orbit's angle at ``t_s``.
+
+        Raises
+        ------
+        FlightPathError
+            This path is not an orbit.
+        """
+        if self.profile != 'orbit':
+            raise FlightPathError('a reversed orbit needs flight_path.profile orbit, not '
+                                  f'{self.profile!r}')
+        w = self.turn_rate_rad_s
+        a = self.heading_rad + w * t_s
+        center = (self.center_m[0] + 2 * self.radius_m * math.cos(a),
+                  self.center_m[1] + 2 * self.radius_m * math.sin(a))
+        return dataclasses.replace(self, center_m=center, heading_rad=a + math.pi + w * t_s,
+                                   direction='cw' if self.direction == 'ccw' else 'ccw')
 
     def as_array(self) -> np.ndarray:
-        """``[code, speed, altitude, radius, cx, cy, heading, coordinated]``: the kernels'
-        argument."""
+        """``[code, speed, altitude, radius, cx, cy, heading, coordinated, W, A, 2 pi / T]``:
+        the kernels' argument (``W`` :attr:`turn_rate_rad_s`, ``A`` and ``T`` the heave)."""
         return np.array([FLIGHT_PATHS.index(self.profile), self.speed_m_s, self.altitude_m,
                          self.radius_m, self.center_m[0], self.center_m[1], self.heading_rad,
-                         float(self.attitude == 'coordinated')], dtype=float)
+                         float(self.attitude == 'coordinated'), self.turn_rate_rad_s,
+                         self.heave_amplitude_m, 2 * math.pi / self.heave_period_s],
+                        dtype=float)
 
 
 @jitable
@@ -113,17 +167,21 @@ def flight_path_kernel(t: float, path) -> tuple:
     ``path`` = :meth:`FlightPathConfig.as_array`."""
     code, speed, alt, radius, cx, cy, h = (int(path[0]), path[1], path[2], path[3], path[4],
                                            path[5], path[6])
+    if code == PATH_NONE:
+        return (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+    z, vz, az = alt, 0.0, 0.0
+    if path[9] != 0.0:   # the heave
+        om = path[10]
+        sn = math.sin(om * t)
+        z, vz, az = alt + path[9] * sn, path[9] * om * math.cos(om * t), -path[9] * om * om * sn
     if code == PATH_STRAIGHT:
         c, s = math.cos(h), math.sin(h)
-        return ((speed * t * c, speed * t * s, alt), (speed * c, speed * s, 0.0),
-                (0.0, 0.0, 0.0))
-    if code == PATH_ORBIT:
-        w = speed / radius
-        a = h + w * t
-        c, s = math.cos(a), math.sin(a)
-        return ((cx + radius * c, cy + radius * s, alt), (-speed * s, speed * c, 0.0),
-                (-speed * w * c, -speed * w * s, 0.0))
-    return (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+        return ((speed * t * c, speed * t * s, z), (speed * c, speed * s, vz), (0.0, 0.0, az))
+    w = path[8]
+    a = h + w * t
+    c, s = math.cos(a), math.sin(a)
+    return ((cx + radius * c, cy + radius * s, z), (-radius * w * s, radius * w * c, vz),
+            (-radius * w * w * c, -radius * w * w * s, az))
 
 
 @jitable
@@ -135,5 +193,6 @@ def path_attitude_kernel(t: float, path, gravity_m_s2: float) -> tuple:
         return 0.0, 0.0, 0.0
     if code == PATH_STRAIGHT:
         return path[6], 0.0, 0.0
-    w = path[1] / path[3]
-    return path[6] + w * t + 0.5 * math.pi, -math.atan(path[1] * w / gravity_m_s2), w
+    w = path[8]
+    quarter = 0.5 * math.pi if w >= 0.0 else -0.5 * math.pi
+    return path[6] + w * t + quarter, -math.atan(path[1] * w / gravity_m_s2), w

@@ -9,7 +9,7 @@ from gimbal_ros.schema import REALTIME_PRIORITY_PARAMETER, Schema
 
 from .base_motion import PROFILES, BaseMotionConfig
 from .encoder import EncoderConfig
-from .flight_path import FLIGHT_PATHS, PATH_ATTITUDES, FlightPathConfig
+from .flight_path import FLIGHT_PATHS, ORBIT_DIRECTIONS, PATH_ATTITUDES, FlightPathConfig
 from .imu import ATTITUDE_OUTPUTS, ESTIMATORS, IMU_GRADES, ImuConfig
 from .payload_imu import PayloadImuConfig
 from .joint_world import FRICTION_MODELS, CableConfig, DriveConfig, FrictionConfig
@@ -111,8 +111,8 @@ SIM_SCHEMA = Schema('gimbal_sim', {
     'base_motion.vibration_seed': ('Vibration seed', 11, READ_ONLY),
     'flight_path.profile': ('Where the vehicle flies (world ENU): none (at the origin) | '
                             'straight (straight and level) | orbit (a circle about center_m, '
-                            'counter-clockwise; its centripetal acceleration acts on the base); '
-                            'published as /sim/base_pose', 'none',
+                            'either way: flight_path.direction; its centripetal acceleration '
+                            'acts on the base); published as /sim/base_pose', 'none',
                             {'read_only': True, 'choices': FLIGHT_PATHS}),
     'flight_path.speed_m_s': ('Ground speed (m/s)', 25.0, {'read_only': True, 'minimum': 0.0,
                                                           'maximum': 1000.0}),
@@ -128,6 +128,14 @@ SIM_SCHEMA = Schema('gimbal_sim', {
                              'vehicle holding its heading) | coordinated: an aircraft facing '
                              'along the path, banked into the orbit (the profile rides on it)',
                              'level', {'read_only': True, 'choices': PATH_ATTITUDES}),
+    'flight_path.direction': ('orbit: ccw (counter-clockwise seen from above, a left turn) | '
+                              'cw', 'ccw', {'read_only': True, 'choices': ORBIT_DIRECTIONS}),
+    'flight_path.heave_amplitude_m': ('A vertical oscillation of the path, z += A sin(2 pi t / '
+                                      'T) (m; the attitude does not pitch with it); 0 = level',
+                                      0.0, {'read_only': True, 'minimum': 0.0,
+                                            'maximum': 1000.0}),
+    'flight_path.heave_period_s': ('Its period T (s)', 12.0,
+                                   {'read_only': True, 'minimum': 0.1, 'maximum': 3600.0}),
     'flight_path.pose_rate_hz': ('Rate of /sim/base_pose (Hz; divides rate_hz)', 100.0,
                                  {'read_only': True, 'minimum': 1.0, 'maximum': 10000.0}),
     'imu.rate_hz': ('IMU sample rate (Hz); must divide rate_hz', 1000.0, READ_ONLY),
