@@ -1,7 +1,9 @@
 """The GNSS/INS of the IMU model (gimbal_model.gnss_ins, imu.estimator gnss_ins) against its
 closed forms: at rest an accelerometer bias stays a tilt of b_a / g while the gyro bias is found;
-in a steady turn the bias and the tilt separate; a gyro misalignment then leaves a body-fixed
-tilt that no GNSS velocity can tell from an accelerometer bias (the INS's floor in an orbit).
+in a steady turn the bias and the tilt separate; turns both ways separate the gyro misalignment
+from its bias; in level coordinated turns the misalignment's rotation of the gyro axes becomes
+the attitude error, hidden behind an accelerometer bias, until the specific force changes (a
+heave).
 """
 import math
 
@@ -76,20 +78,63 @@ def test_a_steady_turn_separates_the_accelerometer_bias_from_the_tilt(estimator,
     np.testing.assert_allclose(imu.ins_accel_bias[:2], b_a[:2], atol=3e-3)
 
 
-def test_in_a_steady_turn_a_gyro_misalignment_leaves_a_tilt_of_its_own_size():
-    """phi' = -R_hat (M - I) omega_B, constant in the body in a steady turn at W: the error
-    turns with the body, a tilt of |horizontal part of R (M - I) R^T W e3| / W, which is what an
-    accelerometer bias does too: the filter cannot remove it (it explains it by a bias)."""
+def _calibrated(heave_m: float, seed: int = 4) -> tuple:
+    """A GNSS/INS after a ground alignment, a figure-eight calibration heaving by ``heave_m``
+    and two turns of the orbit, its gyro misaligned and its accelerometer biased: ``(imu,
+    body-frame attitude error (3,), rotation vector a (3,) of the misalignment's antisymmetric
+    part (S - S^T) / 2 = [a x])``."""
     motion = BaseMotion(BaseMotionConfig(), G, ORBIT)
-    imu = ImuModel(_ins(gyro_misalignment_rad=2e-3, in_flight_s=2 * TURN_S, seed=5), G, motion)
+    imu = ImuModel(_ins(gyro_misalignment_rad=2e-3, accel_bias_m_s2=0.05,
+                        ground_alignment_s=120.0, calibration_s=2 * TURN_S,
+                        calibration_heave_m=heave_m,
+                        in_flight_s=2 * TURN_S, seed=seed), G, motion)
     rot0 = np.asarray(motion(0.0).rotation_world_from_base)
-    wz = 25.0 / 300.0
-    e_world = rot0 @ (imu.args.gyro_matrix - np.eye(3)) @ rot0.T @ np.array([0.0, 0.0, wz])
-    predicted = math.hypot(e_world[0], e_world[1]) / wz
-    tilt = np.linalg.norm(_attitude_error(imu, rot0)[:2])
-    print(f'\nmisalignment tilt {tilt * 1e3:.3f} mrad, predicted {predicted * 1e3:.3f} mrad')
-    assert predicted > 1e-3
-    assert tilt == pytest.approx(predicted, rel=0.35)
+    skew = 0.5 * (imu.args.gyro_matrix - imu.args.gyro_matrix.T)
+    return imu, rot0.T @ _attitude_error(imu, rot0), np.array([skew[2, 1], skew[0, 2], skew[1, 0]])
+
+
+def test_level_coordinated_turns_take_the_gyro_misalignment_for_the_attitude():
+    """A GNSS/INS takes the gyro triad's axes for the body's. Where they are rotated by ``a``
+    against the accelerometers' (the antisymmetric part of the misalignment), the estimate
+    turns by ``-a`` and an accelerometer bias explains the specific force, as long as that stays
+    on the body z axis at one magnitude: a level coordinated turn, either way round. The roll
+    part stays (the filter's own sd says it cannot tell); a heave (the specific force's
+    magnitude changing, bias constant, tilt proportional) separates it."""
+    imu, err, a = _calibrated(heave_m=0.0)
+    sd_level = math.sqrt(imu.ins_covariance[3, 3] + imu.ins_covariance[4, 4])
+    print(f'\nlevel figure-eight: body roll error {err[0] * 1e3:.3f} mrad, -a_x '
+          f'{-a[0] * 1e3:.3f} mrad, filter tilt sd {sd_level * 1e3:.3f} mrad')
+    assert abs(a[0]) > 2e-3
+    assert err[0] == pytest.approx(-a[0], rel=0.35)
+    assert sd_level > 1e-3
+    imu, err, a = _calibrated(heave_m=10.0)
+    sd_heave = math.sqrt(imu.ins_covariance[3, 3] + imu.ins_covariance[4, 4])
+    tilt = np.linalg.norm(err[:2])
+    print(f'heaving 10 m: body roll error {err[0] * 1e3:.3f} mrad, tilt {tilt * 1e3:.3f} mrad, '
+          f'filter tilt sd {sd_heave * 1e3:.3f} mrad')
+    assert sd_heave < 0.35 * sd_level
+    assert tilt < min(3 * sd_heave, 0.25 * abs(a[0]))
+
+
+def test_turns_both_ways_separate_the_misalignment_from_the_gyro_bias():
+    """phi' = -R_hat (db_g + dS omega): with omega of one sign only (one turn direction after
+    a ground alignment) the rate error dS omega is partly taken for a bias; the figure-eight
+    flips omega's vertical part and the misalignment's column of it is found (its estimate
+    error well inside its prior)."""
+    motion = BaseMotion(BaseMotionConfig(), G, ORBIT)
+    cfg = dict(gyro_misalignment_rad=2e-3, gyro_turn_on_bias_rad_s=1e-4, ground_alignment_s=120.0,
+               in_flight_s=2 * TURN_S, seed=5)
+    errors = {}
+    for calibration_s in (0.0, TURN_S):
+        imu = ImuModel(_ins(**cfg, calibration_s=calibration_s), G, motion)
+        d_s = imu.args.gyro_matrix - np.eye(3) - imu.args.ins_scale
+        sd = np.sqrt(np.diag(imu.ins_covariance)[12:21]).reshape(3, 3)
+        errors[calibration_s] = (np.abs(d_s[:2, 2]).max(), sd[:2, 2].max())
+        print(f'\ncalibration {calibration_s:.0f} s: misalignment column error '
+              f'{d_s[:2, 2] * 1e3} mrad, filter sd {sd[:2, 2] * 1e3} mrad')
+    one_way, both_ways = errors[0.0], errors[TURN_S]
+    assert both_ways[1] < 0.2 * one_way[1]
+    assert both_ways[0] < 3 * both_ways[1] + 1e-5
 
 
 def test_the_ins_settings_are_checked():
@@ -99,6 +144,8 @@ def test_the_ins_settings_are_checked():
         _ins(gnss_rate_hz=3.0)
     with pytest.raises(ImuConfigError, match='in_flight_s'):
         _ins(in_flight_s=-1.0)
+    with pytest.raises(ImuConfigError, match='calibration_s needs flight_path.profile orbit'):
+        ImuModel(_ins(calibration_s=10.0), G)
 
 
 def test_the_attitude_study_turns_attitude_noise_into_its_pointing_error():

@@ -1,16 +1,17 @@
 """The gimbal manager's region of interest through the whole stack in lockstep: an aircraft
 orbits the ROI in a coordinated turn (scenario orbit_roi, the base shaking) and the LOS error to
 it, from the bag's truth (base attitude, joint states, vehicle pose), is within 2 mrad RMS
-(measured 0.251 mrad ideal, 0.939 mrad realistic with a tactical IMU).
+(measured 0.251 mrad ideal, 0.358 mrad realistic, 0.313 mrad realistic with a tactical IMU).
 
-On the ideal world, and on the realistic world with a tactical-grade IMU (overlay
-imu_tactical), its attitude estimated by the scenario's GNSS/INS (imu.estimator gnss_ins, with
-a ground alignment and two turns of history). With the realistic world's own industrial IMU it
-is not (measured 3.16 mrad RMS; 4.49 with the complementary filter): pointing at an absolute
-place takes the IMU's absolute tilt, and in a steady turn the industrial gyro's misalignment
-leaves a tilt of its own size that no GNSS velocity separates from an accelerometer bias
-(tests/test_gnss_ins.py; over 16 IMU seeds the attitude alone gives at most 2 mrad in 10:
-python -m gimbal_loop.attitude_study).
+On the ideal world, on the realistic world (its industrial IMU) and on the realistic world with
+a tactical-grade IMU (overlay imu_tactical), the attitude estimated by the scenario's GNSS/INS
+(imu.estimator gnss_ins, with a ground alignment, a calibration manoeuvre and two turns of
+history). Pointing at an absolute place takes the IMU's absolute tilt: in level coordinated
+turns the industrial gyro's misalignment would leave a tilt of its own size that no GNSS
+velocity separates from an accelerometer bias (3.16 mrad RMS before the calibration
+manoeuvre); the calibration's turn the other way round and its heave separate them
+(tests/test_gnss_ins.py; over 16 IMU seeds the attitude alone: python -m
+gimbal_loop.attitude_study).
 """
 import math
 import os
@@ -58,8 +59,9 @@ def roi_errors(bag: Path, roi, settle_s: float):
     return np.array(out)
 
 
-@pytest.mark.parametrize('world', [(), ('--world', 'realistic', '--overlay', 'imu_tactical')],
-                         ids=['ideal', 'realistic_tactical_imu'])
+@pytest.mark.parametrize('world', [(), ('--world', 'realistic'),
+                                   ('--world', 'realistic', '--overlay', 'imu_tactical')],
+                         ids=['ideal', 'realistic', 'realistic_tactical_imu'])
 def test_orbit_with_the_roi_at_its_centre(tmp_path, world):
     proc = subprocess.run(['bash', os.path.join(ROOT, 'scripts', 'run_stack.sh'), '--out',
                            str(tmp_path), '--scenario', 'orbit_roi', '--duration', '8.0',

@@ -35,17 +35,24 @@ complementary filter takes for a tilt, once the vehicle turns. GNSS velocity is 
 path's (:mod:`gimbal_sim.flight_path`; the antenna does not see the gimbal's vibration) plus
 white noise ``gnss_velocity_noise_m_s``.
 
-History (``ground_alignment_s``, ``in_flight_s``; :meth:`ImuModel.run_history`): by default
-the filter starts at t = 0 as after a level alignment at rest. A vehicle that has been flying
-has an estimate that has converged: with ``in_flight_s > 0`` the filter runs on the flight
-path and base motion over ``[-in_flight_s, 0)`` first (its own noise stream, ``seed + 3``),
-and with ``ground_alignment_s > 0`` before that on a static, level base at the flight's first
-heading (the ground alignment, with zero-velocity updates, that finds the gyro biases), whose
-error is carried into the flight in the base frame (``R_hat <- R_flight R_ground^T
-R_hat``).
+History (``ground_alignment_s``, ``calibration_s``, ``in_flight_s``;
+:meth:`ImuModel.run_history`): by default the filter starts at t = 0 as after a level
+alignment at rest. A vehicle that has been flying has an estimate that has converged: with
+``in_flight_s > 0`` the filter runs on the flight path and base motion over ``[-in_flight_s,
+0)`` first (its own noise stream, ``seed + 3``); with ``calibration_s > 0`` (an orbit
+only) before that a calibration manoeuvre: the orbit the other way round through the
+in-flight history's first point
+(:meth:`gimbal_sim.flight_path.FlightPathConfig.reversed_orbit_at`, a figure-eight) while
+climbing and descending by ``calibration_heave_m`` every ``calibration_heave_period_s``; and
+with
+``ground_alignment_s > 0`` before all that on a static, level base at the flight's first
+heading (the ground alignment, with zero-velocity updates, that finds the gyro biases). From
+one leg to the next the filter's error is carried in the base frame (``R_hat <- R_next
+R_prev^T R_hat``, the velocity error kept).
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import deque
 from dataclasses import dataclass, fields
@@ -56,8 +63,8 @@ import numpy as np
 from gimbal_model.attitude_filter import (complementary_filter_step, level_alignment,
                                           small_rotation)
 from gimbal_model.base_state import BaseState
-from gimbal_model.gnss_ins import (BA, BG, DV, INS_STATES, PHI, ins_correct, ins_mechanize,
-                                   ins_propagate_covariance)
+from gimbal_model.gnss_ins import (BA, BG, DV, INS_MEAN, INS_STATES, MS, PHI, ins_correct,
+                                   ins_mechanize, ins_propagate_covariance)
 from gimbal_model.jit import jitable, kernel
 from gimbal_model.vec3 import mat3_mat3, mat3_vec_tuple, mat3t_vec
 
@@ -133,9 +140,12 @@ class ImuConfig:
         ``gnss_ins``: rate of the GNSS velocity and heading updates (Hz; divides ``rate_hz``).
     gnss_velocity_noise_m_s : float
         ``gnss_ins``: white noise of the GNSS velocity, per axis (m/s).
-    ground_alignment_s, in_flight_s : float
+    ground_alignment_s, calibration_s, in_flight_s : float
         ``estimated``: the history before t = 0 (module docstring): a static ground alignment
-        of this length (s), then this long on the flight path (s); 0 = none.
+        of this length (s), a calibration manoeuvre this long (s; an orbit only: the orbit the
+        other way round, heaving), then this long on the flight path (s); 0 = none.
+    calibration_heave_m, calibration_heave_period_s : float
+        The calibration manoeuvre's vertical oscillation (m, s; :mod:`gimbal_sim.flight_path`).
     acceleration_aiding_hz : float
         ``estimated``, ``complementary``: 0 for an unaided filter (it takes every sustained
         acceleration, e.g. an orbit's centripetal one, for gravity and tilts); > 0 for an aided
@@ -172,6 +182,9 @@ class ImuConfig:
     gnss_rate_hz: float = 10.0
     gnss_velocity_noise_m_s: float = 0.05
     ground_alignment_s: float = 0.0
+    calibration_s: float = 0.0
+    calibration_heave_m: float = 10.0
+    calibration_heave_period_s: float = 12.0
     in_flight_s: float = 0.0
     latency_s: float = 0.0
     seed: int = 7
@@ -224,6 +237,7 @@ class ImuConfig:
     def history(self) -> bool:
         """The filter runs a history before t = 0 (:meth:`ImuModel.run_history`)."""
         return self.attitude == 'estimated' and (self.ground_alignment_s > 0
+                                                  or self.calibration_s > 0
                                                   or self.in_flight_s > 0)
 
     @property
@@ -323,10 +337,11 @@ class ImuArgs(NamedTuple):
     ins: bool                    # the GNSS/INS (est_rot, est_bias: its R_hat and gyro bias)
     ins_vel: np.ndarray          # (3,) state: velocity (m/s, world)
     ins_accel_bias: np.ndarray   # (3,) state: accelerometer bias estimate (m/s^2)
-    ins_cov: np.ndarray          # (12, 12) state: error covariance
-    ins_cov0: np.ndarray         # (12,) its initial diagonal
-    ins_mean: np.ndarray         # (13,) state: sums since the last covariance propagation
-    ins_psd: np.ndarray          # (4,) noise densities squared of the filter's model
+    ins_scale: np.ndarray        # (3, 3) state: gyro scale-factor and misalignment estimate
+    ins_cov: np.ndarray          # (21, 21) state: error covariance
+    ins_cov0: np.ndarray         # (21,) its initial diagonal
+    ins_mean: np.ndarray         # (16,) state: sums since the last covariance propagation
+    ins_psd: np.ndarray          # (5,) noise densities squared of the filter's model
     ins_count: np.ndarray        # (1,) state: samples since the last aiding epoch
     gnss_every: int              # samples per aiding epoch
     gnss_sigma: float            # GNSS velocity noise (m/s)
@@ -384,18 +399,19 @@ def ins_filter_step(args, gyro, accel, heading_rad: float, velocity_world, z,
         vel[:] = velocity_world
         args.ins_cov[:, :] = np.diag(args.ins_cov0)
         return r.copy()
-    ins_mechanize(r, vel, args.est_bias, bias_a, gyro, accel, args.gravity, args.dt, mean)
+    ins_mechanize(r, vel, args.est_bias, bias_a, args.ins_scale, gyro, accel, args.gravity,
+                  args.dt, mean)
     args.ins_count[0] += 1.0
     epoch = args.ins_count[0] >= args.gnss_every
-    if epoch or mean[12] >= INS_COVARIANCE_EVERY:
+    if epoch or mean[INS_MEAN - 1] >= INS_COVARIANCE_EVERY:
         ins_propagate_covariance(args.ins_cov, mean, args.ins_psd, args.dt)
     if epoch:
         args.ins_count[0] = 0.0
         v = np.empty(3)
         for i in range(3):
             v[i] = velocity_world[i] + args.gnss_sigma * z[28 + i]
-        ins_correct(r, vel, args.est_bias, bias_a, args.ins_cov, v, args.gnss_sigma,
-                    heading_rad, max(args.heading_sigma, 1e-6))
+        ins_correct(r, vel, args.est_bias, bias_a, args.ins_scale, args.ins_cov, v,
+                    args.gnss_sigma, heading_rad, max(args.heading_sigma, 1e-6))
     return r.copy()
 
 
@@ -499,13 +515,15 @@ def imu_history_kernel(t0: float, dt: float, ground: bool, rot_ground, motion_ar
 
 
 def ins_model(cfg: ImuConfig, gravity_m_s2: float) -> tuple:
-    """``(initial covariance diagonal (12,), noise densities squared (4,))`` of the GNSS/INS
+    """``(initial covariance diagonal (21,), noise densities squared (5,))`` of the GNSS/INS
     for the grade ``cfg``: the filter's own model of its sensors (tuning, from the datasheet
     figures). Initial errors: velocity the GNSS noise; tilt the accelerometer bias's ``b_a / g``
-    plus 1 mrad, heading the heading aid's noise plus 1 mrad; the biases their datasheet
-    figures. Noise: the gyro's and the accelerometer's white-noise densities; the
+    plus 1 mrad, heading the heading aid's noise plus 1 mrad; the biases, the scale factor
+    (``dS`` diagonal) and the misalignment (off-diagonal) their datasheet figures (0: the
+    states stay at zero). Noise: the gyro's and the accelerometer's white-noise densities; the
     accelerometer bias may walk by its own size in an hour, the gyro bias by its bias
-    instability over 100 s (plus its random walk)."""
+    instability over 100 s (plus its random walk); the scale factor and misalignment are
+    constant."""
     tilt = cfg.accel_bias_m_s2 / gravity_m_s2 + 1e-3
     bias_g = max(cfg.gyro_turn_on_bias_rad_s, float(np.linalg.norm(cfg.gyro_bias_rad_s)),
                  cfg.gyro_bias_instability_rad_s, 1e-6)
@@ -514,11 +532,14 @@ def ins_model(cfg: ImuConfig, gravity_m_s2: float) -> tuple:
     cov0[PHI:PHI + 3] = (tilt ** 2, tilt ** 2, (cfg.heading_noise_rad + 1e-3) ** 2)
     cov0[BA:BA + 3] = max(cfg.accel_bias_m_s2, 1e-4) ** 2
     cov0[BG:BG + 3] = bias_g ** 2
+    scale = np.full((3, 3), cfg.gyro_misalignment_rad ** 2)
+    np.fill_diagonal(scale, cfg.gyro_scale_factor_error ** 2)
+    cov0[MS:MS + 9] = scale.ravel()
     psd = np.array([max(cfg.accel_noise_density_m_s2_sqrt_hz, 1e-6) ** 2,
                     max(cfg.gyro_noise_density_rad_s_sqrt_hz, 1e-7) ** 2,
                     max(cfg.accel_bias_m_s2, 1e-4) ** 2 / 3600.0,
                     cfg.gyro_bias_random_walk_rad_s2_sqrt_hz ** 2
-                    + cfg.gyro_bias_instability_rad_s ** 2 * 2.0 / 100.0 + 1e-18])
+                    + cfg.gyro_bias_instability_rad_s ** 2 * 2.0 / 100.0 + 1e-18, 0.0])
     return cov0, psd
 
 
@@ -566,8 +587,9 @@ class ImuModel:
             float(cfg.heading_gain_rad_s), float(cfg.heading_noise_rad), dt,
             1.0 - math.exp(-2 * math.pi * cfg.acceleration_aiding_hz * dt)
             if cfg.acceleration_aiding_hz else 0.0, np.zeros(4),
-            cfg.ins, np.zeros(3), np.zeros(3), np.zeros((INS_STATES, INS_STATES)),
-            ins_cov0, np.zeros(13), ins_psd, np.zeros(1),
+            cfg.ins, np.zeros(3), np.zeros(3), np.zeros((3, 3)),
+            np.zeros((INS_STATES, INS_STATES)), ins_cov0, np.zeros(INS_MEAN), ins_psd,
+            np.zeros(1),
             int(round(cfg.rate_hz / cfg.gnss_rate_hz)) if cfg.ins else 1,
             float(cfg.gnss_velocity_noise_m_s))
         self._path = (motion.kernel_args.path if motion is not None
@@ -581,38 +603,67 @@ class ImuModel:
 
     def run_history(self) -> None:
         """The filter's history before t = 0 (module docstring): ``ground_alignment_s`` at rest
-        on a level base at the flight's first heading, then ``in_flight_s`` on the base motion
-        and flight path; its own noise stream (``seed + 3``), so that the samples from t = 0
-        draw what they draw without a history. Called by the constructor."""
+        on a level base at the flight's first heading, ``calibration_s`` on the reversed and
+        heaving orbit, then ``in_flight_s`` on the base motion and flight path; its own noise
+        stream (``seed + 3``), so that the samples from t = 0 draw what they draw without a
+        history. Called by the constructor.
+
+        Raises
+        ------
+        ImuConfigError
+            ``calibration_s > 0`` without an orbit to reverse.
+        """
         cfg, dt = self.cfg, 1.0 / self.cfg.rate_hz
         motion = self.motion or BaseMotion(BaseMotionConfig(), self.gravity)
         margs = motion.kernel_args
+        n_flight = int(round(cfg.in_flight_s * cfg.rate_hz))
+        n_cal = int(round(cfg.calibration_s * cfg.rate_hz))
+        t_flight = -n_flight * dt
+        legs = [(margs, t_flight, n_flight)]
+        if n_cal:
+            if motion.path.profile != 'orbit':
+                raise ImuConfigError('imu.calibration_s needs flight_path.profile orbit, '
+                                     f'not {motion.path.profile!r}')
+            reverse = dataclasses.replace(
+                motion.path.reversed_orbit_at(t_flight),
+                heave_amplitude_m=cfg.calibration_heave_m,
+                heave_period_s=cfg.calibration_heave_period_s)
+            legs.insert(0, (margs._replace(path=reverse.as_array()), t_flight - n_cal * dt,
+                            n_cal))
         rng = np.random.default_rng(cfg.seed + 3)
         history = kernel(imu_history_kernel)
-        n_flight = int(round(cfg.in_flight_s * cfg.rate_hz))
-        t_flight = -n_flight * dt
-        rot_flight = np.ascontiguousarray(base_state_kernel(t_flight, margs)[0])
-        heading = math.atan2(rot_flight[1, 0], rot_flight[0, 0])
+        rot_first = np.ascontiguousarray(base_state_kernel(legs[0][1], legs[0][0])[0])
+        heading = math.atan2(rot_first[1, 0], rot_first[0, 0])
         c, s = math.cos(heading), math.sin(heading)
         rot_ground = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         n_ground = int(round(cfg.ground_alignment_s * cfg.rate_hz))
         chunk = 10000
 
-        def run(ground: bool, t0: float, n: int) -> None:
+        def run(ground: bool, leg_args, t0: float, n: int) -> None:
             for k0 in range(0, n, chunk):
                 z = rng.standard_normal((min(chunk, n - k0), cfg.draws_per_sample))
-                history(t0 + k0 * dt, dt, ground, rot_ground, margs, z, self.args)
+                history(t0 + k0 * dt, dt, ground, rot_ground, leg_args, z, self.args)
 
-        run(True, t_flight - n_ground * dt, n_ground)
-        if n_ground:  # carry the ground alignment's error into the flight
-            turn = rot_flight @ rot_ground.T
+        def carry(rot_prev, vel_prev, leg_args, t0: float) -> None:
+            rot_next = np.ascontiguousarray(base_state_kernel(t0, leg_args)[0])
+            turn = rot_next @ np.asarray(rot_prev).T
             self.args.est_rot[:, :] = turn @ self.args.est_rot
-            _, vel, _ = self._path_kernel(t_flight, self._path)
-            self.ins_velocity[:] += np.asarray(vel)
+            _, vel, _ = flight_path_kernel(t0, leg_args.path)
+            self.ins_velocity[:] += np.asarray(vel) - np.asarray(vel_prev)
             block = np.eye(INS_STATES)
             block[PHI:PHI + 3, PHI:PHI + 3] = turn
             self.args.ins_cov[:, :] = block @ self.args.ins_cov @ block.T
-        run(False, t_flight, n_flight)
+
+        t_first = legs[0][1]
+        run(True, margs, t_first - n_ground * dt, n_ground)
+        prev = (rot_ground, np.zeros(3)) if n_ground else None
+        for leg_args, t0, n in legs:
+            if prev is not None and self.args.est_init[0] != 0.0:
+                carry(prev[0], prev[1], leg_args, t0)
+            run(False, leg_args, t0, n)
+            t_end = t0 + n * dt
+            prev = (np.ascontiguousarray(base_state_kernel(t_end, leg_args)[0]),
+                    np.asarray(flight_path_kernel(t_end, leg_args.path)[1]))
 
     def truth(self, t: float, base: BaseState) -> ImuSample:
         return ImuSample(t, np.asarray(base.rotation_world_from_base),
@@ -644,7 +695,7 @@ class ImuModel:
 
     @property
     def ins_covariance(self) -> np.ndarray:
-        """The GNSS/INS's error covariance (12, 12: ``dv, phi, db_a, db_g``; a view)."""
+        """The GNSS/INS's error covariance (21, 21: ``dv, phi, db_a, db_g, dS``; a view)."""
         return self.args.ins_cov
 
     @property

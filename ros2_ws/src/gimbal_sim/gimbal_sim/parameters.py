@@ -199,6 +199,17 @@ SIM_SCHEMA = Schema('gimbal_sim', {
     'imu.ground_alignment_s': ('estimated: a static ground alignment this long (s) before the '
                                'in-flight history (finds the gyro biases); 0 = none', 0.0,
                                {'read_only': True, 'minimum': 0.0, 'maximum': 3600.0}),
+    'imu.calibration_s': ('estimated: a calibration manoeuvre this long (s) between the '
+                          'ground alignment and the in-flight history: the orbit the other way '
+                          'round (a figure-eight) while climbing and descending; turns both '
+                          'ways and a changing specific force separate the gyro misalignment '
+                          'from its bias and a tilt from the accelerometer bias; '
+                          'flight_path.profile orbit only; 0 = none', 0.0,
+                          {'read_only': True, 'minimum': 0.0, 'maximum': 3600.0}),
+    'imu.calibration_heave_m': ('The calibration manoeuvre\'s climb and descent amplitude (m)',
+                                10.0, {'read_only': True, 'minimum': 0.0, 'maximum': 1000.0}),
+    'imu.calibration_heave_period_s': ('Its period (s)', 12.0,
+                                       {'read_only': True, 'minimum': 0.1, 'maximum': 3600.0}),
     'imu.in_flight_s': ('estimated: the filter has run this long (s) on the flight path and '
                         'base motion before t = 0 (a vehicle already flying); 0 = it starts at '
                         't = 0 from a level alignment', 0.0,

@@ -18,11 +18,17 @@ gimbal_sim:
     # attitude (ideal world).
     imu.acceleration_aiding_hz: 5.0
     # With imu.attitude estimated, that attitude is a GNSS/INS's (velocity and heading aiding,
-    # gyro and accelerometer biases), which has been running: a 120 s ground alignment (finds
-    # the gyro biases), then 150 s (two turns) on this orbit before t = 0, which separates the
-    # accelerometer bias from the tilt (imu.acceleration_aiding_hz then does not apply).
+    # gyro and accelerometer biases, gyro scale factor and misalignment), which has been
+    # running: a 120 s ground alignment (finds the gyro biases), a 150 s calibration manoeuvre
+    # (a turn the other way round, climbing and descending 10 m every 12 s: separates the gyro
+    # misalignment from its bias, and a tilt from the accelerometer bias, which a level
+    # coordinated turn alone cannot), then 150 s (two turns) on this orbit before t = 0
+    # (imu.acceleration_aiding_hz then does not apply).
     imu.estimator: gnss_ins
     imu.ground_alignment_s: 120.0
+    imu.calibration_s: 150.0
+    imu.calibration_heave_m: 10.0
+    imu.calibration_heave_period_s: 12.0
     imu.in_flight_s: 150.0
     base_motion.profile: shake
     base_motion.amplitude_rad: [0.03, 0.03, 0.03]
