@@ -104,5 +104,24 @@ def kernel(fn):
     return compiled(fn) if kernel_mode() == 'compiled' else fn
 
 
-__all__ = ['jitable', 'compiled', 'kernel', 'kernel_mode', 'kernel_cache_dir',
-           'kernel_packages']
+def fixed_type_kernel(fn, *example_args):
+    """Kernel ``fn`` for a call site that builds every argument itself, with the types of
+    ``example_args`` (the same dtype, dimensions and layout of each array, the same scalar
+    kinds, the same named-tuple types) on every call: compiled, the entry point of that one
+    signature, found (or compiled, or loaded from the cache) here, not on every call; otherwise
+    ``fn`` itself.
+
+    The dispatcher of :func:`kernel` works out the type of every argument on every call, and a
+    named tuple of some thirty arrays (a plant's or an IMU's settings and state) costs it about
+    5 us; the entry point only unboxes them. It does not check them either: an argument of
+    another type is read as the signature's type, so only call sites that convert their
+    arguments (``np.array(x, dtype=float)``, ``float(t)``) may use this.
+    """
+    dispatcher = kernel(fn)
+    if dispatcher is fn:
+        return fn
+    return dispatcher.compile(tuple(numba.typeof(a) for a in example_args))
+
+
+__all__ = ['jitable', 'compiled', 'kernel', 'fixed_type_kernel', 'kernel_mode',
+           'kernel_cache_dir', 'kernel_packages']

@@ -14,7 +14,7 @@ from typing import NamedTuple
 import numpy as np
 
 from gimbal_model.base_state import BaseState
-from gimbal_model.jit import jitable, kernel
+from gimbal_model.jit import fixed_type_kernel, jitable
 from gimbal_model.rotations import euler_zyx_matrix, zyx_from_trig_into
 
 from .flight_path import FlightPathConfig, flight_path_kernel, path_attitude_kernel
@@ -424,7 +424,7 @@ class BaseMotion:
         self._kernel_args = BaseMotionArgs(PROFILE_CODES[cfg.profile], sines.amplitude_rad,
                                            sines._w, sines._aw, sines._aww, sines.phase_rad,
                                            window, *vib, *record, path.as_array())
-        self._state_kernel = kernel(base_state_kernel)
+        self._state_kernel = fixed_type_kernel(base_state_kernel, 0.0, self._kernel_args)
 
     @staticmethod
     def _vibration_sines(cfg) -> np.ndarray:

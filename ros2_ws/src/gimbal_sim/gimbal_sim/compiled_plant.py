@@ -15,7 +15,7 @@ import numpy as np
 
 from gimbal_model.dynamics import model_array
 from gimbal_model.moving_base import moving_base_accel_tuple
-from gimbal_model.jit import jitable, kernel
+from gimbal_model.jit import fixed_type_kernel, jitable
 from gimbal_model.params import GimbalParams
 
 from .base_motion import BaseMotion, BaseMotionConfig, base_state_kernel
@@ -115,7 +115,9 @@ class CompiledPlant:
         self.params = (model_array(params), np.array(params.effort_limit_nm, dtype=float),
                        make_base_stages(motion.kernel_args, substeps), world.settings,
                        world.state, motion.kernel_args)
-        self._step = kernel(plant_step_kernel)
+        # step() converts every argument: one signature, called at its entry point
+        self._step = fixed_type_kernel(plant_step_kernel, 0.0, np.zeros(4), np.zeros(2), 0.0, 0,
+                                       self.params)
 
     def step(self, t: float, x, u, dt: float, substeps: int) -> np.ndarray:
         """State after one control period ``dt`` (s) from ``x`` at ``t`` with torque ``u``."""

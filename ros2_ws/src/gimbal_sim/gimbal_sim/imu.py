@@ -65,7 +65,7 @@ from gimbal_model.attitude_filter import (complementary_filter_step, level_align
 from gimbal_model.base_state import BaseState
 from gimbal_model.gnss_ins import (BA, BG, DV, INS_MEAN, INS_STATES, MS, PHI, ins_correct,
                                    ins_mechanize, ins_propagate_covariance)
-from gimbal_model.jit import jitable, kernel
+from gimbal_model.jit import fixed_type_kernel, jitable, kernel
 from gimbal_model.vec3 import mat3_mat3, mat3_vec_tuple, mat3t_vec
 
 from .base_motion import BaseMotion, BaseMotionConfig, base_state_kernel
@@ -595,8 +595,11 @@ class ImuModel:
         self._path = (motion.kernel_args.path if motion is not None
                       else FlightPathConfig().as_array())
         self._path_kernel = kernel(flight_path_kernel)
-        self._kernel = kernel(imu_measure_kernel)
         self._velocity = np.zeros(3)
+        # measure() converts every argument: one signature, called at its entry point
+        self._kernel = fixed_type_kernel(imu_measure_kernel, np.eye(3), np.zeros(3), np.zeros(3),
+                                         self._velocity, np.zeros(cfg.draws_per_sample),
+                                         self.args)
         self.queue: deque[ImuSample] = deque()
         if cfg.history:
             self.run_history()

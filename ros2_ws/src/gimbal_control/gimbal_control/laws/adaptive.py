@@ -7,7 +7,7 @@ from gimbal_model.dynamics import (NONNEGATIVE_PARAMETERS, PARAMETER_NAMES, POSI
                                    parameter_vector)
 from gimbal_model.jit import kernel
 
-from .base import ControlLaw, ControlOutput, as_vector
+from .base import ControlLaw, ControlOutput, as_vector, typed_entry
 from .config import AdaptiveConfig, CommonConfig
 from .kernels import OUT_SIZE, AdaptiveArgs, adaptive_kernel
 
@@ -74,6 +74,7 @@ class AdaptiveLaw(ControlLaw):
 
     def _build_args(self) -> AdaptiveArgs:
         self._args = self.kernel_args()
+        self._kernel = typed_entry(adaptive_kernel, (), (self._args, self._out))
         return self._args
 
     def compute(self, state, reference, dt) -> ControlOutput:

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gimbal_model.dynamics import ClosedFormDynamics
-from gimbal_model.jit import kernel
+from gimbal_model.jit import fixed_type_kernel, kernel
 from gimbal_model.params import GimbalParams
 
 from .config import CommonConfig
@@ -84,9 +84,24 @@ _INERT_ROBUST_ARGS = (False, np.zeros((2, 6)), 1.0, 1.0, False, np.eye(2))
 
 
 def as_vector(v) -> np.ndarray:
-    """A fresh writable float64 copy: every kernel call sees one argument type (so the compiled
-    kernel is compiled once), and no caller's array is aliased."""
-    return np.array(v, dtype=float)
+    """A fresh writable float64 copy of a joint vector, shape (2,): every kernel call sees one
+    argument type (the kernel is called at the entry point of that signature:
+    :func:`gimbal_model.jit.fixed_type_kernel`), and no caller's array is aliased.
+
+    Raises
+    ------
+    ValueError
+        ``v`` does not hold two values.
+    """
+    return np.array(v, dtype=float).reshape(2)
+
+
+def typed_entry(fn, lead: tuple, tail: tuple):
+    """:func:`gimbal_model.jit.fixed_type_kernel` of a law kernel called as ``fn(*lead, q,
+    qd, q_d, qd_d, qdd_d, dt, *tail)``, its five joint vectors :func:`as_vector`'s and ``dt``
+    a float (the laws' ``_step`` / ``compute``)."""
+    z = np.zeros(2)
+    return fixed_type_kernel(fn, *lead, z, z, z, z, z, 0.0, *tail)
 
 
 class ComputedTorqueLaw(ControlLaw):
@@ -126,6 +141,8 @@ class ComputedTorqueLaw(ControlLaw):
 
     def _build_args(self) -> ComputedTorqueArgs:
         self._args = self.kernel_args()
+        self._kernel = typed_entry(computed_torque_kernel, (self.model.packed,),
+                                   (self._args, self._out))
         return self._args
 
     def robust_kernel_args(self) -> tuple:
