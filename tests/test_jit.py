@@ -8,7 +8,7 @@ import pytest
 from gimbal_control.laws import LAW_NAMES, LawSettings, make_law
 from gimbal_control.laws.kernels import adaptive_kernel, computed_torque_kernel
 
-from gimbal_model.jit import fixed_type_kernel, kernel
+from gimbal_model.jit import fixed_type_kernel, kernel, kernel_mode
 from gimbal_model.params import GimbalParams
 from gimbal_sim.base_motion import base_state_kernel
 from gimbal_sim.compiled_plant import plant_step_kernel
@@ -70,3 +70,26 @@ def test_every_law_at_its_entry_point_gives_what_the_dispatcher_gives(name):
     np.testing.assert_array_equal(np.array(out[0]), np.array(out[1]))
     with pytest.raises(ValueError):
         laws[0].compute(([0.1, 0.2, 0.3], [0.0, 0.0]), reference, 0.001)
+
+
+def test_the_kernel_benchmark_times_each_entry_point_against_its_dispatcher(capsys):
+    import importlib.util
+    import os
+    import sys
+    path = os.path.join(os.path.dirname(__file__), '..', 'benchmarks', 'kernel_call.py')
+    spec = importlib.util.spec_from_file_location('kernel_call', path)
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    calls = bench.cases(5)
+    if kernel_mode() == 'compiled':
+        for name, owner, attr, dispatcher, call in calls:
+            assert getattr(owner, attr) is not dispatcher, name   # the entry point is in place
+    argv = sys.argv
+    sys.argv = ['kernel_call.py', '--calls', '5', '--repeat', '1']
+    try:
+        bench.main()
+    finally:
+        sys.argv = argv
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split(':')[0].strip() for line in lines] == [c[0] for c in calls]
+    assert all('ratio' in line for line in lines)
