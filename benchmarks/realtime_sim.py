@@ -46,6 +46,7 @@ def main():
                     help="the simulator's world preset (gimbal_sim.worlds: ideal, realistic, "
                          'harsh): every truth-side model of it on')
     args = ap.parse_args()
+    from gimbal_sim.parameters import SIM_SCHEMA
     from gimbal_sim.worlds import world_values
     world = world_values(args.world)
     print(f'world: {args.world}')
@@ -112,9 +113,12 @@ def main():
         steps = int(sim1['steps']) - int(sim0['steps'])
         stale = int(sim1['stale_steps']) - int(sim0['stale_steps'])
         late = int(sim1['overruns']) - int(sim0['overruns'])
+        invalid = int(sim1['invalid_steps']) - int(sim0['invalid_steps'])
+        limit = SIM_SCHEMA.defaults['realtime_max_invalid_fraction']
         print(f'at the simulator (1 s diagnostics, same window): {steps} steps, {stale} integrated '
               f'with no torque since the last state ({100 * (1 - stale / steps):.3f} % of cycles '
-              f'completed), {late} late deadlines')
+              f'completed), {late} late deadlines (skipped slots included); late or stale '
+              f'{100 * invalid / steps:.3f} % (valid real time: <= {100 * limit:.1f} %)')
     print('CPU (cores): ' + ', '.join(f'{n} {c:.2f}' for n, c in cpu.items()) +
           f'; stack total {sum(cpu.values()):.2f}')
     for name, values in diags.items():
@@ -132,8 +136,8 @@ def subscriber_figures(a, tq) -> None:
     idx = np.searchsorted(a, tq, side='right') - 1
     ok = idx >= 0
     lat = (tq[ok] - a[idx[ok]]) * 1e3
-    print('state-to-torque latency at the subscriber ms p50/p99/max: ' +
-          '/'.join(f'{v:.3f}' for v in np.percentile(lat, [50, 99, 100])))
+    print('state-to-torque latency at the subscriber ms p50/p99/p99.9/max: ' +
+          '/'.join(f'{v:.3f}' for v in np.percentile(lat, [50, 99, 99.9, 100])))
     # A cycle is answered when a torque arrives before the next state (late torques count as
     # answering the state they followed, so a late answer to state k fills k + 1's slot).
     answered = np.unique(idx[ok]).size

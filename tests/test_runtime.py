@@ -123,3 +123,49 @@ def test_a_stop_signal_while_a_node_exits_by_itself_is_harmless(when):
         assert 'Traceback' not in rest, rest[-2000:]
     finally:
         proc.kill()
+
+
+#: A 10 ms steady timer whose third call blocks for 25 ms, read with the simulator's
+#: bookkeeping of its slots (what the composed stack's real-time stepping does at 1 kHz).
+SKIPS = '''
+import time
+import rclpy
+from rclpy.node import Node
+from gimbal_ros.runtime import executor_from_env, steady_clock
+from gimbal_sim.step_accounting import TimerSlots
+
+rclpy.init()
+node = Node('timer_slots')
+period, calls, out = 0.01, [], []
+def due():
+    return time.perf_counter() + 1e-9 * (timer.time_until_next_call() or 0)
+def tick():
+    slot, skipped = slots.tick(due())
+    out.append((round((time.perf_counter() - slot) / period, 2), skipped))
+    if len(out) == 3:
+        time.sleep(0.025)
+timer = node.create_timer(period, tick, clock=steady_clock())
+slots = TimerSlots(period, due())
+ex = executor_from_env()()
+ex.add_node(node)
+while len(out) < 8:
+    ex.spin_once(timeout_sec=0.1)
+print(out)
+'''
+
+
+@pytest.mark.parametrize('executor', ['events', 'single_threaded'])
+def test_a_late_timer_call_skips_slots_and_the_timer_keeps_its_phase(executor):
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', GIMBAL_EXECUTOR=executor)
+    proc = subprocess.run([sys.executable, '-c', SKIPS], capture_output=True, text=True,
+                          timeout=60, env=env)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    out = eval(proc.stdout.strip().splitlines()[-1])
+    skipped = [s for _, s in out]
+    # the third call (slot 30 ms) ran to 55 ms: the fourth serves the 40 ms slot 1.5 periods
+    # late, rcl skips the 50 ms slot it passed and keeps the phase (next call at 60 ms)
+    assert skipped[3] == 1 and sum(skipped) == 1, out
+    assert out[3][0] >= 1.5, out
+    # every call after it starts in its own slot (within a period on a loaded machine), so the
+    # steps that follow a skip are not counted late
+    assert all(lateness < 1.0 for lateness, _ in out[4:]), out

@@ -9,7 +9,7 @@ from gimbal_model.params import GimbalParams
 from gimbal_sim.recorder_window import RecorderWindow
 from gimbal_sim.simulator import (PinocchioPlant, Simulator, SimulatorConfig,
                                   SimulatorConfigError, make_plant)
-from gimbal_sim.step_accounting import StepAccounting
+from gimbal_sim.step_accounting import StepAccounting, TimerSlots
 
 
 def test_base_motion_memo_returns_the_same_state_as_a_fresh_evaluation():
@@ -184,6 +184,17 @@ def test_step_accounting_counts_late_and_stale_once():
     assert acc.validity(20) == (True, 0.25)
     assert acc.validity(19)[0] is False
     assert StepAccounting(lockstep=True).validity(10) == (None, 0.0)
+
+
+def test_timer_slots_follow_the_timers_own_schedule():
+    slots = TimerSlots(period_s=1e-3, due_s=1e-3)
+    assert slots.tick(2e-3) == (pytest.approx(1e-3), 0)    # on time
+    # dispatched 1.5 periods late: rcl skipped the 3 ms slot, the next call is due at 4 ms
+    assert slots.tick(4e-3) == (pytest.approx(2e-3), 1)
+    # after the skip the timer is on its schedule again: nothing more is skipped
+    assert slots.tick(5e-3) == (pytest.approx(4e-3), 0)
+    assert slots.tick(5.9995e-3) == (pytest.approx(5e-3), 0)   # reading jitter rounds away
+    assert slots.tick(10e-3) == (pytest.approx(5.9995e-3), 3)
 
 
 def test_recorder_window_blocks_resumes_and_gives_up():

@@ -5,6 +5,10 @@ skipped is a late step too) and *stale* when it was integrated with no torque re
 the previous joint state. A run is valid real time when the late-or-stale steps (a step that
 is both counts once) are at most ``max_invalid_fraction`` of all steps. Lockstep runs have no
 deadlines: their validity is ``None``.
+
+Stepped from an executor's periodic timer, the slots are the timer's own: rcl skips the slots
+a late dispatch has passed and keeps the timer's phase (``rcl_timer_call``), which
+:class:`TimerSlots` follows from the timer's next-call times.
 """
 from __future__ import annotations
 
@@ -43,3 +47,40 @@ class StepAccounting:
         if self.lockstep:
             return None, fraction
         return fraction <= self.max_invalid_fraction, fraction
+
+
+@dataclass
+class TimerSlots:
+    """The slots of a periodic rcl timer, from the time its next call is due after each
+    dispatch (``now + Timer.time_until_next_call()``, read in the callback).
+
+    A dispatch at ``t`` serves the slot that was due, and rcl moves the next call to the first
+    slot after ``t``: the slots in between are skipped, never called. A step that follows a
+    skip is on the timer's schedule again, not late.
+
+    Parameters
+    ----------
+    period_s : float
+        The timer's period (s).
+    due_s : float
+        When the first call is due (s, the clock of the readings).
+    """
+
+    period_s: float
+    due_s: float
+
+    def tick(self, next_due_s: float) -> tuple[float, int]:
+        """A call was dispatched, after which the next call is due at ``next_due_s``.
+
+        Returns
+        -------
+        slot_s : float
+            The slot this call served (when it was due).
+        skipped : int
+            The slots rcl skipped after it: ``round((next_due_s - slot_s) / period_s) - 1``,
+            at least 0.
+        """
+        slot = self.due_s
+        skipped = max(0, round((next_due_s - slot) / self.period_s) - 1)
+        self.due_s = next_due_s
+        return slot, skipped

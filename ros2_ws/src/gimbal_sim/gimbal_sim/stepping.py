@@ -20,6 +20,12 @@ from gimbal_ros.accounting import PROGRESS_TOPIC
 from gimbal_ros.qos import CONTROL_QOS
 from gimbal_ros.runtime import steady_clock
 
+from .step_accounting import TimerSlots
+
+#: Real time: the most missed slots the plant catches up on at once; after a longer stall the
+#: schedule moves on (the slots are counted late either way).
+CATCH_UP_STEPS = 10
+
 
 class LockstepStepping:
     """Lockstep: the start-up handshake, the torque trigger, the recorder window."""
@@ -97,23 +103,30 @@ class RealtimeStepping:
         if time.monotonic() - self.rt_ready_since < self.values['start_delay_s']:
             return
         self._publish_initial()  # state 0
-        self.rt_t0 = time.perf_counter()
         self.rt_timer = self.create_timer(self.sim.dt, self._realtime_timer_step,
                                           clock=steady_clock())
+        self.rt_slots = TimerSlots(self.sim.dt, self._timer_next_due())
+
+    def _timer_next_due(self) -> float:
+        """When the step timer's next call is due (``time.perf_counter`` s: CLOCK_MONOTONIC,
+        the steady clock's)."""
+        return time.perf_counter() + 1e-9 * (self.rt_timer.time_until_next_call() or 0)
 
     def _realtime_timer_step(self) -> None:
-        """One step per tick. An rcl timer skips the ticks a busy executor missed: each missed
-        tick is a step the plant did not take in its slot, counted late (and the schedule
-        re-anchored); a step that ends after the next slot is late too."""
+        """One step per tick. A dispatch later than a period makes rcl skip the slots it
+        passed (:class:`gimbal_sim.step_accounting.TimerSlots`): the plant takes those steps
+        now, as the stepping thread does after a late wake-up, so that sim time keeps up with
+        the wall (up to ``CATCH_UP_STEPS``; beyond, the schedule moves on); each is late, and
+        a step that ends after the next slot is late too. A step after a skip is on the
+        timer's schedule again, not late."""
         if self.finished:
             return
-        self._step()
-        dt = self.sim.dt
-        lag = time.perf_counter() - (self.rt_t0 + (self.sim.k + 1) * dt)
-        missed = int(lag / dt) if lag > 0 else 0
-        self.accounting.count_lateness(lag, missed)
-        if missed:
-            self.rt_t0 += missed * dt
+        slot, skipped = self.rt_slots.tick(self._timer_next_due())
+        for _ in range(1 + (skipped if skipped <= CATCH_UP_STEPS else 0)):
+            if self.finished:
+                break
+            self._step()
+        self.accounting.count_lateness(time.perf_counter() - (slot + self.sim.dt), skipped)
 
     def _realtime_loop(self) -> None:
         while self.running and not self._peers_ready():
@@ -142,5 +155,5 @@ class RealtimeStepping:
             next_deadline += period
             lag = time.perf_counter() - next_deadline
             self.accounting.count_lateness(lag)
-            if lag > 10 * period:  # a long stall: re-anchor the schedule
+            if lag > CATCH_UP_STEPS * period:  # a long stall: re-anchor the schedule
                 next_deadline = time.perf_counter() + period
