@@ -152,13 +152,29 @@ def test_law_gain_set_and_overlay_reach_the_nodes(tmp_path):
     assert all(abs(v / lsb - round(v / lsb)) < 1e-6 for row in q for v in row)
 
 
-def test_realtime_run_reports_what_it_lost(tmp_path):
+def test_the_composed_stack_records_the_separate_processes_run(lockstep_bag, tmp_path):
+    """gimbal_bringup's gimbal_stack (simulator, controller and stabilizer as one process and
+    one executor), lockstep: lossless, and step for step the run of the separate processes."""
+    from gimbal_analysis.bag_io import read_bag
+    run_stack(tmp_path, '--scenario', 'trapezoid_azimuth', '--duration', '3.0', '--composed')
+    assert_lossless(tmp_path)
+    composed, separate = (read_bag(str(out / 'bag'), progress=False)
+                          for out in (tmp_path, lockstep_bag))
+    np.testing.assert_array_equal(composed.js_t, separate.js_t)
+    np.testing.assert_array_equal(composed.q, separate.q)
+    np.testing.assert_array_equal(composed.tau, separate.tau)
+
+
+@pytest.mark.parametrize('stack', [(), ('--composed',)], ids=['processes', 'composed'])
+def test_realtime_run_reports_what_it_lost(tmp_path, stack):
     """Real time on a machine of any speed: the run completes, and what it reports is true.
     Every stamped stream's stored count plus the gaps the recorder counted in its stamps is
     what was published; the simulator's verdict (valid_realtime) is in the bag and agrees with
-    its own late/stale counts; analyze_bag --strict fails exactly when the run is not valid."""
+    its own late/stale counts; analyze_bag --strict fails exactly when the run is not valid.
+    Composed, the simulator steps from the executor's timer (realtime_stepping: executor)."""
     from gimbal_analysis.analyze import main as analyze_main
-    run_stack(tmp_path, '--scenario', 'shake_hold', '--mode', 'realtime', '--duration', '3.0')
+    run_stack(tmp_path, '--scenario', 'shake_hold', '--mode', 'realtime', '--duration', '3.0',
+              *stack)
     rows = {r['topic']: r for r in compare(str(tmp_path))}
     for topic in ('/gimbal/joint_states', '/gimbal/base_imu', '/sim/base_truth'):
         r = rows[topic]
