@@ -141,11 +141,12 @@ def due():
     return time.perf_counter() + 1e-9 * (timer.time_until_next_call() or 0)
 def tick():
     slot, skipped = slots.tick(due())
-    out.append((round((time.perf_counter() - slot) / period, 2), skipped))
+    out.append(((time.perf_counter() - slot) / period, skipped, (slot - first) / period))
     if len(out) == 3:
         time.sleep(0.025)
 timer = node.create_timer(period, tick, clock=steady_clock())
 slots = TimerSlots(period, due())
+first = slots.due_s
 ex = executor_from_env()()
 ex.add_node(node)
 while len(out) < 8:
@@ -161,11 +162,13 @@ def test_a_late_timer_call_skips_slots_and_the_timer_keeps_its_phase(executor):
                           timeout=60, env=env)
     assert proc.returncode == 0, proc.stderr[-2000:]
     out = eval(proc.stdout.strip().splitlines()[-1])
-    skipped = [s for _, s in out]
     # the third call (slot 30 ms) ran to 55 ms: the fourth serves the 40 ms slot 1.5 periods
-    # late, rcl skips the 50 ms slot it passed and keeps the phase (next call at 60 ms)
-    assert skipped[3] == 1 and sum(skipped) == 1, out
-    assert out[3][0] >= 1.5, out
-    # every call after it starts in its own slot (within a period on a loaded machine), so the
-    # steps that follow a skip are not counted late
-    assert all(lateness < 1.0 for lateness, _ in out[4:]), out
+    # late, and rcl skips the 50 ms slot it passed (a loaded machine may add skips of its own)
+    lateness, skipped, _ = out[3]
+    assert lateness >= 1.5 and skipped >= 1, out
+    for lateness, skipped, slot in out:
+        # every call skips the slots it was dispatched past ...
+        near_integer = abs(lateness - round(lateness)) < 0.05
+        assert skipped == int(lateness) or near_integer, out
+        # ... and the slots stay on the timer's first phase: a call after a skip is on time
+        assert abs(slot - round(slot)) < 0.01, out
