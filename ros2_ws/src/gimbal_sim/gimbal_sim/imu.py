@@ -635,7 +635,13 @@ class ImuModel:
                             n_cal))
         rng = np.random.default_rng(cfg.seed + 3)
         history = kernel(imu_history_kernel)
-        rot_first = np.ascontiguousarray(base_state_kernel(legs[0][1], legs[0][0])[0])
+
+        def pose(leg_args, t: float) -> tuple:
+            """The true attitude (R_WB) and velocity (m/s, world) of a leg at ``t``."""
+            return (np.ascontiguousarray(base_state_kernel(t, leg_args)[0]),
+                    np.asarray(flight_path_kernel(t, leg_args.path)[1]))
+
+        rot_first = pose(legs[0][0], legs[0][1])[0]
         heading = math.atan2(rot_first[1, 0], rot_first[0, 0])
         c, s = math.cos(heading), math.sin(heading)
         rot_ground = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
@@ -647,26 +653,24 @@ class ImuModel:
                 z = rng.standard_normal((min(chunk, n - k0), cfg.draws_per_sample))
                 history(t0 + k0 * dt, dt, ground, rot_ground, leg_args, z, self.args)
 
-        def carry(rot_prev, vel_prev, leg_args, t0: float) -> None:
-            rot_next = np.ascontiguousarray(base_state_kernel(t0, leg_args)[0])
-            turn = rot_next @ np.asarray(rot_prev).T
+        def carry(prev: tuple, nxt: tuple) -> None:
+            """The filter's error from the end of one leg into the start of the next, in the
+            base frame; the velocity error kept."""
+            turn = nxt[0] @ prev[0].T
             self.args.est_rot[:, :] = turn @ self.args.est_rot
-            _, vel, _ = flight_path_kernel(t0, leg_args.path)
-            self.ins_velocity[:] += np.asarray(vel) - np.asarray(vel_prev)
+            self.ins_velocity[:] += nxt[1] - prev[1]
             block = np.eye(INS_STATES)
             block[PHI:PHI + 3, PHI:PHI + 3] = turn
             self.args.ins_cov[:, :] = block @ self.args.ins_cov @ block.T
 
-        t_first = legs[0][1]
-        run(True, margs, t_first - n_ground * dt, n_ground)
+        run(True, margs, legs[0][1] - n_ground * dt, n_ground)
         prev = (rot_ground, np.zeros(3)) if n_ground else None
-        for leg_args, t0, n in legs:
+        for i, (leg_args, t0, n) in enumerate(legs):
             if prev is not None and self.args.est_init[0] != 0.0:
-                carry(prev[0], prev[1], leg_args, t0)
+                carry(prev, pose(leg_args, t0))
             run(False, leg_args, t0, n)
-            t_end = t0 + n * dt
-            prev = (np.ascontiguousarray(base_state_kernel(t_end, leg_args)[0]),
-                    np.asarray(flight_path_kernel(t_end, leg_args.path)[1]))
+            if i + 1 < len(legs):
+                prev = pose(leg_args, t0 + n * dt)
 
     def truth(self, t: float, base: BaseState) -> ImuSample:
         return ImuSample(t, np.asarray(base.rotation_world_from_base),
