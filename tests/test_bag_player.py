@@ -12,6 +12,7 @@ import pytest
 from rosbags.highlevel import AnyReader
 
 from dds import NodeProcess, executable
+from gimbal_analysis.round_trip import compare
 
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -67,16 +68,17 @@ def test_round_trip_keeps_every_payload_in_order_with_the_recorded_timing(origin
     # run_stack's recorder starts once the controller's publishers are discovered.
     q = offered['/gimbal/torque_command'][0]
     assert (q.reliability.name, q.durability.name) == ('RELIABLE', 'VOLATILE')
-    # Relative timing at rate 1: the copy's receive times against the original's log times,
-    # up to a constant shift (the median). A figure of the machine, printed, not asserted:
-    # the copy's times are the recorder's stamping (idle 2-core machine: p99 1.15 ms; under
-    # --under-load 1 the recorder ran 10 ms behind). The rate test below holds on any machine.
-    t1 = np.array([t for t, _ in first['/gimbal/joint_states']], dtype=float)
-    t2 = np.array([t for t, _ in second['/gimbal/joint_states']], dtype=float)
-    shift = (t2 - t1) - np.median(t2 - t1)
-    p50, p99, worst = np.percentile(np.abs(shift) * 1e-6, [50, 99, 100])
-    print(f'\nround-trip timing error about the median shift: p50 {p50:.3f} ms, p99 {p99:.3f} '
-          f'ms, max {worst:.3f} ms; ' + log.strip().splitlines()[-1])
+    # Relative timing at rate 1: the copy's log times (the recorder stamps each message with
+    # its DDS reception time) against the original's, up to a constant shift. A figure of the
+    # machine, printed, not asserted (a test that passes only on an idle machine is broken):
+    # scripts/bench_replay.sh measures it beside the machine's floor. The rate test below holds
+    # on any machine.
+    rows = compare(original, tmp_path / 'copy', played_topics)
+    js = rows['/gimbal/joint_states']
+    print(f"\nround-trip timing error about the median shift (joint states): p50 "
+          f"{js['p50_ms']:.3f} ms, p99 {js['p99_ms']:.3f} ms, max {js['max_ms']:.3f} ms; all "
+          f"played topics p99 max {max(r['p99_ms'] for r in rows.values()):.3f} ms; "
+          + log.strip().splitlines()[-1])
     assert '/clock' in messages(tmp_path / 'copy')[0]  # the player's own clock
 
 

@@ -125,16 +125,24 @@ def test_bag_has_the_3d_scene_tf_and_robot_description(lockstep_bag):
     assert decoded[0].data == description
 
 
-def test_lockstep_loses_nothing_with_a_slow_recorder(tmp_path):
+@pytest.mark.parametrize('sim_time', [True, False], ids=['sim-clock', 'reception-time'])
+def test_lockstep_loses_nothing_with_a_slow_recorder(tmp_path, sim_time):
     """The recorder takes 0.5 ms per message (about 4 ms per step against the loop's fraction
-    of that): the simulator waits for it (lockstep_window_steps) and the bag is complete."""
+    of that): the simulator waits for it (lockstep_window_steps) and the bag is complete.
+    Both ways the recorder takes messages: stamped with the sim clock in the executor's
+    callbacks (run_stack's lockstep default), and with use_sim_time false, stamped with the DDS
+    reception time by its own thread (gimbal_ros.reception)."""
     out = run_stack(tmp_path, '--scenario', 'shake_hold', '--duration', '1.0',
-                    '--recorder-param', 'write_delay_s:=0.0005')
+                    '--recorder-param', 'write_delay_s:=0.0005',
+                    *([] if sim_time else ['--recorder-param', 'use_sim_time:=false']))
     assert 'incomplete' not in out
     assert_lossless(tmp_path)
     waits = int(re.search(r'(\d+) waits for the recorder',
                           open(tmp_path / 'sim.log').read()).group(1))
     assert waits > 0  # the window was exercised
+    with AnyReader([tmp_path / 'bag']) as reader:
+        first_ns = next(t for c, t, _ in reader.messages() if c.topic == '/gimbal/joint_states')
+    assert (first_ns < 10**12) == sim_time  # sim time starts at 0; the wall clock is the epoch
 
 
 def test_law_gain_set_and_overlay_reach_the_nodes(tmp_path):

@@ -18,7 +18,12 @@ gate of :mod:`gimbal_ros.start_gate`). ``--spin-us US`` (default 300): the playe
 ``US`` microseconds before each message's time and busy-waits the rest, because a sleeping
 thread on these 2-core VMs wakes up to 2-3 ms late (a bare Python sleep loop at 3 kHz: p99
 2.16 ms late; with the 300 us spin: 0.42 ms); it costs the CPU of the spinning, about a third
-of a core for the stack's 1 kHz streams; 0 sleeps only. A progress line on a terminal. Exit code 0 once played (``--loop``: on Ctrl-C).
+of a core for the stack's 1 kHz streams; 0 sleeps only. Once the messages are read ahead, the
+heap is frozen out of the garbage collector's reach (:func:`gimbal_ros.runtime.freeze_heap`),
+as the nodes' is: a collection of the oldest generation scans all of it with the GIL held
+(23-35 ms each, seen while the messages were read ahead); the collections while playing are
+printed at the end (a 10 s bag: 4-7 of the youngest generation, none of the oldest). A progress line on a terminal. Exit code 0 once played (``--loop``: on
+Ctrl-C).
 """
 from __future__ import annotations
 
@@ -32,7 +37,8 @@ from pathlib import Path
 
 from gimbal_ros.diagnostics import RollingStats
 from gimbal_ros.messages import message_class
-from gimbal_ros.runtime import steady_clock
+from gimbal_ros.gc_pauses import GcPauses
+from gimbal_ros.runtime import freeze_heap, steady_clock
 
 #: QoS depth where the bag has none (discovery does not carry it): 10 s of a 1 kHz stream, so
 #: that a reader that falls behind for a moment (a recorder on a loaded core) loses nothing.
@@ -182,6 +188,8 @@ class BagPlayer:
         self.played = {t: 0 for t in self.publishers}
         self.lateness = RollingStats(1_000_000)  # publish time after the message's time (s)
         self.span = [None, None, None, None]  # first/last publish (wall s), their bag times (ns)
+        self.gc_pauses = None  # the collections during the playback (once it starts)
+        self.frozen_objects = 0
         self.paused = threading.Event()
         if args.start_paused:
             self.paused.set()
@@ -270,6 +278,12 @@ class BagPlayer:
         reader.start()
         while not ahead.full() and reader.is_alive() and not self.done.is_set():
             time.sleep(0.01)
+        # The heap now (rclpy, rosbags, numpy; the messages read ahead) lives through the
+        # playback: out of the collector's reach, so that no collection of it stalls the
+        # schedule (module docstring).
+        self.frozen_objects = freeze_heap()
+        if self.gc_pauses is None:
+            self.gc_pauses = GcPauses().install()
         while True:
             item = ahead.get()
             if item is None:
@@ -377,6 +391,12 @@ def main(argv=None) -> int:
             print(f'[bag_player] publish time after the recorded time (at --rate): p50 '
                   f'{p50 * 1e3:.3f} ms, p99 {p99 * 1e3:.3f} ms, max {p100 * 1e3:.3f} ms',
                   file=sys.stderr, flush=True)
+        g = player.gc_pauses
+        if g is not None:
+                print(f'[bag_player] garbage collections while playing (gen 0/1/2): '
+                  f'{"/".join(map(str, g.collections))}, longest {g.max_s * 1e3:.3f} ms, '
+                  f'{g.long_pauses} of >= {g.long_pause_s * 1e3:g} ms; '
+                  f'{player.frozen_objects} objects frozen before', file=sys.stderr, flush=True)
         w0, w1, b0, b1 = player.span
         if w0 is not None and w1 > w0:
             print(f'[bag_player] played {(b1 - b0) * 1e-9:.3f} s of the bag in {w1 - w0:.3f} s '

@@ -11,7 +11,14 @@ readable (see :mod:`gimbal_analysis.bag_recovery`).
 Beside the stack's topics it writes the 3D scene (:mod:`gimbal_analysis.scene`): ``/tf`` at
 ``tf_rate_hz`` from the joint states and the base truth, and ``/robot_description`` (the URDF,
 latched), so Foxglove shows the gimbal moving on its base.
-Timestamps are the recorder's receive time on its clock (sim time with ``use_sim_time``).
+Timestamps are the receive times. Without ``use_sim_time``: the DDS reception time of each
+message (``received_timestamp`` of its message info, what rosbag2 records), taken by the
+middleware as the sample arrives, so the scheduling of the recorder's Python threads does not
+move it; the messages are then taken by :class:`gimbal_ros.reception.ReceptionTaker` (a thread
+on the subscriptions of a second node, ``<name>_reader``: rclpy's EventsExecutor cannot hand a
+callback the message info). With ``use_sim_time`` (lockstep): the sim clock when the
+executor's callback takes the message (the simulator waits for the recorder, so that is the
+step's time).
 
 Accounting (:mod:`gimbal_ros.accounting`): the recorder counts what it stored per topic and,
 on the stamped 1 kHz streams (joint states, IMU, truth, ``/clock``, ``/los/error``), the gaps in
@@ -46,6 +53,7 @@ from gimbal_ros.accounting import (ACCOUNTING_KEY, PROGRESS_TOPIC, StampGapCount
 from gimbal_ros.messages import message_class
 from gimbal_ros.parameters import declare_all
 from gimbal_ros.schema import Schema
+from gimbal_ros.reception import ReceptionTaker
 from gimbal_ros.runtime import steady_clock
 from gimbal_ros.qos import CONTROL_QOS, RECORDER_QOS
 
@@ -161,6 +169,9 @@ class BagRecorder(Node):
         self.queue: deque = deque()
         self.counts = {}
         self.running = True
+        # Wall-clock recordings are stamped at DDS reception (module docstring).
+        self.taker = None if self.get_parameter('use_sim_time').value else ReceptionTaker(
+            f'{self.get_name()}_reader', self.context, self.get_namespace())
         # Each topic's connection is written at its first message, with the QoS its
         # publishers offered when the recording started (so a player can offer the same);
         # topics that got no message, at close.
@@ -192,8 +203,12 @@ class BagRecorder(Node):
             self._open_gate()
 
     def _subscribe(self, topic: str) -> None:
-        ros_type = STACK_TOPICS[topic]
-        self.create_subscription(message_class(ros_type), topic, self._callback(topic),
+        cls, on_message = message_class(STACK_TOPICS[topic]), self._callback(topic)
+        if self.taker is not None:
+            self.taker.subscribe(cls, topic, RECORDER_QOS, on_message)
+            return
+        clock = self.get_clock()
+        self.create_subscription(cls, topic, lambda raw: on_message(raw, clock.now().nanoseconds),
                                  RECORDER_QOS, raw=True)
 
     def _open_gate(self) -> None:
@@ -256,17 +271,18 @@ class BagRecorder(Node):
                 self.offered_qos[topic] = []
 
     def _callback(self, topic):
-        clock = self.get_clock()
+        """``on_message(raw, stamp_ns)`` of ``topic``: queue it for the writer, count it and
+        its stamp's gaps, and say the progress (gate topic)."""
         queue, counts = self.queue, self.counts
         gaps = self.gaps.get(topic)
         stamp_of = STAMPED_TOPICS.get(topic)
         delay = self.write_delay_s
         progress = topic == GATE_TOPIC
 
-        def on_message(raw: bytes) -> None:
+        def on_message(raw: bytes, stamp: int) -> None:
             if delay:
                 time.sleep(delay)
-            queue.append((topic, clock.now().nanoseconds, raw))
+            queue.append((topic, stamp, raw))
             counts[topic] += 1
             self.last_message_wall = time.monotonic()
             if gaps is None:
@@ -340,6 +356,16 @@ class BagRecorder(Node):
 
     def close(self) -> None:
         """Drain the queue and finalize the bag (metadata.yaml, MCAP summary)."""
+        import sys
+        if self.taker is not None:
+            try:
+                self.taker.stop()  # what DDS still holds is taken first
+            except Exception as exc:  # noqa: BLE001 - the bag is finalized all the same
+                self.taker.error = self.taker.error or exc
+            if self.taker.error is not None:
+                print(f'[bag_recorder] ERROR: taking the messages failed '
+                      f'({self.taker.error!r}): the bag may lack messages after that moment '
+                      '(the stamp gaps below count them)', file=sys.stderr, flush=True)
         self.running = False
         self.thread.join(timeout=30.0)
         for topic in self.topics:  # every recorded topic is in the bag, with or without messages
@@ -349,7 +375,6 @@ class BagRecorder(Node):
         self.writer.close()
         total = sum(self.counts.values())
         # The context may already be shut down (SIGINT): plain stderr, not rosout.
-        import sys
         missing = {t: a['missing'] for t, a in accounting.items() if a.get('missing')}
         print(f'[bag_recorder] bag {self.path} finalized: {total} messages: '
               + ', '.join(f'{t}={n}' for t, n in self.counts.items() if n)
