@@ -22,8 +22,8 @@ of a core for the stack's 1 kHz streams; 0 sleeps only. Once the messages are re
 heap is frozen out of the garbage collector's reach (:func:`gimbal_ros.runtime.freeze_heap`),
 as the nodes' is: a collection of the oldest generation scans all of it with the GIL held
 (23-35 ms each, seen while the messages were read ahead); the collections while playing are
-printed at the end (a 10 s bag: 4-7 of the youngest generation, none of the oldest). A progress line on a terminal. Exit code 0 once played (``--loop``: on
-Ctrl-C).
+printed at the end (a 10 s bag: 4-7 of the youngest generation, none of the oldest). A
+progress line on a terminal. Exit code 0 once played (``--loop``: on Ctrl-C).
 """
 from __future__ import annotations
 
@@ -393,7 +393,7 @@ def main(argv=None) -> int:
                   file=sys.stderr, flush=True)
         g = player.gc_pauses
         if g is not None:
-                print(f'[bag_player] garbage collections while playing (gen 0/1/2): '
+            print(f'[bag_player] garbage collections while playing (gen 0/1/2): '
                   f'{"/".join(map(str, g.collections))}, longest {g.max_s * 1e3:.3f} ms, '
                   f'{g.long_pauses} of >= {g.long_pause_s * 1e3:g} ms; '
                   f'{player.frozen_objects} objects frozen before', file=sys.stderr, flush=True)

@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 import threading
 import time
 from collections import deque
@@ -356,7 +357,6 @@ class BagRecorder(Node):
 
     def close(self) -> None:
         """Drain the queue and finalize the bag (metadata.yaml, MCAP summary)."""
-        import sys
         if self.taker is not None:
             try:
                 self.taker.stop()  # what DDS still holds is taken first
@@ -383,11 +383,12 @@ class BagRecorder(Node):
 
 
 def main(args=None) -> None:
-    import sys
     from gimbal_ros.runtime import spin_node
     # The writer thread (MCAP writes, chunk flushes, a new topic's connection) would hold the
-    # GIL for up to the default 5 ms switch interval while messages wait to be stamped: the
-    # receive times then lag by that much (seen: 6 ms at the start of a played-back bag).
+    # GIL for up to the default 5 ms switch interval while messages wait to be taken: the
+    # sim-clock stamps (and, before the reception-time stamping, the wall-clock ones) then
+    # lag by that much (seen: 6 ms at the start of a played-back bag), and so does the
+    # progress the lockstep simulator waits for.
     sys.setswitchinterval(5e-4)
     spin_node(BagRecorder, args)
 
