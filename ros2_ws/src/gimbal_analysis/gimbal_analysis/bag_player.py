@@ -18,7 +18,10 @@ gate of :mod:`gimbal_ros.start_gate`). ``--spin-us US`` (default 300): the playe
 ``US`` microseconds before each message's time and busy-waits the rest, because a sleeping
 thread on these 2-core VMs wakes up to 2-3 ms late (a bare Python sleep loop at 3 kHz: p99
 2.16 ms late; with the 300 us spin: 0.42 ms); it costs the CPU of the spinning, about a third
-of a core for the stack's 1 kHz streams; 0 sleeps only. Once the messages are read ahead, the
+of a core for the stack's 1 kHz streams; 0 sleeps only. Each turn of the busy-wait yields the
+core (``sched_yield``) to any other runnable thread there (the middleware's, the recorder's):
+the round trip's p99 0.51-0.71 ms against 0.91-1.06 ms with a plain spin, interleaved pairs of
+runs (``scripts/bench_replay.sh``). Once the messages are read ahead, the
 heap is frozen out of the garbage collector's reach (:func:`gimbal_ros.runtime.freeze_heap`),
 as the nodes' is: a collection of the oldest generation scans all of it with the GIL held
 (23-35 ms each, seen while the messages were read ahead); the collections while playing are
@@ -49,6 +52,8 @@ ACK_TIMEOUT_S = 60.0
 READ_AHEAD = 200_000
 #: The default busy-wait before each message's time (us; see the module docstring).
 DEFAULT_SPIN_US = 300.0
+#: Called in each turn of the busy-wait: ``sched_yield`` where the OS has it (module docstring).
+yield_cpu = getattr(os, 'sched_yield', lambda: None)
 
 
 class PlayerError(ValueError):
@@ -316,7 +321,7 @@ class BagPlayer:
                 if delay > spin:
                     time.sleep(delay - spin)
                 while time.perf_counter() < due:  # the last spin_us: no wake-up latency
-                    pass
+                    yield_cpu()  # but the other runnable threads of this core go first
             self.bag_now_ns = t_ns
             self.publishers[topic].publish(raw)
             now = time.perf_counter()
