@@ -22,11 +22,9 @@ from pathlib import Path
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), '..', 'tests'))
 from dds import NodeProcess, executable  # noqa: E402
-from gimbal_analysis.round_trip import compare  # noqa: E402
+from gimbal_analysis.round_trip import ROUND_TRIP_TOPICS as TOPICS, compare  # noqa: E402
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..')
-TOPICS = ['/gimbal/joint_states', '/gimbal/base_imu', '/gimbal/torque_command',
-          '/gimbal/joint_reference', '/sim/base_truth', '/los/error']
 ENV = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
 
 

@@ -12,7 +12,7 @@ import pytest
 from rosbags.highlevel import AnyReader
 
 from dds import NodeProcess, executable
-from gimbal_analysis.round_trip import compare
+from gimbal_analysis.round_trip import ROUND_TRIP_TOPICS, compare_messages, messages
 
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -29,16 +29,10 @@ def original(tmp_path_factory):
     return out / 'bag'
 
 
-def messages(bag, topics=None):
-    """``{topic: [(log time ns, raw bytes)]}``; offered QoS per topic."""
-    out, qos = {}, {}
+def offered_qos(bag) -> dict:
+    """``{topic: offered QoS profiles}`` of a bag's connections."""
     with AnyReader([Path(bag)]) as reader:
-        for conn in reader.connections:
-            qos[conn.topic] = conn.ext.offered_qos_profiles
-        for conn, t, raw in reader.messages():
-            if topics is None or conn.topic in topics:
-                out.setdefault(conn.topic, []).append((t, bytes(raw)))
-    return out, qos
+        return {c.topic: c.ext.offered_qos_profiles for c in reader.connections}
 
 
 def play_into_recorder(bag, out_bag, *player_args):
@@ -56,12 +50,11 @@ def play_into_recorder(bag, out_bag, *player_args):
 
 
 def test_round_trip_keeps_every_payload_in_order_with_the_recorded_timing(original, tmp_path):
-    played_topics = ['/gimbal/joint_states', '/gimbal/base_imu', '/gimbal/torque_command',
-                     '/gimbal/joint_reference', '/sim/base_truth', '/los/error']
+    played_topics = list(ROUND_TRIP_TOPICS)
     log = play_into_recorder(original, tmp_path / 'copy', '--clock', '--topics', *played_topics)
     assert 'published: ' in log
-    first, offered = messages(original, played_topics)
-    second, _ = messages(tmp_path / 'copy', played_topics)
+    first, offered = messages(original, played_topics), offered_qos(original)
+    second = messages(tmp_path / 'copy', played_topics)
     for topic in played_topics:
         assert [r for _, r in second[topic]] == [r for _, r in first[topic]], topic
     # The bag has its publishers' QoS (what the player offers again; discovery gives no depth):
@@ -73,13 +66,13 @@ def test_round_trip_keeps_every_payload_in_order_with_the_recorded_timing(origin
     # machine, printed, not asserted (a test that passes only on an idle machine is broken):
     # scripts/bench_replay.sh measures it beside the machine's floor. The rate test below holds
     # on any machine.
-    rows = compare(original, tmp_path / 'copy', played_topics)
+    rows = compare_messages(first, second, played_topics)
     js = rows['/gimbal/joint_states']
     print(f"\nround-trip timing error about the median shift (joint states): p50 "
           f"{js['p50_ms']:.3f} ms, p99 {js['p99_ms']:.3f} ms, max {js['max_ms']:.3f} ms; all "
           f"played topics p99 max {max(r['p99_ms'] for r in rows.values()):.3f} ms; "
           + log.strip().splitlines()[-1])
-    assert '/clock' in messages(tmp_path / 'copy')[0]  # the player's own clock
+    assert '/clock' in messages(tmp_path / 'copy')  # the player's own clock
 
 
 def test_rate_two_halves_the_playback_time(original, tmp_path):
@@ -93,8 +86,8 @@ def test_rate_two_halves_the_playback_time(original, tmp_path):
     assert m, log
     bag_s, wall_s = float(m.group(1)), float(m.group(2))
     assert bag_s > 0.5 and wall_s == pytest.approx(bag_s / 2, rel=0.05), log
-    first, _ = messages(original, ['/gimbal/joint_states'])
-    second, _ = messages(tmp_path / 'fast', ['/gimbal/joint_states'])
+    first = messages(original, ['/gimbal/joint_states'])
+    second = messages(tmp_path / 'fast', ['/gimbal/joint_states'])
     assert [r for _, r in second['/gimbal/joint_states']] == \
         [r for _, r in first['/gimbal/joint_states']]
     from scipy.stats import theilslopes
@@ -140,7 +133,7 @@ def test_pause_step_resume_services(original, tmp_path):
         assert len(got) == 3
         assert clients['resume'].call(Trigger.Request()).success
         assert player.wait(60) == 0
-        n = len(messages(original, ['/gimbal/joint_states'])[0]['/gimbal/joint_states'])
+        n = len(messages(original, ['/gimbal/joint_states'])['/gimbal/joint_states'])
         probe.wait_for(lambda: len(got) == n, timeout=10, what='every message')
     finally:
         if player.poll() is None:

@@ -12,6 +12,11 @@ from pathlib import Path
 import numpy as np
 
 
+#: The stack's 1 kHz streams that the round-trip test and ``scripts/bench_replay.sh`` play.
+ROUND_TRIP_TOPICS = ('/gimbal/joint_states', '/gimbal/base_imu', '/gimbal/torque_command',
+                     '/gimbal/joint_reference', '/sim/base_truth', '/los/error')
+
+
 def messages(bag, topics=None) -> dict:
     """``{topic: [(log time ns, raw bytes), ...]}`` of a rosbag2 bag, in log-time order, for
     ``topics`` (every topic when None)."""
@@ -53,10 +58,16 @@ def timing_error_s(first_ns, second_ns, rate: float = 1.0) -> np.ndarray:
 
 
 def compare(first_bag, second_bag, topics, rate: float = 1.0) -> dict:
+    """:func:`compare_messages` of two bags (read with :func:`messages`)."""
+    return compare_messages(messages(first_bag, topics), messages(second_bag, topics), topics,
+                            rate)
+
+
+def compare_messages(first: dict, second: dict, topics, rate: float = 1.0) -> dict:
     """Per topic of ``topics``: ``identical`` (every payload, in order), ``count`` and the
     absolute timing error's ``p50_ms``, ``p99_ms``, ``max_ms`` (:func:`timing_error_s`; None
-    where the payloads differ)."""
-    first, second = messages(first_bag, topics), messages(second_bag, topics)
+    where the payloads differ). ``first`` and ``second``: :func:`messages` of the original and
+    of the copy."""
     out = {}
     for topic in topics:
         a, b = first.get(topic, []), second.get(topic, [])
