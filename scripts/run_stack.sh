@@ -146,6 +146,15 @@ stop_all() {
     pg=${pids[$name]:-}
     [ -n "$pg" ] || continue
     group_alive "$pg" || continue
+    # A commander that said it is exiting (every command out and acknowledged) is left to end
+    # by itself: a SIGINT landing after its node has gone, while `ros2 run` itself exits (no
+    # KeyboardInterrupt handler left there, in Jazzy's as in tests/fake_ros2), ended the
+    # wrapper with 130 and failed a complete run (seen on CI).
+    if [ "$name" = commander ] && grep -q "exit_when_done: exiting" "$out/commander.log" \
+        2>/dev/null; then
+      wait_group "$pg" 100 && continue
+      echo "run_stack.sh: commander still there 10 s after it said it was exiting" >&2
+    fi
     kill -INT -- "-$pg" 2>/dev/null || true
     wait_group "$pg" 100 && continue
     echo "run_stack.sh: $name did not stop within 10 s of SIGINT: SIGTERM" >&2

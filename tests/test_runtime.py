@@ -132,13 +132,13 @@ import time
 import rclpy
 from rclpy.node import Node
 from gimbal_ros.runtime import executor_from_env, steady_clock
-from gimbal_sim.step_accounting import TimerSlots
+from gimbal_sim.step_accounting import TimerSlots, timer_next_due_s
 
 rclpy.init()
 node = Node('timer_slots')
 period, calls, out = 0.01, [], []
 def due():
-    return time.perf_counter() + 1e-9 * (timer.time_until_next_call() or 0)
+    return timer_next_due_s(timer.time_until_next_call)
 def tick():
     slot, skipped = slots.tick(due())
     out.append(((time.perf_counter() - slot) / period, skipped, (slot - first) / period))

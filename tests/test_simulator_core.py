@@ -9,7 +9,7 @@ from gimbal_model.params import GimbalParams
 from gimbal_sim.recorder_window import RecorderWindow
 from gimbal_sim.simulator import (PinocchioPlant, Simulator, SimulatorConfig,
                                   SimulatorConfigError, make_plant)
-from gimbal_sim.step_accounting import StepAccounting, TimerSlots
+from gimbal_sim.step_accounting import StepAccounting, TimerSlots, timer_next_due_s
 
 
 def test_base_motion_memo_returns_the_same_state_as_a_fresh_evaluation():
@@ -195,6 +195,26 @@ def test_timer_slots_follow_the_timers_own_schedule():
     assert slots.tick(5e-3) == (pytest.approx(4e-3), 0)
     assert slots.tick(5.9995e-3) == (pytest.approx(5e-3), 0)   # reading jitter rounds away
     assert slots.tick(10e-3) == (pytest.approx(5.9995e-3), 3)
+
+
+def test_timer_next_due_takes_the_tightest_clock_bracket():
+    """due = t_0 + r + (t_1 - t_0)/2 of the tightest of the readings: a reading preempted
+    inside its bracket does not shift the due time."""
+    def scripted(times_s, lefts_ns):
+        times, lefts = iter(times_s), iter(lefts_ns)
+        return (lambda: next(times)), (lambda: next(lefts))
+    # rcl read its clock at 10.000_200 s with the next call due at 10.001 s (800 µs left).
+    # First reading preempted for 300 µs before rcl's read, second 2 µs wide: the second wins.
+    clock, left = scripted([9.9999, 10.0002, 10.000199, 10.000201], [800_000, 800_000])
+    assert timer_next_due_s(left, clock) == pytest.approx(10.001, abs=1.1e-6)
+    # A tight first reading is taken at once (nothing more is read from the clock).
+    clock, left = scripted([1.0, 1.000004], [None])  # a cancelled timer: 0 left
+    assert timer_next_due_s(left, clock) == pytest.approx(1.000002, abs=1e-12)
+    # All wide: the tightest of the three, error at most half its width.
+    clock, left = scripted([0.0, 1e-3, 1e-3, 1.5e-3, 1.5e-3, 2.4e-3], [5e6, 4e6, 3e6])
+    assert timer_next_due_s(left, clock) == pytest.approx(1e-3 + 4e-3 + 0.25e-3)
+    with pytest.raises(ValueError, match='tries'):
+        timer_next_due_s(left, clock, tries=0)
 
 
 def test_recorder_window_blocks_resumes_and_gives_up():

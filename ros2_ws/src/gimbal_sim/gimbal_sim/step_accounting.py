@@ -12,7 +12,12 @@ a late dispatch has passed and keeps the timer's phase (``rcl_timer_call``), whi
 """
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
 from dataclasses import dataclass
+
+#: A reading of a timer's next call whose clock bracket is this tight is taken at once (s).
+TIGHT_BRACKET_S = 20e-6
 
 
 @dataclass
@@ -84,3 +89,47 @@ class TimerSlots:
         skipped = max(0, round((next_due_s - slot) / self.period_s) - 1)
         self.due_s = next_due_s
         return slot, skipped
+
+
+def timer_next_due_s(time_until_next_call_ns: Callable[[], int | None],
+                     clock_s: Callable[[], float] = time.perf_counter,
+                     tries: int = 3) -> float:
+    """When a timer's next call is due, on ``clock_s`` (``time.perf_counter``: CLOCK_MONOTONIC,
+    the steady clock rcl's timer reads).
+
+    rcl gives only the time left, ``r = next_call - now_rcl``, read at some instant inside the
+    bracket ``[t_0, t_1]`` of two readings of ``clock_s``, so
+
+    ``due = t_0 + r + (t_1 - t_0) / 2``, with an error of at most ``(t_1 - t_0) / 2``.
+
+    A preemption inside the bracket widens it (seen: a single reading 145 µs early on a loaded
+    machine, just after the node's creation, which shifted every later slot of the timer);
+    of up to ``tries`` readings the tightest is used, the first under
+    :data:`TIGHT_BRACKET_S` at once.
+
+    Parameters
+    ----------
+    time_until_next_call_ns : callable
+        ``Timer.time_until_next_call`` (ns; None for a cancelled timer, read as 0).
+    clock_s : callable
+        The clock of the result (s).
+    tries : int
+        Readings at most (>= 1).
+
+    Returns
+    -------
+    float
+        The next call's due time (s, on ``clock_s``).
+    """
+    if tries < 1:
+        raise ValueError(f'tries must be at least 1, got {tries}')
+    best_bracket, best_due = float('inf'), 0.0
+    for _ in range(tries):
+        t0 = clock_s()
+        left_ns = time_until_next_call_ns() or 0
+        t1 = clock_s()
+        if t1 - t0 < best_bracket:
+            best_bracket, best_due = t1 - t0, t0 + 1e-9 * left_ns + 0.5 * (t1 - t0)
+        if best_bracket <= TIGHT_BRACKET_S:
+            break
+    return best_due

@@ -20,7 +20,7 @@ from gimbal_ros.accounting import PROGRESS_TOPIC
 from gimbal_ros.qos import CONTROL_QOS
 from gimbal_ros.runtime import steady_clock
 
-from .step_accounting import TimerSlots
+from .step_accounting import TimerSlots, timer_next_due_s
 
 #: Real time: the most missed slots the plant catches up on at once; after a longer stall the
 #: schedule moves on (the slots are counted late either way).
@@ -109,8 +109,8 @@ class RealtimeStepping:
 
     def _timer_next_due(self) -> float:
         """When the step timer's next call is due (``time.perf_counter`` s: CLOCK_MONOTONIC,
-        the steady clock's)."""
-        return time.perf_counter() + 1e-9 * (self.rt_timer.time_until_next_call() or 0)
+        the steady clock's; :func:`gimbal_sim.step_accounting.timer_next_due_s`)."""
+        return timer_next_due_s(self.rt_timer.time_until_next_call)
 
     def _realtime_timer_step(self) -> None:
         """One step per tick. A dispatch later than a period makes rcl skip the slots it
