@@ -91,7 +91,8 @@ def record_with_a_stall(out, *args, stall_s=0.2):
                             env=dict(os.environ, GIMBAL_TEST_MARK=marker.split('=', 1)[1]))
     try:
         log, deadline = out / 'controller.log', time.monotonic() + 120
-        while not (log.exists() and 'no reference yet' in log.read_text()):
+        # (Not 'no reference yet': on a loaded machine the first reference can come first.)
+        while not (log.exists() and 'watchdog (0.05 s) is armed' in log.read_text()):
             assert proc.poll() is None and time.monotonic() < deadline, 'no state reached ' \
                 'the controller'
             time.sleep(0.05)

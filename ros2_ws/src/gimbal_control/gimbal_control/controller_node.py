@@ -216,6 +216,9 @@ class GimbalControllerNode(Node):
             self.throttle.warn('order', f'rejected out-of-order joint state (stamp {stamp:.6f} '
                                         f'<= {last:.6f})')
             return
+        if self.last_state_clock is None:
+            self.get_logger().info(f'first joint state (stamp {stamp:.6f} s): the state '
+                                   f"watchdog ({self.node_values['state_timeout_s']:g} s) is armed")
         now = self.last_state_clock = self._now_s()
         if self.node_values['reference_sync'] and not self._inputs_ready(stamp):
             if self.pending_state is not None:  # reference never came: use the last one
