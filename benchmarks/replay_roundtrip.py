@@ -1,7 +1,7 @@
 """Benchmark: the bag round trip's timing, beside the machine's floor (issue #16).
 
 Run: ``scripts/bench_replay.sh [--duration 10] [--runs 3] [--rate 1] [--bag BAG]
-[--spin-us US] [--under-load N]``. Records a lockstep run of the standard shake
+[--spin-us US] [--rt-priority N] [--under-load N]``. Records a lockstep run of the standard shake
 (``run_stack.sh --scenario shake_hold``; or takes ``--bag``), then ``--runs`` times plays it
 with ``bag_player --clock`` (the six 1 kHz topics the round-trip test plays) into a fresh
 ``bag_recorder`` and compares the copy with the original (:mod:`gimbal_analysis.round_trip`):
@@ -9,7 +9,8 @@ every payload identical and in order, and the timing error of the copy's log tim
 recorder's DDS reception times) about their median shift, p50/p99/max per run, for the joint
 states and the worst played topic; the player's own publish lateness beside it. The machine's
 floor (the ping-pong of ``benchmarks/pingpong.py``, 5 s) is measured before and after the
-runs, in the same minutes: a timing figure means something only beside it.
+runs, in the same minutes: a timing figure means something only beside it. ``--rt-priority N``
+runs the player (``--rt-priority``) and the recorder (``realtime_priority``) at SCHED_FIFO N.
 """
 import argparse
 import os
@@ -37,9 +38,10 @@ def record(out: Path, duration_s: float) -> Path:
     return out / 'bag'
 
 
-def one_round_trip(bag: Path, out: Path, rate: float, player_args) -> tuple:
+def one_round_trip(bag: Path, out: Path, rate: float, player_args, rt_priority=0) -> tuple:
     recorder = NodeProcess('gimbal_analysis', 'bag_recorder',
-                           {'output_dir': str(out), 'wait_for_publishers_timeout_s': 0.0})
+                           {'output_dir': str(out), 'wait_for_publishers_timeout_s': 0.0,
+                            'realtime_priority': rt_priority})
     try:
         player = subprocess.run([executable('gimbal_analysis', 'bag_player'), str(bag),
                                  '--wait-for-subscribers', '1', '--clock', '--rate', str(rate),
@@ -63,6 +65,8 @@ def main():
     ap.add_argument('--rate', type=float, default=1.0)
     ap.add_argument('--bag', default=None, help='play this bag instead of recording one')
     ap.add_argument('--spin-us', type=float, default=None, help="the player's --spin-us")
+    ap.add_argument('--rt-priority', type=int, default=0,
+                    help='SCHED_FIFO priority of the player and the recorder (0: default)')
     args = ap.parse_args()
     work = Path(tempfile.mkdtemp(prefix='gimbal-bench-replay-'))
     try:
@@ -75,10 +79,12 @@ def run(args, work: Path) -> None:
     import pingpong
     bag = Path(args.bag) if args.bag else record(work / 'original', args.duration)
     player_args = [] if args.spin_us is None else ['--spin-us', str(args.spin_us)]
+    player_args += ['--rt-priority', str(args.rt_priority)]
     pingpong.measure(5.0)
     p99s, lost = [], 0
     for i in range(args.runs):
-        rows, late = one_round_trip(bag, work / f'copy{i}', args.rate, player_args)
+        rows, late = one_round_trip(bag, work / f'copy{i}', args.rate, player_args,
+                                    args.rt_priority)
         bad = [t for t, r in rows.items() if not r['identical']]
         lost += len(bad)
         js = rows['/gimbal/joint_states']

@@ -100,7 +100,8 @@ def test_rate_two_halves_the_playback_time(original, tmp_path):
 
 @pytest.mark.parametrize('args, reason', [
     (['--rate', '0'], '--rate must be > 0'), (['--remap', 'a=b'], 'expected /old:=/new'),
-    (['--topics', '/nope'], "--topics ['/nope']: not in the bag")])
+    (['--topics', '/nope'], "--topics ['/nope']: not in the bag"),
+    (['--rt-priority', '99'], '--rt-priority must be in [0, 98]')])
 def test_bad_options_are_rejected_with_the_reason(original, args, reason):
     proc = subprocess.run([executable('gimbal_analysis', 'bag_player'), str(original), *args],
                           capture_output=True, text=True, timeout=60, env=ENV)
@@ -139,3 +140,32 @@ def test_pause_step_resume_services(original, tmp_path):
         if player.poll() is None:
             player.kill()
         probe.close()
+
+
+def test_player_and_recorder_at_a_realtime_priority(original, tmp_path):
+    """``bag_player --rt-priority N`` and the recorder's ``realtime_priority`` (a wall-clock
+    recording) put every thread of each under SCHED_FIFO N, or say why not."""
+    fifo = subprocess.run(['chrt', '-f', '1', 'true'], capture_output=True).returncode == 0
+    recorder = NodeProcess('gimbal_analysis', 'bag_recorder',
+                           {'output_dir': str(tmp_path / 'copy'), 'realtime_priority': 5,
+                            'wait_for_publishers_timeout_s': 0.0})
+    try:
+        deadline = time.monotonic() + 30
+        while 'recording' not in recorder.output() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        policies = {os.sched_getscheduler(int(t))
+                    for t in os.listdir(f'/proc/{recorder.proc.pid}/task')}
+        player = subprocess.run([executable('gimbal_analysis', 'bag_player'), str(original),
+                                 '--wait-for-subscribers', '1', '--duration', '0.2',
+                                 '--topics', '/gimbal/joint_states', '--rt-priority', '5'],
+                                capture_output=True, text=True, timeout=120, env=ENV)
+    finally:
+        rc = recorder.stop(timeout=20)
+    assert player.returncode == 0 and rc == 0, player.stderr + recorder.output()
+    if fifo:
+        assert 'SCHED_FIFO priority 5 on all' in player.stderr, player.stderr
+        assert 'SCHED_FIFO priority 5 on all' in recorder.output(), recorder.output()
+        assert policies == {os.SCHED_FIFO}
+    else:
+        assert 'not permitted' in player.stderr and 'not permitted' in recorder.output()
+    assert 'published: ' in player.stderr

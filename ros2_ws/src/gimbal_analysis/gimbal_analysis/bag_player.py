@@ -27,6 +27,13 @@ as the nodes' is: a collection of the oldest generation scans all of it with the
 (23-35 ms each, seen while the messages were read ahead); the collections while playing are
 printed at the end (a 10 s bag: 4-7 of the youngest generation, none of the oldest). A
 progress line on a terminal. Exit code 0 once played (``--loop``: on Ctrl-C).
+
+``--rt-priority N`` (0: the default scheduler) puts every thread of the player under
+SCHED_FIFO ``N``, as the nodes' ``realtime_priority`` does (needs CAP_SYS_NICE or an rtprio
+limit, else a warning and the default scheduler). Against a CPU hog the default scheduler
+wakes the player late: round-trip p99 1.05-1.31 ms, against 0.20-0.41 ms with the player and
+the recorder (``realtime_priority``) at SCHED_FIFO 20, four runs each, interleaved
+(``scripts/bench_replay.sh --under-load 1 [--rt-priority 20]``).
 """
 from __future__ import annotations
 
@@ -78,6 +85,9 @@ def parse_args(argv):
                     help='publish topic OLD as NEW (repeatable)')
     ap.add_argument('--start-paused', action='store_true',
                     help='wait for ~/resume (or ~/step) before the first message')
+    ap.add_argument('--rt-priority', type=int, default=0, metavar='N',
+                    help='SCHED_FIFO priority 1-98 of every thread of the player (0: the '
+                         'default scheduler)')
     ap.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
                     help='start once every played topic has N matched subscriptions (a '
                          'message published before a reader is matched never reaches it)')
@@ -90,6 +100,8 @@ def parse_args(argv):
         ap.error('--start-offset must be >= 0 and --duration > 0')
     if not 0.0 <= args.spin_us <= 1e5:
         ap.error('--spin-us must be in [0, 100000]')
+    if not 0 <= args.rt_priority <= 98:
+        ap.error('--rt-priority must be in [0, 98]')
     remaps = {}
     for item in args.remap:
         old, sep, new = item.partition(':=')
@@ -367,8 +379,10 @@ def main(argv=None) -> int:
         node.destroy_node()
         rclpy.try_shutdown()
         return 2
-    from gimbal_ros.runtime import executor_from_env
+    from gimbal_ros.runtime import apply_realtime_priority, executor_from_env
     from gimbal_ros.start_gate import StartGate
+    # Before the reading and playing threads start: they inherit the policy.
+    apply_realtime_priority(node, args.rt_priority, realtime=True)
     executor = executor_from_env()()
     executor.add_node(node)
     StartGate(node, [(pub, args.wait_for_subscribers) for pub in player.publishers.values()],

@@ -53,9 +53,9 @@ from gimbal_ros.accounting import (ACCOUNTING_KEY, PROGRESS_TOPIC, StampGapCount
                                    last_double_stamp_ns)
 from gimbal_ros.messages import message_class
 from gimbal_ros.parameters import declare_all
-from gimbal_ros.schema import Schema
+from gimbal_ros.schema import REALTIME_PRIORITY_PARAMETER, Schema
 from gimbal_ros.reception import ReceptionTaker
-from gimbal_ros.runtime import steady_clock
+from gimbal_ros.runtime import apply_realtime_priority, steady_clock
 from gimbal_ros.qos import CONTROL_QOS, RECORDER_QOS
 
 #: Topic -> ROS 2 type of everything the stack publishes.
@@ -118,6 +118,9 @@ PARAMETERS = Schema('bag_recorder', {
                         'are quiet (0.3 s without a message once no publisher is left, 1 s '
                         'otherwise), but at most this long (s, wall)', 10.0,
                         {'read_only': True, 'minimum': 0.0, 'maximum': 600.0}),
+    # A wall-clock recording's stamps are DDS reception times, taken by the middleware's
+    # threads: under a CPU hog at the default scheduler their wake-ups add milliseconds.
+    **REALTIME_PRIORITY_PARAMETER,
 })
 #: The topic whose subscription the recorder creates last (the simulator's start gate).
 GATE_TOPIC = '/gimbal/joint_states'
@@ -192,6 +195,7 @@ class BagRecorder(Node):
         self.topics = list(v['topics'])
         self.thread = threading.Thread(target=self._write_loop, daemon=True)
         self.thread.start()
+        apply_realtime_priority(self, v['realtime_priority'], realtime=self.taker is not None)
         self.get_logger().info(f'recording {len(v["topics"])} topics to {self.path}')
         # DDS discovery between two peers can lag by seconds: the gate topic is subscribed last,
         # once the other streams' publishers are known, and the simulator waits for it.
