@@ -11,6 +11,13 @@ export PYTHONUNBUFFERED=1
 export FASTRTPS_DEFAULT_PROFILES_FILE=${FASTRTPS_DEFAULT_PROFILES_FILE:-$GIMBAL_ROOT/ros2_ws/src/gimbal_bringup/config/fastdds_discovery.xml}
 # numba cache of the compiled offline loop (gimbal_loop.compiled_loop), inside the checkout.
 export GIMBAL_NUMBA_CACHE=${GIMBAL_NUMBA_CACHE:-$GIMBAL_ROOT/.cache/numba}
+# LLVM optimization level of numba's compiles (numba's default 3). Level 1 compiles the kernels
+# of a fresh cache in 57 s instead of 78 s (warm_kernels --jobs 2; the offline loop 46.5 s
+# instead of 65.0 s) and gives bit-identical results (no fastmath: 148 000 values of three
+# realistic-world runs equal); the per-step kernels are as fast within 0-3 % and the compiled
+# loop within the machine's spread (README, "Measured figures", twelfth session). A cache
+# entry is loaded whatever the level it was compiled at.
+export NUMBA_OPT=${NUMBA_OPT:-1}
 
 gimbal_activate() {
   # shellcheck disable=SC1091
