@@ -45,7 +45,8 @@ def one_round_trip(bag: Path, out: Path, rate: float, player_args, rt_priority=0
     try:
         player = subprocess.run([executable('gimbal_analysis', 'bag_player'), str(bag),
                                  '--wait-for-subscribers', '1', '--clock', '--rate', str(rate),
-                                 '--topics', *TOPICS, *player_args],
+                                 '--rt-priority', str(rt_priority), '--topics', *TOPICS,
+                                 *player_args],
                                 capture_output=True, text=True, env=ENV)
     finally:
         rc = recorder.stop(timeout=30)
@@ -79,7 +80,6 @@ def run(args, work: Path) -> None:
     import pingpong
     bag = Path(args.bag) if args.bag else record(work / 'original', args.duration)
     player_args = [] if args.spin_us is None else ['--spin-us', str(args.spin_us)]
-    player_args += ['--rt-priority', str(args.rt_priority)]
     pingpong.measure(5.0)
     p99s, lost = [], 0
     for i in range(args.runs):

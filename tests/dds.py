@@ -56,6 +56,16 @@ def processes_with(marker: str) -> list[str]:
     return [cmd for _, cmd in commands_with(marker)]
 
 
+def fifo_permitted() -> bool:
+    """Whether this process may run a program at SCHED_FIFO (``chrt -f 1``)."""
+    return subprocess.run(['chrt', '-f', '1', 'true'], capture_output=True).returncode == 0
+
+
+def thread_policies(pid: int) -> set:
+    """The scheduling policies of the threads of process ``pid``."""
+    return {os.sched_getscheduler(int(tid)) for tid in os.listdir(f'/proc/{pid}/task')}
+
+
 def executable(pkg: str, exe: str) -> str:
     path = os.path.join(INSTALL, pkg, 'lib', pkg, exe)
     if not os.path.exists(path):

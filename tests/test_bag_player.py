@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
 
-from dds import NodeProcess, executable
+from dds import NodeProcess, executable, fifo_permitted, thread_policies
 from gimbal_analysis.round_trip import ROUND_TRIP_TOPICS, compare_messages, messages
 
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
@@ -145,7 +145,7 @@ def test_pause_step_resume_services(original, tmp_path):
 def test_player_and_recorder_at_a_realtime_priority(original, tmp_path):
     """``bag_player --rt-priority N`` and the recorder's ``realtime_priority`` (a wall-clock
     recording) put every thread of each under SCHED_FIFO N, or say why not."""
-    fifo = subprocess.run(['chrt', '-f', '1', 'true'], capture_output=True).returncode == 0
+    fifo = fifo_permitted()
     recorder = NodeProcess('gimbal_analysis', 'bag_recorder',
                            {'output_dir': str(tmp_path / 'copy'), 'realtime_priority': 5,
                             'wait_for_publishers_timeout_s': 0.0})
@@ -153,8 +153,7 @@ def test_player_and_recorder_at_a_realtime_priority(original, tmp_path):
         deadline = time.monotonic() + 30
         while 'recording' not in recorder.output() and time.monotonic() < deadline:
             time.sleep(0.1)
-        policies = {os.sched_getscheduler(int(t))
-                    for t in os.listdir(f'/proc/{recorder.proc.pid}/task')}
+        policies = thread_policies(recorder.proc.pid)
         player = subprocess.run([executable('gimbal_analysis', 'bag_player'), str(original),
                                  '--wait-for-subscribers', '1', '--duration', '0.2',
                                  '--topics', '/gimbal/joint_states', '--rt-priority', '5'],

@@ -13,7 +13,8 @@ from rosbags.highlevel import AnyReader
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
 
-from dds import RELIABLE, NodeProcess, Probe, pids_with, processes_with
+from dds import (RELIABLE, NodeProcess, Probe, fifo_permitted, pids_with, processes_with,
+                 thread_policies)
 
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -308,14 +309,6 @@ def test_fuzz_left_no_trace(fuzz_rig):
     assert all(np.all(np.isfinite(p)) and np.all(np.isfinite(e)) for p, e in sim_states)
 
 
-def _fifo_permitted() -> bool:
-    return subprocess.run(['chrt', '-f', '1', 'true'], capture_output=True).returncode == 0
-
-
-def _policies(pid: int) -> set:
-    return {os.sched_getscheduler(int(tid)) for tid in os.listdir(f'/proc/{pid}/task')}
-
-
 def test_realtime_priority_parameter_puts_every_thread_under_fifo():
     """``realtime_priority`` (as ros2_control's thread_priority): every thread of a real-time
     node runs SCHED_FIFO, or the node says why not; on sim time it is ignored."""
@@ -332,14 +325,14 @@ def test_realtime_priority_parameter_puts_every_thread_under_fifo():
                 and 'ignored' in sim_time.output()
                 and 'ready' in rt.output() and 'ready' in sim_time.output()):
             time.sleep(0.1)
-        if _fifo_permitted():
+        if fifo_permitted():
             assert 'SCHED_FIFO priority 20 on all' in rt.output(), rt.output()
-            assert _policies(rt.proc.pid) == {os.SCHED_FIFO}
+            assert thread_policies(rt.proc.pid) == {os.SCHED_FIFO}
             assert os.sched_getparam(rt.proc.pid).sched_priority == 20
         else:
             assert 'not permitted' in rt.output(), rt.output()
         assert 'realtime_priority 20 ignored: the node runs on sim time' in sim_time.output()
-        assert os.SCHED_FIFO not in _policies(sim_time.proc.pid)
+        assert os.SCHED_FIFO not in thread_policies(sim_time.proc.pid)
     finally:
         rcs = (rt.stop(timeout=15.0), sim_time.stop(timeout=15.0))
     assert rcs == (0, 0), (rcs, rt.output()[-1500:], sim_time.output()[-1500:])
