@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from gimbal_model.checks import all_finite, any_exceeds
+from gimbal_model.checks import all_finite, any_exceeds, require_finite_values, require_positive
 
 SPECIAL = [0.0, -0.0, 1.0, -2.5, 1e308, -1e308, 5e-324, math.inf, -math.inf, math.nan]
 
@@ -43,3 +43,44 @@ def test_nan_exceeds_nothing_but_is_not_finite():
     assert not any_exceeds(np.array([math.nan, 1.0]), 100.0)
     assert not all_finite(v) and all_finite(np.array([1.0, 2.0]), [3.0])
     assert all_finite()
+
+
+class _Cfg:
+    def __init__(self, **fields):
+        self.__dict__.update(fields)
+
+
+class _Error(ValueError):
+    pass
+
+
+@pytest.mark.parametrize('value, allow_zero, ok', [
+    (1e-9, False, True), (0.0, False, False), (-1.0, False, False), (0.0, True, True),
+    (-1e-12, True, False), (math.inf, True, False), (math.nan, False, False),
+    (math.nan, True, False)])
+def test_require_positive_accepts_exactly_the_finite_positive_values(value, allow_zero, ok):
+    cfg = _Cfg(good=1.0, x=value)
+    if ok:
+        require_positive(cfg, ('good', 'x'), _Error, allow_zero=allow_zero)
+        return
+    sign = '>=' if allow_zero else '>'
+    with pytest.raises(_Error, match=rf'^ns\.x must be finite and {sign} 0, got {value}$'):
+        require_positive(cfg, ('good', 'x'), _Error, allow_zero=allow_zero, prefix='ns.')
+
+
+def test_require_positive_names_the_first_bad_field_in_order():
+    with pytest.raises(_Error, match='^b must'):
+        require_positive(_Cfg(a=1.0, b=0.0, c=-1.0), ('a', 'b', 'c'), _Error)
+
+
+@pytest.mark.parametrize('value, ok', [
+    ((0.0, -1.0, 2.0), True), ((0.0, 1.0), False), ((0.0, 1.0, 2.0, 3.0), False),
+    ((0.0, math.nan, 1.0), False), ((math.inf, 0.0, 0.0), False)])
+def test_require_finite_values_checks_count_and_finiteness(value, ok):
+    cfg = _Cfg(v=value)
+    if ok:
+        require_finite_values(cfg, ('v',), 3, _Error, labels='[x, y, z]')
+        return
+    with pytest.raises(_Error) as err:
+        require_finite_values(cfg, ('v',), 3, _Error, labels='[x, y, z]', prefix='p.')
+    assert str(err.value) == f'p.v needs 3 finite values [x, y, z], got {list(value)}'

@@ -1,4 +1,5 @@
 """Faults and bad input: kill -9 of nodes, SIGINT to the whole stack, fuzzed messages."""
+import contextlib
 import math
 import os
 import signal
@@ -56,17 +57,33 @@ def realtime_stack():
     return ctl, stab, sim
 
 
-def test_controller_kill9_zero_torque_then_clean_resume():
+@contextlib.contextmanager
+def running_realtime_stack():
+    """The three nodes in real time with a watching probe, once the loop has run 1.5 s.
+
+    Yields ``(probe, watch, (ctl, stab, sim), q_held_rad)``; on leaving, every node is stopped
+    and the probe closed. ``q_held_rad`` is where the loop holds the gimbal: the median of the
+    last second's states. Not the start [0.3, 1.2]: on a loaded machine the simulator can step
+    in real time before the controller runs, and the stabilizer then holds the LOS where the
+    unpowered elevation had sagged to (seen: 1.2084 rad, 8 mrad off; a test waited for 1.2 in
+    vain). Not the last state alone either: a real-time step that overran on a loaded machine
+    can kick the joints by 10-40 mrad for a few hundred ms (issue #12).
+    """
     probe = Probe()
     watch = StackWatch(probe)
     ctl, stab, sim = realtime_stack()
     try:
         probe.wait_for(lambda: watch.running(1500), timeout=30, what='loop running')
-        # Where the loop holds the gimbal: the median of the last second's states. Not the
-        # start [0.3, 1.2]: on a loaded machine the simulator can step in real time before the
-        # controller runs, and the stabilizer then holds the LOS where the unpowered elevation
-        # had sagged to (seen: 1.2084 rad, 8 mrad off; the test waited for 1.2 in vain).
-        q_held = np.median([q for _, q, _, _ in watch.states[-1000:]], axis=0)
+        yield probe, watch, (ctl, stab, sim), np.median(
+            [q for _, q, _, _ in watch.states[-1000:]], axis=0)
+    finally:
+        for n in (sim, stab, ctl):
+            n.stop()
+        probe.close()
+
+
+def test_controller_kill9_zero_torque_then_clean_resume():
+    with running_realtime_stack() as (probe, watch, (ctl, stab, sim), q_held):
         ctl.proc.kill()  # SIGKILL: no goodbye
         t_kill = time.monotonic()
         probe.wait_for(lambda: watch.states[-1][0] > t_kill and watch.states[-1][2] == [0.0, 0.0],
@@ -101,35 +118,17 @@ def test_controller_kill9_zero_torque_then_clean_resume():
             assert np.all(np.isfinite(after)) and np.abs(after).max() <= LIMIT_NM
         finally:
             assert ctl2.stop() == 0
-    finally:
-        sim.stop()
-        stab.stop()
-        ctl.stop()
-        probe.close()
 
 
 def test_stabilizer_kill9_controller_holds_position():
-    probe = Probe()
-    watch = StackWatch(probe)
-    ctl, stab, sim = realtime_stack()
-    try:
-        probe.wait_for(lambda: watch.running(1500), timeout=30, what='loop running')
-        # Where the loop holds the gimbal: the median of the last second's states. Not the
-        # last state alone: a real-time step that overran on a loaded machine can kick the
-        # joints by 10-40 mrad for a few hundred ms (issue #12; seen at the moment of the kill,
-        # which then compared the end of the run against the middle of such a kick).
-        q_before = np.median([q for _, q, _, _ in watch.states[-1000:]], axis=0)
+    with running_realtime_stack() as (probe, watch, (ctl, stab, sim), q_before):
         stab.proc.kill()
         time.sleep(1.5)
         assert ctl.alive() and sim.alive()
         q_after = np.median([q for _, q, _, _ in watch.states[-500:]], axis=0)
         assert np.all(np.abs(q_after - q_before) < 2e-3), (q_before, q_after)
         assert all(np.all(np.isfinite(t)) for _, t in watch.torques)
-    finally:
-        sim.stop()
-        stab.stop()
         assert ctl.stop() == 0
-        probe.close()
 
 
 def test_sigint_to_the_whole_stack_finalizes_the_bag(tmp_path):

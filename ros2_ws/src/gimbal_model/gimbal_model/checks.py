@@ -1,4 +1,4 @@
-"""Finite and magnitude checks for the per-step code paths.
+"""Finite and magnitude checks: per-step forms, and the invariant checks of the config dataclasses.
 
 ``np.all(np.isfinite(v))`` costs about 2-5 us on a 2- or 3-vector (the ``np.all`` dispatcher,
 a temporary array and a reduction); a step of the composed stack makes about 25 such checks.
@@ -40,3 +40,56 @@ def any_exceeds(values, limit: float) -> bool:
             return bool((np.abs(values) > limit).any())
         values = values.tolist()
     return any(abs(x) > limit for x in values)
+
+
+def require_positive(config, names, error: type[Exception], *, allow_zero: bool = False,
+                     prefix: str = '') -> None:
+    """Check that the named scalar fields of ``config`` are finite and > 0 (>= 0).
+
+    The invariant check that the frozen config dataclasses make in ``__post_init__``.
+
+    Parameters
+    ----------
+    config : object
+        A config dataclass (any object with the named attributes).
+    names : iterable of str
+        The fields to check, in the order their errors are reported.
+    error : type of Exception
+        Raised for the first field that fails, with ``"<prefix><name> must be finite and > 0,
+        got <value>"`` (``>= 0`` with ``allow_zero``).
+    allow_zero : bool
+        Accept 0 (a field where 0 means "off").
+    prefix : str
+        Put before the field's name in the message: the parameter namespace, e.g. ``'cable.'``.
+    """
+    for name in names:
+        v = getattr(config, name)
+        if not (math.isfinite(v) and (v >= 0.0 if allow_zero else v > 0.0)):
+            raise error(f'{prefix}{name} must be finite and {">=" if allow_zero else ">"} 0, '
+                        f'got {v}')
+
+
+def require_finite_values(config, names, count: int, error: type[Exception], *, labels: str,
+                          prefix: str = '') -> None:
+    """Check that the named sequence fields of ``config`` hold ``count`` finite numbers each.
+
+    Parameters
+    ----------
+    config : object
+        A config dataclass (any object with the named attributes).
+    names : iterable of str
+        The fields to check.
+    count : int
+        How many values each field holds.
+    error : type of Exception
+        Raised for the first field that fails, with ``"<prefix><name> needs <count> finite values
+        <labels>, got [...]"``.
+    labels : str
+        What the values are, for the message, e.g. ``'[roll, pitch, yaw] (rad)'``.
+    prefix : str
+        Put before the field's name in the message: the parameter namespace.
+    """
+    for name in names:
+        v = getattr(config, name)
+        if len(v) != count or not all(map(math.isfinite, v)):
+            raise error(f'{prefix}{name} needs {count} finite values {labels}, got {list(v)}')

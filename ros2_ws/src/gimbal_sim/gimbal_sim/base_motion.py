@@ -14,6 +14,7 @@ from typing import NamedTuple
 import numpy as np
 
 from gimbal_model.base_state import BaseState
+from gimbal_model.checks import require_finite_values
 from gimbal_model.jit import fixed_type_kernel, jitable
 from gimbal_model.rotations import euler_zyx_matrix, zyx_from_trig_into
 
@@ -363,11 +364,8 @@ class BaseMotionConfig:
         if self.profile not in PROFILES:
             raise BaseMotionError(f'unknown base_motion.profile {self.profile!r}; choose one '
                                   f'of {PROFILES}')
-        for name in ('amplitude_rad', 'frequency_hz', 'phase_rad'):
-            v = getattr(self, name)
-            if len(v) != 3 or not all(math.isfinite(x) for x in v):
-                raise BaseMotionError(f'base_motion.{name} needs 3 finite values [roll, pitch, '
-                                      f'yaw], got {list(v)}')
+        require_finite_values(self, ('amplitude_rad', 'frequency_hz', 'phase_rad'), 3,
+                              BaseMotionError, labels='[roll, pitch, yaw]', prefix='base_motion.')
         if any(f < 0 for f in self.frequency_hz) or any(a < 0 for a in self.amplitude_rad):
             raise BaseMotionError('base_motion amplitudes and frequencies must be >= 0')
         if self.ramp_s <= 0 or self.stop_s - self.start_s < 2 * self.ramp_s:

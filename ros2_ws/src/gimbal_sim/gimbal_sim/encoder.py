@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gimbal_model.checks import require_positive
 from gimbal_model.jit import jitable, kernel
 
 
@@ -45,9 +46,8 @@ class EncoderConfig:
         if not (isinstance(self.resolution_bits, int) and 0 <= self.resolution_bits <= 32):
             raise EncoderConfigError(
                 f'encoder.resolution_bits must be an integer in 0..32, got {self.resolution_bits}')
-        if not (math.isfinite(self.velocity_filter_tau_s) and self.velocity_filter_tau_s >= 0):
-            raise EncoderConfigError('encoder.velocity_filter_tau_s must be finite and >= 0, got '
-                                     f'{self.velocity_filter_tau_s}')
+        require_positive(self, ('velocity_filter_tau_s',), EncoderConfigError, allow_zero=True,
+                         prefix='encoder.')
 
     @property
     def lsb_rad(self) -> float:

@@ -63,6 +63,7 @@ import numpy as np
 from gimbal_model.attitude_filter import (complementary_filter_step, level_alignment,
                                           small_rotation)
 from gimbal_model.base_state import BaseState
+from gimbal_model.checks import require_finite_values, require_positive
 from gimbal_model.gnss_ins import (BA, BG, DV, INS_MEAN, INS_STATES, MS, PHI, ins_correct,
                                    ins_mechanize, ins_propagate_covariance)
 from gimbal_model.jit import fixed_type_kernel, jitable, kernel
@@ -203,12 +204,11 @@ class ImuConfig:
         if self.estimator not in ESTIMATORS:
             raise ImuConfigError(f'imu.estimator must be one of {ESTIMATORS}, got '
                                  f'{self.estimator!r}')
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if isinstance(v, float) and not (math.isfinite(v) and v >= 0):
-                raise ImuConfigError(f'imu.{f.name} must be finite and >= 0, got {v}')
-        if len(self.gyro_bias_rad_s) != 3 or not all(map(math.isfinite, self.gyro_bias_rad_s)):
-            raise ImuConfigError('imu.gyro_bias_rad_s needs 3 finite values')
+        require_positive(self, [f.name for f in fields(self)
+                                if isinstance(getattr(self, f.name), float)],
+                         ImuConfigError, allow_zero=True, prefix='imu.')
+        require_finite_values(self, ('gyro_bias_rad_s',), 3, ImuConfigError,
+                              labels='[x, y, z] (rad/s, base frame)', prefix='imu.')
         if self.ins:
             every = self.rate_hz / self.gnss_rate_hz if self.gnss_rate_hz > 0 else 0.0
             if every < 1.0 or abs(every - round(every)) > 1e-9:

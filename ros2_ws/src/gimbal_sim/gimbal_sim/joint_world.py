@@ -49,6 +49,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gimbal_model.checks import require_positive
 from gimbal_model.integrators import rk4_step
 from gimbal_model.jit import jitable
 from gimbal_model.params import GimbalParams
@@ -125,10 +126,8 @@ class CableConfig:
     hysteresis_angle_rad: float = 0.02
 
     def __post_init__(self):
-        for name in ('stiffness_nm_rad', 'hysteresis_nm', 'hysteresis_angle_rad'):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0.0):
-                raise JointWorldError(f'cable.{name} must be finite and >= 0, got {v}')
+        require_positive(self, ('stiffness_nm_rad', 'hysteresis_nm', 'hysteresis_angle_rad'),
+                         JointWorldError, allow_zero=True, prefix='cable.')
         if self.hysteresis_angle_rad <= 0.0 or not math.isfinite(self.neutral_rad):
             raise JointWorldError('cable.hysteresis_angle_rad must be > 0 and cable.neutral_rad '
                                   'finite')

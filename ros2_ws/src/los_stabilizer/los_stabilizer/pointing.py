@@ -41,6 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gimbal_model.checks import require_finite_values, require_positive
 from gimbal_model.kinematics import (inverse_kinematics, los_acceleration_bias, los_jacobian,
                                      los_vector, rot_z, wrap_to_nearest)
 from gimbal_model.rotations import quaternion_matrix, quaternion_xyzw
@@ -102,17 +103,11 @@ class PointingConfig:
         check_axis_modes(self.yaw_mode, self.pitch_mode)
         if self.command_loss_action not in LOSS_ACTIONS:
             raise PointingError(f'command_loss_action must be one of {LOSS_ACTIONS}')
-        for name in ('max_rate_rad_s', 'max_acceleration_rad_s2', 'gain_per_s',
-                     'rate_command_timeout_s'):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise PointingError(f'{name} must be finite and > 0, not {v}')
-        if not (math.isfinite(self.command_loss_timeout_s) and self.command_loss_timeout_s >= 0):
-            raise PointingError('command_loss_timeout_s must be finite and >= 0')
-        for name in ('neutral_joint_rad', 'retract_joint_rad'):
-            v = getattr(self, name)
-            if len(v) != 2 or not all(math.isfinite(x) for x in v):
-                raise PointingError(f'{name} needs 2 finite values [az, el] (rad)')
+        require_positive(self, ('max_rate_rad_s', 'max_acceleration_rad_s2', 'gain_per_s',
+                                'rate_command_timeout_s'), PointingError)
+        require_positive(self, ('command_loss_timeout_s',), PointingError, allow_zero=True)
+        require_finite_values(self, ('neutral_joint_rad', 'retract_joint_rad'), 2, PointingError,
+                              labels='[az, el] (rad)')
 
 
 def check_axis_modes(yaw_mode: str, pitch_mode: str) -> None:

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gimbal_model.checks import all_finite
+from gimbal_model.checks import all_finite, require_positive
 from gimbal_model.jit import jitable, kernel
 from gimbal_model.kinematics import (damped_joint_rates, inverse_kinematics_unchecked,
                                      los_acceleration_bias, los_jacobian, los_vector,
@@ -70,12 +70,10 @@ class StabilizerConfig:
         lo, hi = self.elevation_limits_rad
         if not lo < hi:
             raise ValueError('elevation_limits_rad: lower must be < upper')
-        for name in ('max_rate_rad_s', 'max_acceleration_rad_s2', 'singularity_damping',
-                     'singularity_region', 'accel_filter_time_constant_s',
-                     'hybrid_time_constant_s', 'mode_transition_s', 'payload_timeout_s'):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise ValueError(f'{name} must be > 0, got {v}')
+        require_positive(self, ('max_rate_rad_s', 'max_acceleration_rad_s2', 'singularity_damping',
+                                'singularity_region', 'accel_filter_time_constant_s',
+                                'hybrid_time_constant_s', 'mode_transition_s',
+                                'payload_timeout_s'), ValueError)
 
 
 @jitable

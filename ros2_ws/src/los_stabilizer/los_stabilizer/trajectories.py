@@ -10,6 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gimbal_model.checks import require_positive
+
 
 class TrajectoryError(ValueError):
     """Invalid trajectory limits or target."""
@@ -108,10 +110,8 @@ class SlewLimits:
     max_jerk_rad_s3: float = 8.0
 
     def __post_init__(self):
-        for name in ('max_velocity_rad_s', 'max_acceleration_rad_s2', 'max_jerk_rad_s3'):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v > 0):
-                raise TrajectoryError(f'{name} must be finite and > 0, got {v}')
+        require_positive(self, ('max_velocity_rad_s', 'max_acceleration_rad_s2',
+                                'max_jerk_rad_s3'), TrajectoryError)
 
 
 class Slew:

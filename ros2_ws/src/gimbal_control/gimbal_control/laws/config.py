@@ -5,6 +5,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from gimbal_model.checks import require_positive
+
 
 class ControllerConfigError(ValueError):
     """A gain or setting of a control law is invalid (the message says which and why)."""
@@ -132,10 +134,7 @@ class RobustConfig:
     mass_matrix_estimate: str = 'nominal'
 
     def __post_init__(self):
-        for name in ('rho', 'epsilon', 'p_scale'):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value > 0):
-                raise ControllerConfigError(f'{name} must be > 0, got {value}')
+        require_positive(self, ('rho', 'epsilon', 'p_scale'), ControllerConfigError)
         if self.mass_matrix_estimate not in ('nominal', 'constant'):
             raise ControllerConfigError(
                 f"mass_matrix_estimate must be 'nominal' or 'constant', got "
