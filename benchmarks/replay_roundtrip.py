@@ -1,16 +1,18 @@
 """Benchmark: the bag round trip's timing, beside the machine's floor (issue #16).
 
-Run: ``scripts/bench_replay.sh [--duration 10] [--runs 3] [--rate 1] [--bag BAG]
-[--spin-us US] [--rt-priority N] [--under-load N]``. Records a lockstep run of the standard shake
-(``run_stack.sh --scenario shake_hold``; or takes ``--bag``), then ``--runs`` times plays it
-with ``bag_player --clock`` (the six 1 kHz topics the round-trip test plays) into a fresh
-``bag_recorder`` and compares the copy with the original (:mod:`gimbal_analysis.round_trip`):
-every payload identical and in order, and the timing error of the copy's log times (the
-recorder's DDS reception times) about their median shift, p50/p99/max per run, for the joint
-states and the worst played topic; the player's own publish lateness beside it. The machine's
-floor (the ping-pong of ``benchmarks/pingpong.py``, 5 s) is measured before and after the
-runs, in the same minutes: a timing figure means something only beside it. ``--rt-priority N``
-runs the player (``--rt-priority``) and the recorder (``realtime_priority``) at SCHED_FIFO N.
+Run: ``scripts/bench_replay.sh [--duration 10] [--runs 3] [--rate 1] [--bag BAG] [--spin-us US]
+[--sched-slice-us US] [--rt-priority N] [--under-load N]``. Records a lockstep run of the
+standard shake (``run_stack.sh --scenario shake_hold``; or takes ``--bag``), then ``--runs``
+times plays it with ``bag_player --clock`` (the six 1 kHz topics the round-trip test plays) into
+a fresh ``bag_recorder`` and compares the copy with the original
+(:mod:`gimbal_analysis.round_trip`): every payload identical and in order, and the timing error
+of the copy's log times (the recorder's DDS reception times) about their median shift,
+p50/p99/max per run, for the joint states and the worst played topic; the player's own publish
+lateness beside it. The machine's floor (the ping-pong of ``benchmarks/pingpong.py``, 5 s) is
+measured before and after the runs, in the same minutes: a timing figure means something only
+beside it. ``--rt-priority N`` runs the player (``--rt-priority``) and the recorder
+(``realtime_priority``) at SCHED_FIFO N; ``--spin-us`` goes to the player, ``--sched-slice-us``
+to the player and the recorder (their defaults otherwise).
 """
 import argparse
 import os
@@ -38,10 +40,13 @@ def record(out: Path, duration_s: float) -> Path:
     return out / 'bag'
 
 
-def one_round_trip(bag: Path, out: Path, rate: float, player_args, rt_priority=0) -> tuple:
-    recorder = NodeProcess('gimbal_analysis', 'bag_recorder',
-                           {'output_dir': str(out), 'wait_for_publishers_timeout_s': 0.0,
-                            'realtime_priority': rt_priority})
+def one_round_trip(bag: Path, out: Path, rate: float, player_args, rt_priority=0,
+                   recorder_slice_us=None) -> tuple:
+    params = {'output_dir': str(out), 'wait_for_publishers_timeout_s': 0.0,
+              'realtime_priority': rt_priority}
+    if recorder_slice_us is not None:
+        params['sched_slice_us'] = float(recorder_slice_us)
+    recorder = NodeProcess('gimbal_analysis', 'bag_recorder', params)
     try:
         player = subprocess.run([executable('gimbal_analysis', 'bag_player'), str(bag),
                                  '--wait-for-subscribers', '1', '--clock', '--rate', str(rate),
@@ -66,6 +71,9 @@ def main():
     ap.add_argument('--rate', type=float, default=1.0)
     ap.add_argument('--bag', default=None, help='play this bag instead of recording one')
     ap.add_argument('--spin-us', type=float, default=None, help="the player's --spin-us")
+    ap.add_argument('--sched-slice-us', type=float, default=None,
+                    help="the player's --sched-slice-us and the recorder's sched_slice_us "
+                         '(default: their own defaults, 100 and 0)')
     ap.add_argument('--rt-priority', type=int, default=0,
                     help='SCHED_FIFO priority of the player and the recorder (0: default)')
     args = ap.parse_args()
@@ -80,11 +88,13 @@ def run(args, work: Path) -> None:
     import pingpong
     bag = Path(args.bag) if args.bag else record(work / 'original', args.duration)
     player_args = [] if args.spin_us is None else ['--spin-us', str(args.spin_us)]
+    if args.sched_slice_us is not None:
+        player_args += ['--sched-slice-us', str(args.sched_slice_us)]
     pingpong.measure(5.0)
     p99s, lost = [], 0
     for i in range(args.runs):
         rows, late = one_round_trip(bag, work / f'copy{i}', args.rate, player_args,
-                                    args.rt_priority)
+                                    args.rt_priority, args.sched_slice_us)
         bad = [t for t, r in rows.items() if not r['identical']]
         lost += len(bad)
         js = rows['/gimbal/joint_states']

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The bag round trip's timing beside the machine's floor (benchmarks/replay_roundtrip.py).
 #   scripts/bench_replay.sh [--duration 10] [--runs 3] [--rate 1] [--bag BAG] [--spin-us US]
-#                           [--rt-priority N] [--under-load N]
+#                           [--sched-slice-us US] [--rt-priority N] [--under-load N]
 set -euo pipefail
 . "$(dirname "${BASH_SOURCE[0]}")/env.sh"
 gimbal_benchmark replay_roundtrip.py "$@"

@@ -4,6 +4,7 @@ relative timing; --rate 2 halves it; bad options and bags are rejected with the 
 import os
 import re
 import subprocess
+import threading
 import time
 from pathlib import Path
 
@@ -13,6 +14,7 @@ from rosbags.highlevel import AnyReader
 
 from dds import NodeProcess, executable, fifo_permitted, thread_policies
 from gimbal_analysis.round_trip import ROUND_TRIP_TOPICS, compare_messages, messages
+from gimbal_ros.runtime import thread_slice_ns
 
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -101,7 +103,8 @@ def test_rate_two_halves_the_playback_time(original, tmp_path):
 @pytest.mark.parametrize('args, reason', [
     (['--rate', '0'], '--rate must be > 0'), (['--remap', 'a=b'], 'expected /old:=/new'),
     (['--topics', '/nope'], "--topics ['/nope']: not in the bag"),
-    (['--rt-priority', '99'], '--rt-priority must be in [0, 98]')])
+    (['--rt-priority', '99'], '--rt-priority must be in [0, 98]'),
+    (['--sched-slice-us', '-1'], '--sched-slice-us must be in [0, 100000]')])
 def test_bad_options_are_rejected_with_the_reason(original, args, reason):
     proc = subprocess.run([executable('gimbal_analysis', 'bag_player'), str(original), *args],
                           capture_output=True, text=True, timeout=60, env=ENV)
@@ -168,3 +171,33 @@ def test_player_and_recorder_at_a_realtime_priority(original, tmp_path):
     else:
         assert 'not permitted' in player.stderr and 'not permitted' in recorder.output()
     assert 'published: ' in player.stderr
+
+
+def test_player_and_recorder_at_a_short_scheduling_slice(original, tmp_path):
+    """``bag_player --sched-slice-us US`` and the recorder's ``sched_slice_us`` (a wall-clock
+    recording) give every thread of each that slice at the default scheduler (no privilege),
+    or say why not."""
+    recorder = NodeProcess('gimbal_analysis', 'bag_recorder',
+                           {'output_dir': str(tmp_path / 'copy'), 'sched_slice_us': 150.0,
+                            'wait_for_publishers_timeout_s': 0.0})
+    try:
+        deadline = time.monotonic() + 30
+        while 'recording' not in recorder.output() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        pid = recorder.proc.pid
+        slices = {thread_slice_ns(int(tid)) for tid in os.listdir(f'/proc/{pid}/task')}
+        player = subprocess.run([executable('gimbal_analysis', 'bag_player'), str(original),
+                                 '--wait-for-subscribers', '1', '--duration', '0.2',
+                                 '--topics', '/gimbal/joint_states', '--sched-slice-us', '150'],
+                                capture_output=True, text=True, timeout=120, env=ENV)
+    finally:
+        rc = recorder.stop(timeout=20)
+    assert player.returncode == 0 and rc == 0, player.stderr + recorder.output()
+    if thread_slice_ns(threading.get_native_id()) is None:  # the kernel reports no slices
+        assert 'default slice stays' in player.stderr or 'its default stays' in player.stderr
+        return
+    assert re.search(r'scheduling slice 150 us on (\d+) of \1 threads', player.stderr), \
+        player.stderr
+    assert re.search(r'scheduling slice 150 us on (\d+) of \1 threads', recorder.output()), \
+        recorder.output()
+    assert slices == {150_000}, slices

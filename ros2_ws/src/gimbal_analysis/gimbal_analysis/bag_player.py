@@ -34,6 +34,15 @@ limit, else a warning and the default scheduler). Against a CPU hog the default 
 wakes the player late: round-trip p99 1.05-1.31 ms, against 0.20-0.41 ms with the player and
 the recorder (``realtime_priority``) at SCHED_FIFO 20, four runs each, interleaved
 (``scripts/bench_replay.sh --under-load 1 [--rt-priority 20]``).
+
+``--sched-slice-us US`` (0: the kernel's, 1.4 ms on two cores) asks the fair scheduler for a
+slice of ``US`` on every thread of the player instead, with no privilege (Linux >= 6.12,
+:func:`gimbal_ros.runtime.apply_sched_slice`): a thread that wakes with a shorter slice than
+the running one preempts it. With the player and the recorder (``sched_slice_us``) at 100 us
+against a CPU hog, the round trip's p99 was 0.93-2.07 ms (median 1.34 ms, 9 runs) against
+1.46-3.08 ms (median 1.95 ms) at the kernel's slice, interleaved in the same minutes; the
+player's alone at 100 us made no difference (1.23-3.01 ms against 1.30-2.36 ms). Shorter,
+not under 1 ms: under a hog only a real-time priority holds that.
 """
 from __future__ import annotations
 
@@ -59,6 +68,8 @@ ACK_TIMEOUT_S = 60.0
 READ_AHEAD = 200_000
 #: The default busy-wait before each message's time (us; see the module docstring).
 DEFAULT_SPIN_US = 300.0
+#: The player's threads' scheduling slice (us; 0: the kernel's, 1.4 ms on two cores).
+DEFAULT_SLICE_US = 0.0
 #: Called in each turn of the busy-wait: ``sched_yield`` where the OS has it (module docstring).
 yield_cpu = getattr(os, 'sched_yield', lambda: None)
 
@@ -88,6 +99,10 @@ def parse_args(argv):
     ap.add_argument('--rt-priority', type=int, default=0, metavar='N',
                     help='SCHED_FIFO priority 1-98 of every thread of the player (0: the '
                          'default scheduler)')
+    ap.add_argument('--sched-slice-us', type=float, default=DEFAULT_SLICE_US, metavar='US',
+                    help='scheduling slice (us) of every thread of the player at the default '
+                         "scheduler (0, the default: the kernel's; 100 is the shortest Linux "
+                         'takes, less is raised to it)')
     ap.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
                     help='start once every played topic has N matched subscriptions (a '
                          'message published before a reader is matched never reaches it)')
@@ -102,6 +117,8 @@ def parse_args(argv):
         ap.error('--spin-us must be in [0, 100000]')
     if not 0 <= args.rt_priority <= 98:
         ap.error('--rt-priority must be in [0, 98]')
+    if not 0.0 <= args.sched_slice_us <= 1e5:
+        ap.error('--sched-slice-us must be in [0, 100000]')
     remaps = {}
     for item in args.remap:
         old, sep, new = item.partition(':=')
@@ -379,10 +396,11 @@ def main(argv=None) -> int:
         node.destroy_node()
         rclpy.try_shutdown()
         return 2
-    from gimbal_ros.runtime import apply_realtime_priority, executor_from_env
+    from gimbal_ros.runtime import apply_realtime_priority, apply_sched_slice, executor_from_env
     from gimbal_ros.start_gate import StartGate
-    # Before the reading and playing threads start: they inherit the policy.
-    apply_realtime_priority(node, args.rt_priority, realtime=True)
+    # Before the reading and playing threads start: they inherit the policy and the slice.
+    if not apply_realtime_priority(node, args.rt_priority, realtime=True):
+        apply_sched_slice(node, args.sched_slice_us)
     executor = executor_from_env()()
     executor.add_node(node)
     StartGate(node, [(pub, args.wait_for_subscribers) for pub in player.publishers.values()],

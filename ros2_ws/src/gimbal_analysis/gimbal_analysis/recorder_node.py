@@ -55,7 +55,7 @@ from gimbal_ros.messages import message_class
 from gimbal_ros.parameters import declare_all
 from gimbal_ros.schema import REALTIME_PRIORITY_PARAMETER, Schema
 from gimbal_ros.reception import ReceptionTaker
-from gimbal_ros.runtime import apply_realtime_priority, steady_clock
+from gimbal_ros.runtime import apply_realtime_priority, apply_sched_slice, steady_clock
 from gimbal_ros.qos import CONTROL_QOS, RECORDER_QOS
 
 #: Topic -> ROS 2 type of everything the stack publishes.
@@ -121,6 +121,12 @@ PARAMETERS = Schema('bag_recorder', {
     # A wall-clock recording's stamps are DDS reception times, taken by the middleware's
     # threads: under a CPU hog at the default scheduler their wake-ups add milliseconds.
     **REALTIME_PRIORITY_PARAMETER,
+    'sched_slice_us': ('Scheduling slice (us) of every thread at the default scheduler in a '
+                       'wall-clock recording (Linux >= 6.12 fair scheduler, no privilege '
+                       'needed: a thread that wakes with a short slice preempts the running '
+                       'one at once; values under 100 are raised to 100); 0: the kernel\'s '
+                       'slice. Ignored with sim time and with realtime_priority', 0.0,
+                       {'read_only': True, 'minimum': 0.0, 'maximum': 100000.0}),
 })
 #: The topic whose subscription the recorder creates last (the simulator's start gate).
 GATE_TOPIC = '/gimbal/joint_states'
@@ -195,7 +201,10 @@ class BagRecorder(Node):
         self.topics = list(v['topics'])
         self.thread = threading.Thread(target=self._write_loop, daemon=True)
         self.thread.start()
-        apply_realtime_priority(self, v['realtime_priority'], realtime=self.taker is not None)
+        if (not apply_realtime_priority(self, v['realtime_priority'],
+                                        realtime=self.taker is not None)
+                and self.taker is not None):
+            apply_sched_slice(self, v['sched_slice_us'])
         self.get_logger().info(f'recording {len(v["topics"])} topics to {self.path}')
         # DDS discovery between two peers can lag by seconds: the gate topic is subscribed last,
         # once the other streams' publishers are known, and the simulator waits for it.

@@ -1,9 +1,11 @@
 """Process entry point shared by the nodes: init, spin, clean shutdown on SIGINT/SIGTERM."""
 from __future__ import annotations
 
+import ctypes
 import faulthandler
 import gc
 import os
+import platform
 import signal
 import sys
 import threading
@@ -50,6 +52,95 @@ def apply_realtime_priority(node, priority: int, realtime: bool) -> bool:
         return False
     log.info(f'SCHED_FIFO priority {priority} on all {len(tids)} threads')
     return True
+
+
+class _SchedAttr(ctypes.Structure):
+    """Linux's ``struct sched_attr`` (``include/uapi/linux/sched/types.h``, version 1)."""
+
+    _fields_ = [('size', ctypes.c_uint32), ('sched_policy', ctypes.c_uint32),
+                ('sched_flags', ctypes.c_uint64), ('sched_nice', ctypes.c_int32),
+                ('sched_priority', ctypes.c_uint32), ('sched_runtime', ctypes.c_uint64),
+                ('sched_deadline', ctypes.c_uint64), ('sched_period', ctypes.c_uint64),
+                ('sched_util_min', ctypes.c_uint32), ('sched_util_max', ctypes.c_uint32)]
+
+
+#: ``(sched_setattr, sched_getattr)`` system call numbers by machine.
+_SCHED_ATTR_SYSCALLS = {'x86_64': (314, 315), 'aarch64': (274, 275)}
+#: The custom slices the kernel accepts (ns); it clamps a request to them.
+SLICE_RANGE_NS = (100_000, 100_000_000)
+
+
+def _sched_attr_calls():
+    """``(libc, sched_setattr number, sched_getattr number)``, or None off Linux x86_64/aarch64."""
+    calls = _SCHED_ATTR_SYSCALLS.get(platform.machine())
+    if calls is None or not sys.platform.startswith('linux'):
+        return None
+    return ctypes.CDLL(None, use_errno=True), *calls
+
+
+def thread_slice_ns(tid: int) -> int | None:
+    """The scheduling slice (ns) of thread ``tid`` under the fair scheduler: the kernel's
+    default or a custom one (:func:`apply_sched_slice`). None where the kernel does not say
+    (no ``sched_getattr``, a thread under a real-time policy, a kernel before Linux 6.12, which
+    reports 0, or a thread that has ended)."""
+    calls = _sched_attr_calls()
+    if calls is None:
+        return None
+    libc, _, get = calls
+    attr = _SchedAttr()
+    if libc.syscall(get, tid, ctypes.byref(attr), ctypes.sizeof(attr), 0) != 0:
+        return None
+    if attr.sched_policy not in (os.SCHED_OTHER, os.SCHED_BATCH) or attr.sched_runtime == 0:
+        return None
+    return attr.sched_runtime
+
+
+def apply_sched_slice(node, slice_us: float) -> bool:
+    """Ask for a scheduling slice of ``slice_us`` on every thread of this process (threads
+    started later inherit it). Returns whether the kernel took it; logs why not.
+
+    The policy stays SCHED_OTHER, the nice value stays: no privilege is needed. Since Linux
+    6.12 the fair scheduler (EEVDF) takes ``sched_attr.sched_runtime`` as the task's slice
+    (0.1-100 ms, a request outside is clamped; the default is 0.7 ms times ``1 + log2(cores)``,
+    1.4 ms on two), and a task that wakes with a shorter slice than the running one's
+    preempts it at once, instead of waiting out that slice. The task gets no more CPU than
+    before, only earlier turns. Measured on the bag round trip against a CPU hog (player and
+    recorder at 100 us against the kernel's slice: :mod:`gimbal_analysis.bag_player`). A thread
+    under a real-time policy (``realtime_priority``) is left as it is; ``slice_us`` 0 does
+    nothing (the kernel's default stays).
+    """
+    if slice_us <= 0:
+        return False
+    log = node.get_logger()
+    calls = _sched_attr_calls()
+    if calls is None:
+        log.warning(f'sched_slice_us {slice_us:g}: no sched_setattr on {platform.machine()}; '
+                    'the kernel\'s default slice stays')
+        return False
+    libc, set_call, get_call = calls
+    want_ns = int(min(max(slice_us * 1e3, SLICE_RANGE_NS[0]), SLICE_RANGE_NS[1]))
+    tids = [int(t) for t in os.listdir('/proc/self/task')]
+    done = 0
+    for tid in tids:
+        attr = _SchedAttr()
+        if libc.syscall(get_call, tid, ctypes.byref(attr), ctypes.sizeof(attr), 0) != 0:
+            continue  # the thread has ended since the listing
+        if attr.sched_policy not in (os.SCHED_OTHER, os.SCHED_BATCH):
+            continue
+        attr.size, attr.sched_flags, attr.sched_runtime = ctypes.sizeof(attr), 0, want_ns
+        if libc.syscall(set_call, tid, ctypes.byref(attr), 0) != 0:
+            log.warning(f'sched_slice_us {slice_us:g}: sched_setattr failed '
+                        f'({os.strerror(ctypes.get_errno())}); the kernel\'s default slice '
+                        'stays')
+            return False
+        if thread_slice_ns(tid) != want_ns:
+            log.warning(f'sched_slice_us {slice_us:g}: this kernel ({platform.release()}) does '
+                        'not take custom slices (EEVDF, Linux >= 6.12); its default stays')
+            return False
+        done += 1
+    if done:
+        log.info(f'scheduling slice {want_ns / 1e3:g} us on {done} of {len(tids)} threads')
+    return done > 0
 
 
 def executor_from_env():
