@@ -145,59 +145,53 @@ def test_pause_step_resume_services(original, tmp_path):
         probe.close()
 
 
-def test_player_and_recorder_at_a_realtime_priority(original, tmp_path):
-    """``bag_player --rt-priority N`` and the recorder's ``realtime_priority`` (a wall-clock
-    recording) put every thread of each under SCHED_FIFO N, or say why not."""
-    fifo = fifo_permitted()
+def play_beside_recorder(original, tmp_path, recorder_params: dict, player_args: list, look):
+    """A wall-clock recorder with ``recorder_params``, and ``bag_player`` with ``player_args``
+    playing 0.2 s of the joint states into it. Returns the player's finished process, the
+    recorder's output and ``look(recorder_pid)``, called once the recorder records."""
     recorder = NodeProcess('gimbal_analysis', 'bag_recorder',
-                           {'output_dir': str(tmp_path / 'copy'), 'realtime_priority': 5,
-                            'wait_for_publishers_timeout_s': 0.0})
+                           {'output_dir': str(tmp_path / 'copy'),
+                            'wait_for_publishers_timeout_s': 0.0, **recorder_params})
     try:
         deadline = time.monotonic() + 30
         while 'recording' not in recorder.output() and time.monotonic() < deadline:
             time.sleep(0.1)
-        policies = thread_policies(recorder.proc.pid)
+        seen = look(recorder.proc.pid)
         player = subprocess.run([executable('gimbal_analysis', 'bag_player'), str(original),
                                  '--wait-for-subscribers', '1', '--duration', '0.2',
-                                 '--topics', '/gimbal/joint_states', '--rt-priority', '5'],
+                                 '--topics', '/gimbal/joint_states', *player_args],
                                 capture_output=True, text=True, timeout=120, env=ENV)
     finally:
         rc = recorder.stop(timeout=20)
     assert player.returncode == 0 and rc == 0, player.stderr + recorder.output()
+    assert 'published: ' in player.stderr
+    return player, recorder.output(), seen
+
+
+def test_player_and_recorder_at_a_realtime_priority(original, tmp_path):
+    """``bag_player --rt-priority N`` and the recorder's ``realtime_priority`` (a wall-clock
+    recording) put every thread of each under SCHED_FIFO N, or say why not."""
+    fifo = fifo_permitted()
+    player, recorded, policies = play_beside_recorder(
+        original, tmp_path, {'realtime_priority': 5}, ['--rt-priority', '5'], thread_policies)
     if fifo:
         assert 'SCHED_FIFO priority 5 on all' in player.stderr, player.stderr
-        assert 'SCHED_FIFO priority 5 on all' in recorder.output(), recorder.output()
+        assert 'SCHED_FIFO priority 5 on all' in recorded, recorded
         assert policies == {os.SCHED_FIFO}
     else:
-        assert 'not permitted' in player.stderr and 'not permitted' in recorder.output()
-    assert 'published: ' in player.stderr
+        assert 'not permitted' in player.stderr and 'not permitted' in recorded
 
 
 def test_player_and_recorder_at_a_short_scheduling_slice(original, tmp_path):
     """``bag_player --sched-slice-us US`` and the recorder's ``sched_slice_us`` (a wall-clock
     recording) give every thread of each that slice at the default scheduler (no privilege),
     or say why not."""
-    recorder = NodeProcess('gimbal_analysis', 'bag_recorder',
-                           {'output_dir': str(tmp_path / 'copy'), 'sched_slice_us': 150.0,
-                            'wait_for_publishers_timeout_s': 0.0})
-    try:
-        deadline = time.monotonic() + 30
-        while 'recording' not in recorder.output() and time.monotonic() < deadline:
-            time.sleep(0.1)
-        pid = recorder.proc.pid
-        slices = {thread_slice_ns(int(tid)) for tid in os.listdir(f'/proc/{pid}/task')}
-        player = subprocess.run([executable('gimbal_analysis', 'bag_player'), str(original),
-                                 '--wait-for-subscribers', '1', '--duration', '0.2',
-                                 '--topics', '/gimbal/joint_states', '--sched-slice-us', '150'],
-                                capture_output=True, text=True, timeout=120, env=ENV)
-    finally:
-        rc = recorder.stop(timeout=20)
-    assert player.returncode == 0 and rc == 0, player.stderr + recorder.output()
+    player, recorded, slices = play_beside_recorder(
+        original, tmp_path, {'sched_slice_us': 150.0}, ['--sched-slice-us', '150'],
+        lambda pid: {thread_slice_ns(int(tid)) for tid in os.listdir(f'/proc/{pid}/task')})
     if thread_slice_ns(threading.get_native_id()) is None:  # the kernel reports no slices
         assert 'default slice stays' in player.stderr or 'its default stays' in player.stderr
         return
-    assert re.search(r'scheduling slice 150 us on (\d+) of \1 threads', player.stderr), \
-        player.stderr
-    assert re.search(r'scheduling slice 150 us on (\d+) of \1 threads', recorder.output()), \
-        recorder.output()
+    for output in (player.stderr, recorded):
+        assert re.search(r'scheduling slice 150 us on (\d+) of \1 threads', output), output
     assert slices == {150_000}, slices

@@ -75,7 +75,7 @@ def test_command_writes_summary_and_plot_and_rejects_bad_settings(lockstep_bag, 
     assert main(args + ['--law', 'pid']) == 2
     assert "--law 'pid'" in capsys.readouterr().err
     assert main(args + ['-p', 'robust.rho:=-1.0']) == 2
-    assert 'rho must be > 0' in capsys.readouterr().err
+    assert 'rho must be finite and > 0' in capsys.readouterr().err
     with pytest.raises(ReplayError, match='name:=value'):
         controller_values(None, [], ['robust.rho=2'])
 
