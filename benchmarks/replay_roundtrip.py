@@ -73,7 +73,7 @@ def main():
     ap.add_argument('--spin-us', type=float, default=None, help="the player's --spin-us")
     ap.add_argument('--sched-slice-us', type=float, default=None,
                     help="the player's --sched-slice-us and the recorder's sched_slice_us "
-                         '(default: their own defaults, 100 and 0)')
+                         "(default: theirs, 0: the kernel's)")
     ap.add_argument('--rt-priority', type=int, default=0,
                     help='SCHED_FIFO priority of the player and the recorder (0: default)')
     args = ap.parse_args()

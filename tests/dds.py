@@ -66,6 +66,13 @@ def thread_policies(pid: int) -> set:
     return {os.sched_getscheduler(int(tid)) for tid in os.listdir(f'/proc/{pid}/task')}
 
 
+def thread_slices(pid: int) -> set:
+    """The fair-scheduler slices (ns) of the threads of process ``pid``
+    (:func:`gimbal_ros.runtime.thread_slice_ns`)."""
+    from gimbal_ros.runtime import thread_slice_ns
+    return {thread_slice_ns(int(tid)) for tid in os.listdir(f'/proc/{pid}/task')}
+
+
 def executable(pkg: str, exe: str) -> str:
     path = os.path.join(INSTALL, pkg, 'lib', pkg, exe)
     if not os.path.exists(path):

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
 
-from dds import NodeProcess, executable, fifo_permitted, thread_policies
+from dds import NodeProcess, executable, fifo_permitted, thread_policies, thread_slices
 from gimbal_analysis.round_trip import ROUND_TRIP_TOPICS, compare_messages, messages
 from gimbal_ros.runtime import thread_slice_ns
 
@@ -188,7 +188,7 @@ def test_player_and_recorder_at_a_short_scheduling_slice(original, tmp_path):
     or say why not."""
     player, recorded, slices = play_beside_recorder(
         original, tmp_path, {'sched_slice_us': 150.0}, ['--sched-slice-us', '150'],
-        lambda pid: {thread_slice_ns(int(tid)) for tid in os.listdir(f'/proc/{pid}/task')})
+        thread_slices)
     if thread_slice_ns(threading.get_native_id()) is None:  # the kernel reports no slices
         assert 'default slice stays' in player.stderr or 'its default stays' in player.stderr
         return

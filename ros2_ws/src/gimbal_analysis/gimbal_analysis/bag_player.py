@@ -396,11 +396,10 @@ def main(argv=None) -> int:
         node.destroy_node()
         rclpy.try_shutdown()
         return 2
-    from gimbal_ros.runtime import apply_realtime_priority, apply_sched_slice, executor_from_env
+    from gimbal_ros.runtime import apply_scheduling, executor_from_env
     from gimbal_ros.start_gate import StartGate
     # Before the reading and playing threads start: they inherit the policy and the slice.
-    if not apply_realtime_priority(node, args.rt_priority, realtime=True):
-        apply_sched_slice(node, args.sched_slice_us)
+    apply_scheduling(node, args.rt_priority, args.sched_slice_us, realtime=True)
     executor = executor_from_env()()
     executor.add_node(node)
     StartGate(node, [(pub, args.wait_for_subscribers) for pub in player.publishers.values()],

@@ -55,7 +55,7 @@ from gimbal_ros.messages import message_class
 from gimbal_ros.parameters import declare_all
 from gimbal_ros.schema import REALTIME_PRIORITY_PARAMETER, Schema
 from gimbal_ros.reception import ReceptionTaker
-from gimbal_ros.runtime import apply_realtime_priority, apply_sched_slice, steady_clock
+from gimbal_ros.runtime import apply_scheduling, steady_clock
 from gimbal_ros.qos import CONTROL_QOS, RECORDER_QOS
 
 #: Topic -> ROS 2 type of everything the stack publishes.
@@ -201,10 +201,8 @@ class BagRecorder(Node):
         self.topics = list(v['topics'])
         self.thread = threading.Thread(target=self._write_loop, daemon=True)
         self.thread.start()
-        if (not apply_realtime_priority(self, v['realtime_priority'],
-                                        realtime=self.taker is not None)
-                and self.taker is not None):
-            apply_sched_slice(self, v['sched_slice_us'])
+        apply_scheduling(self, v['realtime_priority'], v['sched_slice_us'],
+                         realtime=self.taker is not None)
         self.get_logger().info(f'recording {len(v["topics"])} topics to {self.path}')
         # DDS discovery between two peers can lag by seconds: the gate topic is subscribed last,
         # once the other streams' publishers are known, and the simulator waits for it.

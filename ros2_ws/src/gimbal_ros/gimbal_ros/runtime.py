@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import ctypes
 import faulthandler
+import functools
 import gc
 import os
 import platform
@@ -70,6 +71,7 @@ _SCHED_ATTR_SYSCALLS = {'x86_64': (314, 315), 'aarch64': (274, 275)}
 SLICE_RANGE_NS = (100_000, 100_000_000)
 
 
+@functools.lru_cache(maxsize=1)
 def _sched_attr_calls():
     """``(libc, sched_setattr number, sched_getattr number)``, or None off Linux x86_64/aarch64."""
     calls = _SCHED_ATTR_SYSCALLS.get(platform.machine())
@@ -141,6 +143,18 @@ def apply_sched_slice(node, slice_us: float) -> bool:
     if done:
         log.info(f'scheduling slice {want_ns / 1e3:g} us on {done} of {len(tids)} threads')
     return done > 0
+
+
+def apply_scheduling(node, priority: int, slice_us: float, realtime: bool) -> str:
+    """The scheduling a node's parameters ask for: SCHED_FIFO ``priority``
+    (:func:`apply_realtime_priority`) or, where that is 0 or not permitted, a fair-scheduler
+    slice of ``slice_us`` (:func:`apply_sched_slice`); neither with sim time (``realtime``
+    False). Returns ``'fifo'``, ``'slice'`` or ``'default'``."""
+    if apply_realtime_priority(node, priority, realtime):
+        return 'fifo'
+    if realtime and apply_sched_slice(node, slice_us):
+        return 'slice'
+    return 'default'
 
 
 def executor_from_env():
