@@ -71,6 +71,9 @@ def main():
     ap.add_argument('--rate', type=float, default=1.0)
     ap.add_argument('--bag', default=None, help='play this bag instead of recording one')
     ap.add_argument('--spin-us', type=float, default=None, help="the player's --spin-us")
+    ap.add_argument('--delay', type=float, default=0.5,
+                    help="the player's --delay (default 0.5 s, as in tests/test_bag_player.py: "
+                         'the recorder matches the writers back before the first message)')
     ap.add_argument('--sched-slice-us', type=float, default=None,
                     help="the player's --sched-slice-us and the recorder's sched_slice_us "
                          "(default: theirs, 0: the kernel's)")
@@ -87,7 +90,9 @@ def main():
 def run(args, work: Path) -> None:
     import pingpong
     bag = Path(args.bag) if args.bag else record(work / 'original', args.duration)
-    player_args = [] if args.spin_us is None else ['--spin-us', str(args.spin_us)]
+    player_args = ['--delay', str(args.delay)]
+    if args.spin_us is not None:
+        player_args += ['--spin-us', str(args.spin_us)]
     if args.sched_slice_us is not None:
         player_args += ['--sched-slice-us', str(args.sched_slice_us)]
     pingpong.measure(5.0)

@@ -37,9 +37,10 @@ def offered_qos(bag) -> dict:
         return {c.topic: c.ext.offered_qos_profiles for c in reader.connections}
 
 
-def play_into_recorder(bag, out_bag, *player_args):
+def play_into_recorder(bag, out_bag, *player_args, recorder_params=None):
     recorder = NodeProcess('gimbal_analysis', 'bag_recorder',
-                           {'output_dir': str(out_bag), 'wait_for_publishers_timeout_s': 0.0})
+                           {'output_dir': str(out_bag), 'wait_for_publishers_timeout_s': 0.0,
+                            **(recorder_params or {})})
     try:
         player = subprocess.run([executable('gimbal_analysis', 'bag_player'), str(bag),
                                  '--wait-for-subscribers', '1', *player_args],
@@ -53,7 +54,8 @@ def play_into_recorder(bag, out_bag, *player_args):
 
 def test_round_trip_keeps_every_payload_in_order_with_the_recorded_timing(original, tmp_path):
     played_topics = list(ROUND_TRIP_TOPICS)
-    log = play_into_recorder(original, tmp_path / 'copy', '--clock', '--topics', *played_topics)
+    log = play_into_recorder(original, tmp_path / 'copy', '--clock', '--delay', '0.5',
+                             '--topics', *played_topics)
     assert 'published: ' in log
     first, offered = messages(original, played_topics), offered_qos(original)
     second = messages(tmp_path / 'copy', played_topics)
@@ -75,6 +77,36 @@ def test_round_trip_keeps_every_payload_in_order_with_the_recorded_timing(origin
           f"played topics p99 max {max(r['p99_ms'] for r in rows.values()):.3f} ms; "
           + log.strip().splitlines()[-1])
     assert '/clock' in messages(tmp_path / 'copy')  # the player's own clock
+
+
+#: The round trip's timing goal (#16): the copy's timing error about its median shift, p99.
+ROUND_TRIP_P99_MS = 1.0
+
+
+def test_round_trip_timing_within_1ms_p99_at_a_realtime_priority(original, tmp_path):
+    """The same round trip with the player (``--rt-priority 20``) and the recorder
+    (``realtime_priority: 20``) at SCHED_FIFO: every played topic's timing error within
+    ``ROUND_TRIP_P99_MS`` p99 at ``--rate 1``. Asserted here, because at a real-time priority
+    the player's and the recorder's threads preempt whatever else the machine runs: p99
+    0.17-0.39 ms under a CPU hog (``bash scripts/bench_replay.sh --rt-priority 20
+    --under-load 1``). At the default scheduler the same figure is 1.2-1.4 ms on a slow spell
+    of an idle machine and up to 3 ms under a hog: a figure of the machine, which the test
+    above prints."""
+    if not fifo_permitted():
+        pytest.skip('SCHED_FIFO is not permitted here (chrt -f 1 fails): the timing goal is '
+                    'that of a real-time priority')
+    log = play_into_recorder(original, tmp_path / 'copy', '--clock', '--delay', '0.5',
+                             '--rt-priority', '20', '--topics', *ROUND_TRIP_TOPICS,
+                             recorder_params={'realtime_priority': 20})
+    assert 'SCHED_FIFO priority 20 on all' in log, log
+    rows = compare_messages(messages(original, ROUND_TRIP_TOPICS),
+                            messages(tmp_path / 'copy', ROUND_TRIP_TOPICS), ROUND_TRIP_TOPICS)
+    summary = {t: (r['count'], r['expected'], r['p99_ms']) for t, r in rows.items()}
+    print(f'\nround trip at SCHED_FIFO 20: (copied, recorded, timing error p99 ms) per topic: '
+          f'{summary}; ' + ' '.join(line for line in log.splitlines() if 'publish time' in line))
+    for topic, row in rows.items():
+        assert row['identical'], (topic, summary)
+        assert row['p99_ms'] <= ROUND_TRIP_P99_MS, (topic, summary)
 
 
 def test_rate_two_halves_the_playback_time(original, tmp_path):
@@ -104,6 +136,8 @@ def test_rate_two_halves_the_playback_time(original, tmp_path):
     (['--rate', '0'], '--rate must be > 0'), (['--remap', 'a=b'], 'expected /old:=/new'),
     (['--topics', '/nope'], "--topics ['/nope']: not in the bag"),
     (['--rt-priority', '99'], '--rt-priority must be in [0, 98]'),
+    (['--delay', '-1'], '--delay must be in [0, 3600]'),
+    (['--delay', 'nan'], '--delay must be in [0, 3600]'),
     (['--sched-slice-us', '-1'], '--sched-slice-us must be in [0, 100000]')])
 def test_bad_options_are_rejected_with_the_reason(original, args, reason):
     proc = subprocess.run([executable('gimbal_analysis', 'bag_player'), str(original), *args],
@@ -139,6 +173,34 @@ def test_pause_step_resume_services(original, tmp_path):
         assert player.wait(60) == 0
         n = len(messages(original, ['/gimbal/joint_states'])['/gimbal/joint_states'])
         probe.wait_for(lambda: len(got) == n, timeout=10, what='every message')
+    finally:
+        if player.poll() is None:
+            player.kill()
+        probe.close()
+
+
+def test_delay_holds_the_first_message_back(original):
+    """``--delay 2``: the first message goes out at least 2 s after the start gate opened,
+    and so more than 1.5 s after this reader sees the player's writer (the gate opens once the
+    player has matched this reader, which can be a discovery announcement, 0.2 s, before this
+    side sees the writer)."""
+    from sensor_msgs.msg import JointState
+    from dds import RELIABLE, Probe
+    probe = Probe()
+    got = []
+    probe.node.create_subscription(JointState, '/gimbal/joint_states',
+                                   lambda m: got.append(time.monotonic()), RELIABLE)
+    player = subprocess.Popen([executable('gimbal_analysis', 'bag_player'), str(original),
+                               '--topics', '/gimbal/joint_states', '--duration', '0.1',
+                               '--delay', '2', '--wait-for-subscribers', '1'],
+                              stderr=subprocess.PIPE, text=True, env=ENV)
+    try:
+        probe.wait_for(lambda: probe.node.count_publishers('/gimbal/joint_states') > 0,
+                       timeout=30, what="the player's writer")
+        seen = time.monotonic()
+        probe.wait_for(lambda: got, timeout=30, what='the first message')
+        assert got[0] - seen > 1.5, got[0] - seen
+        assert player.wait(60) == 0, player.stderr.read()
     finally:
         if player.poll() is None:
             player.kill()

@@ -14,7 +14,13 @@ played); ``--topics T ...`` / ``--exclude T ...``; ``--start-offset S`` and ``--
 (bag seconds from its start); ``--loop``; ``--remap OLD:=NEW``; ``--start-paused``. Services
 (``std_srvs/Trigger``): ``~/pause``, ``~/resume``, ``~/step`` (one message, while paused).
 ``--wait-for-subscribers N`` starts once every played topic has N matched readers (the start
-gate of :mod:`gimbal_ros.start_gate`). ``--spin-us US`` (default 300): the player sleeps until
+gate of :mod:`gimbal_ros.start_gate`). ``--delay S`` (default 0, as ``ros2 bag play``'s) waits
+S seconds more before the first message of each pass, counted from the start of the pass (the
+bag's reading ahead included): the gate sees each writer matched to its readers, but a reader
+can match the writer back later, when its participant learns of the player's, and a reliable
+writer then repairs what that reader missed in one burst: every message arrives, the first
+ones late (a round trip under a CPU hog at SCHED_FIFO: the first 90 ms of the bag received at
+once, 1 run in 12; ``tests/test_bag_player.py`` plays with ``--delay 0.5``). ``--spin-us US`` (default 300): the player sleeps until
 ``US`` microseconds before each message's time and busy-waits the rest, because a sleeping
 thread on these 2-core VMs wakes up to 2-3 ms late (a bare Python sleep loop at 3 kHz: p99
 2.16 ms late; with the 300 us spin: 0.42 ms); it costs the CPU of the spinning, about a third
@@ -89,6 +95,9 @@ def parse_args(argv):
     ap.add_argument('--start-offset', type=float, default=0.0, help='bag seconds to skip')
     ap.add_argument('--duration', type=float, default=None, help='bag seconds to play')
     ap.add_argument('--loop', action='store_true', help='start again at the end')
+    ap.add_argument('--delay', type=float, default=0.0, metavar='S',
+                    help='wait S seconds (wall) before the first message of each pass, so '
+                         'that the readers have matched the writers back (default 0)')
     ap.add_argument('--spin-us', type=float, default=DEFAULT_SPIN_US, metavar='US',
                     help='busy-wait this long before each message instead of sleeping '
                          f'(default {DEFAULT_SPIN_US:g} us; 0: sleep only)')
@@ -113,6 +122,8 @@ def parse_args(argv):
         ap.error('--clock HZ must be > 0')
     if args.start_offset < 0 or (args.duration is not None and args.duration <= 0):
         ap.error('--start-offset must be >= 0 and --duration > 0')
+    if not 0.0 <= args.delay <= 3600.0:
+        ap.error('--delay must be in [0, 3600]')
     if not 0.0 <= args.spin_us <= 1e5:
         ap.error('--spin-us must be in [0, 100000]')
     if not 0 <= args.rt_priority <= 98:
@@ -330,7 +341,12 @@ class BagPlayer:
         wall0, bag0 = None, self.t0_ns
         total = max(self.t_end_ns - self.t0_ns, 1)
         next_progress = 0.0
+        first_due = time.monotonic() + self.args.delay  # --delay: from the start of the pass
         for topic, t_ns, raw in self._messages():
+            if first_due is not None:
+                if self.done.wait(max(first_due - time.monotonic(), 0.0)):
+                    return
+                first_due = None
             if self.done.is_set():
                 return
             if self.paused.is_set():
