@@ -19,20 +19,21 @@ S seconds more before the first message of each pass, counted from the start of 
 bag's reading ahead included): the gate sees each writer matched to its readers, but a reader
 can match the writer back later, when its participant learns of the player's, and a reliable
 writer then repairs what that reader missed in one burst: every message arrives, the first
-ones late (a round trip under a CPU hog at SCHED_FIFO: the first 90 ms of the bag received at
-once, 1 run in 12; ``tests/test_bag_player.py`` plays with ``--delay 0.5``). ``--spin-us US`` (default 300): the player sleeps until
-``US`` microseconds before each message's time and busy-waits the rest, because a sleeping
-thread on these 2-core VMs wakes up to 2-3 ms late (a bare Python sleep loop at 3 kHz: p99
-2.16 ms late; with the 300 us spin: 0.42 ms); it costs the CPU of the spinning, about a third
-of a core for the stack's 1 kHz streams; 0 sleeps only. Each turn of the busy-wait yields the
-core (``sched_yield``) to any other runnable thread there (the middleware's, the recorder's):
-the round trip's p99 0.51-0.71 ms against 0.91-1.06 ms with a plain spin, interleaved pairs of
-runs (``scripts/bench_replay.sh``). Once the messages are read ahead, the
-heap is frozen out of the garbage collector's reach (:func:`gimbal_ros.runtime.freeze_heap`),
-as the nodes' is: a collection of the oldest generation scans all of it with the GIL held
-(23-35 ms each, seen while the messages were read ahead); the collections while playing are
-printed at the end (a 10 s bag: 4-7 of the youngest generation, none of the oldest). A
-progress line on a terminal. Exit code 0 once played (``--loop``: on Ctrl-C).
+ones late (round trips under a CPU hog at SCHED_FIFO: the first 80-95 ms of the bag received
+at once in 3 runs of 34; ``tests/test_bag_player.py`` plays with ``--delay 0.5``).
+``--spin-us US`` (default 300): the player sleeps until ``US`` microseconds before each
+message's time and busy-waits the rest, because a sleeping thread on these 2-core VMs wakes up
+to 2-3 ms late (a bare Python sleep loop at 3 kHz: p99 2.16 ms late; with the 300 us spin: 0.42
+ms); it costs the CPU of the spinning, about a third of a core for the stack's 1 kHz streams; 0
+sleeps only. Each turn of the busy-wait yields the core (``sched_yield``) to any other runnable
+thread there (the middleware's, the recorder's): the round trip's p99 0.51-0.71 ms against
+0.91-1.06 ms with a plain spin, interleaved pairs of runs (``scripts/bench_replay.sh``). Once
+the messages are read ahead, the heap is frozen out of the garbage collector's reach
+(:func:`gimbal_ros.runtime.freeze_heap`), as the nodes' is: a collection of the oldest
+generation scans all of it with the GIL held (23-35 ms each, seen while the messages were read
+ahead); the collections while playing are printed at the end (a 10 s bag: 4-7 of the youngest
+generation, none of the oldest). A progress line on a terminal. Exit code 0 once played
+(``--loop``: on Ctrl-C).
 
 ``--rt-priority N`` (0: the default scheduler) puts every thread of the player under
 SCHED_FIFO ``N``, as the nodes' ``realtime_priority`` does (needs CAP_SYS_NICE or an rtprio
@@ -317,7 +318,9 @@ class BagPlayer:
 
     def _messages(self):
         """The played range, read ahead by :meth:`_read_ahead`; playback starts once
-        ``READ_AHEAD`` messages (or the whole range) are in."""
+        ``READ_AHEAD`` messages (or the whole range) are in and ``--delay`` has passed since
+        this call (the start of the pass)."""
+        first_due = time.monotonic() + self.args.delay
         ahead: queue.Queue = queue.Queue(maxsize=READ_AHEAD)
         reader = threading.Thread(target=self._read_ahead, args=(ahead,), daemon=True)
         reader.start()
@@ -329,6 +332,8 @@ class BagPlayer:
         self.frozen_objects = freeze_heap()
         if self.gc_pauses is None:
             self.gc_pauses = GcPauses().install()
+        if self.done.wait(max(first_due - time.monotonic(), 0.0)):
+            return
         while True:
             item = ahead.get()
             if item is None:
@@ -341,12 +346,7 @@ class BagPlayer:
         wall0, bag0 = None, self.t0_ns
         total = max(self.t_end_ns - self.t0_ns, 1)
         next_progress = 0.0
-        first_due = time.monotonic() + self.args.delay  # --delay: from the start of the pass
         for topic, t_ns, raw in self._messages():
-            if first_due is not None:
-                if self.done.wait(max(first_due - time.monotonic(), 0.0)):
-                    return
-                first_due = None
             if self.done.is_set():
                 return
             if self.paused.is_set():
