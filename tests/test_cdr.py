@@ -2,13 +2,16 @@
 import math
 
 import pytest
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
 
 from gimbal_ros.cdr import (CdrError, ClockCodec, Float64ArrayCodec, ImuCodec, JointStateCodec,
-                            StreamDecoder, decode_float64_array, decode_imu, decode_joint_state)
+                            StreamDecoder, decode_float64_array, decode_imu, decode_joint_state,
+                            encode_diagnostic_array)
 from gimbal_ros.messages import (JOINT_NAMES, REFERENCE_LAYOUT, TORQUE_LAYOUT, MessageError,
                                  labelled_array, s_to_ns)
 
@@ -149,3 +152,36 @@ def test_stream_decoder_rejects_what_the_decoder_rejects_and_goes_on():
     assert decode(good[2]).position == decode_joint_state(good[2]).position
     with pytest.raises(ValueError, match='no stream form'):
         StreamDecoder(len)
+
+
+@pytest.mark.parametrize('values', [{}, {'steps': 12, 'valid_realtime': 'n/a', 'x': 1.5},
+                                    {f'key_{i}': 'é' * i for i in range(23)}])
+@pytest.mark.parametrize('level', [DiagnosticStatus.OK, DiagnosticStatus.WARN,
+                                   DiagnosticStatus.ERROR, DiagnosticStatus.STALE])
+def test_diagnostic_array_bytes_are_rclpy_s_to_the_byte(level, values):
+    """The diagnostics' CDR form is rclpy's serialization of the same message: the same length
+    (every string length and alignment: a level byte, then 4-aligned lengths), the same bytes
+    but for padding (rclpy leaves its padding uninitialized; ours is zero), the same message
+    read back."""
+    stamp = Time(sec=STAMP_NS // 1_000_000_000, nanosec=STAMP_NS % 1_000_000_000)
+    msg = DiagnosticArray()
+    msg.header.stamp = stamp
+    msg.status = [DiagnosticStatus(level=level, name='gimbal_sim: plant', message='running',
+                                   hardware_id='gimbal',
+                                   values=[KeyValue(key=k, value=str(v))
+                                           for k, v in values.items()])]
+    raw = encode_diagnostic_array(STAMP_NS, level, 'gimbal_sim: plant', 'running', 'gimbal',
+                                  values)
+    theirs = serialize_message(msg)
+    assert len(raw) == len(theirs)
+    assert all(x == y or x == 0 for x, y in zip(raw, theirs))
+    back = deserialize_message(raw, DiagnosticArray)
+    assert back == msg
+    assert [(kv.key, kv.value) for kv in back.status[0].values] == \
+        [(k, str(v)) for k, v in values.items()]
+
+
+@pytest.mark.parametrize('level', [0, b'', b'\x00\x01', '0'])
+def test_diagnostic_array_rejects_a_level_that_is_not_one_byte(level):
+    with pytest.raises(ValueError, match='level must be one byte'):
+        encode_diagnostic_array(0, level, 'n', 'm', 'h', {})

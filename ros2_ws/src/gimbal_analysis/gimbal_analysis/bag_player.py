@@ -438,7 +438,7 @@ def main(argv=None) -> int:
         player.close()
         played = ' '.join(f'{t}={n}' for t, n in sorted(player.played.items()))
         print(f'[bag_player] published: {played}', file=sys.stderr, flush=True)
-        if player.lateness.values:
+        if len(player.lateness):
             p50, p99, p100 = player.lateness.percentiles(50, 99, 100)
             print(f'[bag_player] publish time after the recorded time (at --rate): p50 '
                   f'{p50 * 1e3:.3f} ms, p99 {p99 * 1e3:.3f} ms, max {p100 * 1e3:.3f} ms',

@@ -156,6 +156,50 @@ class ClockCodec:
         return bytes(self.buf)
 
 
+def encode_diagnostic_array(stamp_ns: int, level: bytes, name: str, message: str,
+                            hardware_id: str, values: dict) -> bytes:
+    """``diagnostic_msgs/DiagnosticArray`` with one ``DiagnosticStatus`` (header frame empty;
+    ``values`` as ``KeyValue`` pairs, each value through ``str``); ``level`` is one of
+    ``DiagnosticStatus.OK``, ``WARN``, ``ERROR``, ``STALE`` (one byte).
+
+    Not a 1 kHz message, but a node publishes it from the loop's thread: built as a message
+    object and converted by rclpy (22 key values) it cost 0.5-1.3 ms of one callback, that is
+    a missed 1 kHz cycle, once a second per node (``scripts/bench_realtime.sh``); these bytes
+    take about 20 us.
+    """
+    if not isinstance(level, bytes) or len(level) != 1:
+        raise ValueError(f'level must be one byte (DiagnosticStatus.OK ...), got {level!r}')
+    buf = bytearray(_ENCAPSULATION)
+    buf += _STAMP.pack(*_split_ns(stamp_ns))
+    _append_strings(buf, ('',))                  # header.frame_id
+    _append_u32(buf, 1)                          # one status
+    buf += level
+    _append_strings(buf, (name, message, hardware_id))
+    _append_u32(buf, len(values))
+    _append_strings(buf, [text for key, value in values.items() for text in (key, str(value))])
+    return bytes(buf)
+
+
+_PADDING = (b'', b'\x00', b'\x00\x00', b'\x00\x00\x00')
+
+
+def _append_u32(buf: bytearray, value: int) -> None:
+    buf += _PADDING[-(len(buf) - 4) % 4]
+    buf += _U32.pack(value)
+
+
+def _append_strings(buf: bytearray, texts) -> None:
+    """CDR strings, each its 4-aligned length (with the NUL) then UTF-8 and a NUL: what
+    :meth:`_Builder.string` appends, in a loop of its own (a diagnostics message has ~50)."""
+    pack = _U32.pack
+    for text in texts:
+        data = text.encode()
+        buf += _PADDING[-(len(buf) - 4) % 4]
+        buf += pack(len(data) + 1)
+        buf += data
+        buf += b'\x00'
+
+
 # ---------------------------------------------------------------------------------- reading
 class Stamp:
     __slots__ = ('sec', 'nanosec')

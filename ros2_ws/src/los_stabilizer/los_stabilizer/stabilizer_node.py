@@ -56,7 +56,7 @@ from gimbal_ros.messages import (MAX_RATE_RAD_S, REFERENCE_LAYOUT, TIMED_TARGET_
                                  finite_array, labelled_array,
                                  parse_joint_state, stamp_to_ns, stamp_to_s)
 from gimbal_ros.parameters import declare_all, guarded
-from gimbal_ros.diagnostics import OK, WARN, diagnostic_array
+from gimbal_ros.diagnostics import OK, WARN, diagnostic_bytes
 from gimbal_ros.runtime import apply_realtime_priority, steady_clock
 from gimbal_ros.start_gate import StartGate
 from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
@@ -284,8 +284,8 @@ class LosStabilizerNode(Node):
             values.update(target_azimuth_rad=round(float(az), 6),
                           target_polar_rad=round(float(polar), 6))
         warn = limit or abs(st['roll_not_achieved_rad']) > 1e-3
-        self.pub_status.publish(diagnostic_array(
-            self.get_clock().now().to_msg(), 'gimbal_manager', 'los_stabilizer',
+        self.pub_status.publish(diagnostic_bytes(
+            self.get_clock().now().nanoseconds, 'gimbal_manager', 'los_stabilizer',
             WARN if warn else OK, f"{st['mode']} ({st['frame']} frame)" +
             ('; elevation limit reached' if limit else ''), values))
 
