@@ -29,7 +29,7 @@ from gimbal_ros.messages import (MAX_ACCELERATION_RAD_S2, MAX_ANGLE_RAD, MAX_RAT
                                  quaternion_matrix, stamp_to_ns, stamp_to_s, vector3)
 from gimbal_ros.parameters import declare_all, guarded
 from gimbal_ros.runtime import apply_realtime_priority, steady_clock
-from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
+from gimbal_ros.qos import LOOP_QOS, STREAM_QOS
 from gimbal_ros.start_gate import StartGate
 
 from .core import build_core, controller_model, imu_sample_for
@@ -89,7 +89,7 @@ class GimbalControllerNode(Node):
         self.published = {'/gimbal/torque_command': 0, '/gimbal/controller_state': 0}
         # Raw (serialized) subscriptions, read by gimbal_ros.cdr: no rclpy message objects.
         self.create_subscription(Float64MultiArray, '/gimbal/joint_reference', self._on_reference,
-                                 CONTROL_QOS, raw=True)
+                                 LOOP_QOS, raw=True)
         self._gravity_source()
         self.reference = None           # (q_d, qd_d, qdd_d)
         self.reference_time = None      # node clock (s) at arrival
@@ -111,7 +111,7 @@ class GimbalControllerNode(Node):
         self.get_logger().info(f'controller {self.selector.active_name!r} ready')
 
     def _subscribe_states(self) -> None:
-        self.create_subscription(JointState, '/gimbal/joint_states', self._on_state, CONTROL_QOS,
+        self.create_subscription(JointState, '/gimbal/joint_states', self._on_state, LOOP_QOS,
                                  raw=True)
 
     @staticmethod
@@ -150,7 +150,7 @@ class GimbalControllerNode(Node):
         """Subscribe to the IMU while the gravity comes from it (not before: 1 kHz of messages)."""
         if self.core.gravity.active and self.imu_sub is None:
             self.imu_sub = self.create_subscription(Imu, '/gimbal/base_imu', self._on_imu,
-                                                    CONTROL_QOS, raw=True)
+                                                    LOOP_QOS, raw=True)
 
     def _on_imu(self, raw: bytes) -> None:
         try:

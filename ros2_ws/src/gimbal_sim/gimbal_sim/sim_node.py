@@ -29,7 +29,7 @@ from gimbal_ros.cdr import StreamDecoder, decode_float64_array
 from gimbal_ros.diagnostics import ERROR, RollingStats, diagnostic_bytes
 from gimbal_ros.messages import MessageError, Throttle, finite_array, s_to_ns
 from gimbal_ros.parameters import declare_all, guarded
-from gimbal_ros.qos import CONTROL_QOS
+from gimbal_ros.qos import LOOP_QOS
 from gimbal_ros.runtime import apply_realtime_priority, steady_clock
 
 from .parameters import LIVE_PARAMETERS, SIM_SCHEMA, simulator_config
@@ -76,7 +76,7 @@ class GimbalSimNode(LockstepStepping, RealtimeStepping, Node):
         self.published = self.out.published
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.create_subscription(Float64MultiArray, '/gimbal/torque_command', self._on_torque,
-                                 CONTROL_QOS, raw=True)
+                                 LOOP_QOS, raw=True)
         self.stamp_ns = 0  # of the newest joint state
         self.create_timer(1.0, self._publish_diagnostics, clock=steady_clock())
         self.started_wall = time.monotonic()
