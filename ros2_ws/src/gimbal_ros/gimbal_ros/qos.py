@@ -12,12 +12,13 @@ RECORDER_QOS = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
 #: (a restart, a loaded core) acts on the newest sample instead of working through a backlog
 #: of stale ones (seen: a restarted controller controlling on 1-4 s old joint states diverged).
 CONTROL_QOS = QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE)
-#: The loop's own 1 kHz inputs (the joint states and the reference at the controller, the
-#: torque at the simulator, the joint states and the base IMU at the stabilizer): reliable,
-#: depth 1, so a node that fell behind takes only the newest sample. A torque for a state
-#: that a newer one has replaced is never applied, and working through the backlog is what
-#: made one late cycle several (stale steps per late spell of the composed real-time stack,
-#: 2 x 2 runs of 20 s: 3.95 and 2.42 at depth 5, 2.88 and 2.03 at depth 1). Lockstep loses
-#: nothing by it: one sample of each is in flight at a time there. Commands keep CONTROL_QOS
-#: (a burst of them must not lose one).
+#: The loop's own 1 kHz inputs at the controller (joint states, reference, base IMU) and at
+#: the simulator (torque): reliable, depth 1, so a node that fell behind takes only the newest
+#: sample. A torque for a state that a newer one has replaced is never applied, and working
+#: through that backlog is what made one late cycle several (stale steps per late spell of the
+#: composed real-time stack, runs of 12-20 s: 2.36-2.60 at depth 5, 1.44-2.20 at depth 1).
+#: Lockstep loses nothing by it: one sample of each is in flight at a time there. The
+#: stabilizer keeps CONTROL_QOS: its joint states are outside the lockstep handshake (depth 1
+#: lost /los/error samples in lockstep), and its reference is smoother for every IMU sample
+#: taken. Commands keep CONTROL_QOS too (a burst of them must not lose one).
 LOOP_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
