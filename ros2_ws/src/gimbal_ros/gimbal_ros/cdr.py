@@ -163,9 +163,9 @@ def encode_diagnostic_array(stamp_ns: int, level: bytes, name: str, message: str
     ``DiagnosticStatus.OK``, ``WARN``, ``ERROR``, ``STALE`` (one byte).
 
     Not a 1 kHz message, but a node publishes it from the loop's thread: built as a message
-    object and converted by rclpy (22 key values) it cost 0.5-1.3 ms of one callback, that is
-    a missed 1 kHz cycle, once a second per node (``scripts/bench_realtime.sh``); these bytes
-    take about 20 us.
+    object and converted by rclpy (22 key values) it cost 0.8-1.3 ms of one callback, that is
+    a missed 1 kHz cycle, once a second per node (timed in the composed real-time stack, with
+    the percentiles of the same callback); these bytes take about 20 us.
     """
     if not isinstance(level, bytes) or len(level) != 1:
         raise ValueError(f'level must be one byte (DiagnosticStatus.OK ...), got {level!r}')
