@@ -20,8 +20,8 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
 
 from gimbal_ros.cdr import (Float64ArrayCodec, StreamDecoder, decode_float64_array,
-                            decode_imu, decode_joint_state)
-from gimbal_ros.diagnostics import OK, STALE, WARN, RollingStats, diagnostic_bytes
+                            decode_imu, decode_joint_state, encode_diagnostic_array)
+from gimbal_ros.diagnostics import OK, STALE, WARN, RollingStats
 from gimbal_ros.gc_pauses import process_gc_pauses
 from gimbal_ros.messages import (MAX_ACCELERATION_RAD_S2, MAX_ANGLE_RAD, MAX_RATE_RAD_S,
                                  TORQUE_LAYOUT, MessageError, Throttle, bounded, finite_array,
@@ -284,9 +284,9 @@ class GimbalControllerNode(Node):
         level, message = (STALE, 'no joint states') if self.core.stopped else (OK, 'running')
         if not self.core.stopped and c99 > 5e-4:
             level, message = WARN, 'compute time p99 above 0.5 ms'
-        self.pub_diag.publish(diagnostic_bytes(
-            self.get_clock().now().nanoseconds, 'gimbal_controller: inner loop', 'gimbal', level,
-            message, {'controller': self.selector.active_name, 'states_total': self.n_states,
+        self.pub_diag.publish(encode_diagnostic_array(
+            self.get_clock().now().nanoseconds, level, 'gimbal_controller: inner loop', message,
+            'gimbal', {'controller': self.selector.active_name, 'states_total': self.n_states,
                       'gravity_compensation': self.core.gravity.mode, 'imu_behind': self.imu_behind,
                       'state_rate_hz_wall': f'{rate_hz:.1f}',
                       'compute_time_p50_s': f'{c50:.3g}', 'compute_time_p99_s': f'{c99:.3g}',

@@ -56,9 +56,7 @@ class _Builder:
         return at
 
     def string(self, text: str) -> None:
-        data = text.encode() + b'\x00'
-        self.u32(len(data))
-        self.buf += data
+        _append_strings(self.buf, (text,))
 
     def f64s(self, n: int, sequence: bool) -> int:
         """``n`` doubles (a sequence has its length first); returns the first one's offset."""
@@ -169,28 +167,23 @@ def encode_diagnostic_array(stamp_ns: int, level: bytes, name: str, message: str
     """
     if not isinstance(level, bytes) or len(level) != 1:
         raise ValueError(f'level must be one byte (DiagnosticStatus.OK ...), got {level!r}')
-    buf = bytearray(_ENCAPSULATION)
-    buf += _STAMP.pack(*_split_ns(stamp_ns))
-    _append_strings(buf, ('',))                  # header.frame_id
-    _append_u32(buf, 1)                          # one status
-    buf += level
-    _append_strings(buf, (name, message, hardware_id))
-    _append_u32(buf, len(values))
-    _append_strings(buf, [text for key, value in values.items() for text in (key, str(value))])
-    return bytes(buf)
+    b = _Builder()
+    b.buf += _STAMP.pack(*_split_ns(stamp_ns))
+    b.string('')                                 # header.frame_id
+    b.u32(1)                                     # one status
+    b.buf += level
+    _append_strings(b.buf, (name, message, hardware_id))
+    b.u32(len(values))
+    _append_strings(b.buf, [text for key, value in values.items() for text in (key, str(value))])
+    return bytes(b.buf)
 
 
 _PADDING = (b'', b'\x00', b'\x00\x00', b'\x00\x00\x00')
 
 
-def _append_u32(buf: bytearray, value: int) -> None:
-    buf += _PADDING[-(len(buf) - 4) % 4]
-    buf += _U32.pack(value)
-
-
 def _append_strings(buf: bytearray, texts) -> None:
-    """CDR strings, each its 4-aligned length (with the NUL) then UTF-8 and a NUL: what
-    :meth:`_Builder.string` appends, in a loop of its own (a diagnostics message has ~50)."""
+    """CDR strings appended to ``buf``: each its 4-aligned length (with the NUL), then UTF-8
+    and a NUL. One loop for many (a diagnostics message has about 50), no call per string."""
     pack = _U32.pack
     for text in texts:
         data = text.encode()

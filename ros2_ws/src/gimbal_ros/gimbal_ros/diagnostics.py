@@ -1,12 +1,11 @@
-"""Rolling statistics and ``/diagnostics`` messages (serialized: :mod:`gimbal_ros.cdr`)."""
+"""Rolling statistics and the ``/diagnostics`` levels (the messages go out as bytes:
+:func:`gimbal_ros.cdr.encode_diagnostic_array`)."""
 from __future__ import annotations
 
 import math
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
-
-from .cdr import encode_diagnostic_array
 
 
 class RollingStats:
@@ -54,13 +53,6 @@ class RollingStats:
             diff = b - a
             out.append(b - diff * (1.0 - t) if t >= 0.5 else a + diff * t)
         return out
-
-
-def diagnostic_bytes(stamp_ns: int, name: str, hardware_id: str, level: bytes, message: str,
-                     values: dict) -> bytes:
-    """A ``diagnostic_msgs/DiagnosticArray`` of one status, serialized, stamped ``stamp_ns``
-    (ns of the node's clock): what ``Publisher.publish`` takes as bytes."""
-    return encode_diagnostic_array(stamp_ns, level, name, message, hardware_id, values)
 
 
 OK, WARN, ERROR, STALE = (DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR,

@@ -25,8 +25,8 @@ from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 
 from gimbal_model.params import load_params
-from gimbal_ros.cdr import StreamDecoder, decode_float64_array
-from gimbal_ros.diagnostics import ERROR, RollingStats, diagnostic_bytes
+from gimbal_ros.cdr import StreamDecoder, decode_float64_array, encode_diagnostic_array
+from gimbal_ros.diagnostics import ERROR, RollingStats
 from gimbal_ros.messages import MessageError, Throttle, finite_array, s_to_ns
 from gimbal_ros.parameters import declare_all, guarded
 from gimbal_ros.qos import LOOP_QOS
@@ -171,8 +171,8 @@ class GimbalSimNode(LockstepStepping, RealtimeStepping, Node):
             self.get_logger().error(f'{message}: {a.invalid_steps} of {self.sim.k} steps '
                                     f'({a.overruns} late, {a.stale_steps} stale); this run\'s '
                                     'closed-loop figures are not real-time figures')
-        self.pub_diag.publish(diagnostic_bytes(self.stamp_ns, 'gimbal_sim: plant', 'gimbal',
-                                               level, message, values))
+        self.pub_diag.publish(encode_diagnostic_array(self.stamp_ns, level, 'gimbal_sim: plant',
+                                                      message, 'gimbal', values))
 
     def _exit(self) -> None:
         """Shut down once done, after the bag recorder (if any) has taken the last state."""

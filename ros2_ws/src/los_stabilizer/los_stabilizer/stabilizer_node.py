@@ -49,14 +49,15 @@ from gimbal_model.checks import all_finite
 from gimbal_model.kinematics import inverse_kinematics, los_vector
 from gimbal_model.params import load_params
 from gimbal_model.frames import CAMERA_FRAME as PAYLOAD_FRAME
-from gimbal_ros.cdr import Float64ArrayCodec, StreamDecoder, decode_imu, decode_joint_state
+from gimbal_ros.cdr import (Float64ArrayCodec, StreamDecoder, decode_imu, decode_joint_state,
+                            encode_diagnostic_array)
 from gimbal_ros.messages import (MAX_RATE_RAD_S, REFERENCE_LAYOUT, TIMED_TARGET_LABEL,
                                  MessageError, Throttle, is_timed_target,
                                  quaternion_matrix, vector3,
                                  finite_array, labelled_array,
                                  parse_joint_state, stamp_to_ns, stamp_to_s)
 from gimbal_ros.parameters import declare_all, guarded
-from gimbal_ros.diagnostics import OK, WARN, diagnostic_bytes
+from gimbal_ros.diagnostics import OK, WARN
 from gimbal_ros.runtime import apply_realtime_priority, steady_clock
 from gimbal_ros.start_gate import StartGate
 from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
@@ -284,10 +285,10 @@ class LosStabilizerNode(Node):
             values.update(target_azimuth_rad=round(float(az), 6),
                           target_polar_rad=round(float(polar), 6))
         warn = limit or abs(st['roll_not_achieved_rad']) > 1e-3
-        self.pub_status.publish(diagnostic_bytes(
-            self.get_clock().now().nanoseconds, 'gimbal_manager', 'los_stabilizer',
-            WARN if warn else OK, f"{st['mode']} ({st['frame']} frame)" +
-            ('; elevation limit reached' if limit else ''), values))
+        self.pub_status.publish(encode_diagnostic_array(
+            self.get_clock().now().nanoseconds, WARN if warn else OK, 'gimbal_manager',
+            f"{st['mode']} ({st['frame']} frame)" + ('; elevation limit reached' if limit else ''),
+            'los_stabilizer', values))
 
     def _subscribe_inputs(self) -> None:
         """Raw (serialized) subscriptions on the 1 kHz streams, read by gimbal_ros.cdr."""
