@@ -92,7 +92,8 @@ class RealtimeStepping:
             self.thread.start()
         else:  # 'executor': a 1 ms steady timer in the node's executor (composed mode)
             self.rt_timer, self.rt_ready_since = None, None
-            self.create_timer(0.01, self._realtime_start_tick, clock=steady_clock())
+            self.rt_start_timer = self.create_timer(0.01, self._realtime_start_tick,
+                                                    clock=steady_clock())
 
     def _realtime_start_tick(self) -> None:
         """``realtime_stepping: executor``: start the step timer once the peers are there."""
@@ -106,6 +107,9 @@ class RealtimeStepping:
         self.rt_timer = self.create_timer(self.sim.dt, self._realtime_timer_step,
                                           clock=steady_clock())
         self.rt_slots = TimerSlots(self.sim.dt, self._timer_next_due())
+        # Its work is done: left running, it was an executor event every 10 ms in the loop's
+        # thread (2 of 50 stale steps followed one in a 15 s bench_callbacks run).
+        self.rt_start_timer.cancel()
 
     def _timer_next_due(self) -> float:
         """When the step timer's next call is due (``time.perf_counter`` s: CLOCK_MONOTONIC,
