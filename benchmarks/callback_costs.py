@@ -1,11 +1,14 @@
 """Benchmark: where the composed real-time stack's cycle goes, callback by callback.
 
 Run: scripts/bench_callbacks.sh [--duration 20] [--warmup 3] [--world NAME] [--rt-priority N]
-[--floor] [--under-load N].
+[--recorder] [--floor] [--under-load N].
 
 The three loop nodes run in this process exactly as ``ros2 run gimbal_bringup gimbal_stack``
 runs them (the same classes, :func:`gimbal_ros.runtime.spin_nodes`, the executor of
-``GIMBAL_EXECUTOR``), in real time at 1 kHz with the tuned gains; nothing else subscribes. Every
+``GIMBAL_EXECUTOR``), in real time at 1 kHz with the tuned gains; nothing else subscribes, or,
+with ``--recorder``, a ``bag_recorder`` in a process of its own takes every topic (as in
+``run_stack.sh``: the monitoring topics are then built and published, and every publish also
+goes to another process). Every
 callback the nodes register (``Node.create_subscription`` / ``create_timer``, rclpy's own
 ``/clock`` and parameter services included) and every ``Publisher.publish`` is timed with
 ``time.perf_counter`` around the call. After ``--warmup`` seconds of steps it prints, over the
@@ -17,7 +20,9 @@ next ``--duration`` seconds:
   for each stale step, the callback that ended last before it (within 3 ms): which callbacks
   the misses follow;
 * the process CPU (cores) and the timing wrappers' own cost per call (measured here on an
-  empty call: the figures include it once per timed call).
+  empty call: the figures include it once per timed call);
+* the start-up, outside the window: the stale steps of the first second of steps and its
+  longest calls (the simulator's verdict on the run counts them).
 
 The figures are the machine's: print the floor beside them (``--floor``, the ping-pong of
 ``benchmarks/pingpong.py``, 5 s). This is instrumentation: the stack runs slower by the
@@ -171,6 +176,22 @@ def report(timeline: Timeline, wall_s: float, cpu_s: float) -> None:
         print(f'  {n:6d}  {label}')
 
 
+def startup_report(timeline: Timeline, first_s: float = 1.0, most: int = 10) -> None:
+    """The longest calls of the first ``first_s`` seconds after the first step (start-up is
+    outside the window, but the simulator's run verdict counts it)."""
+    steps = [v for k, v in timeline.calls.items() if 'timer 0.001 s' in k]
+    if not steps or not steps[0]:
+        return
+    t_first = steps[0][0][0]
+    calls = sorted(((t1 - t0, t0 - t_first, label) for label, v in timeline.calls.items()
+                    if not label.startswith('publish ') for t0, t1 in v
+                    if t_first <= t0 < t_first + first_s), reverse=True)[:most]
+    stale = sum(t_first <= t < t_first + first_s for t in timeline.stale_at)
+    print(f'start-up, the first {first_s:g} s of steps: {stale} stale steps; the longest calls:')
+    for d, at, label in calls:
+        print(f'  {d * 1e3:7.2f} ms at {at * 1e3:7.1f} ms  {label}')
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--duration', type=float, default=20.0, help='measured window (s)')
@@ -179,17 +200,31 @@ def main() -> None:
     ap.add_argument('--world', default='ideal', help="the simulator's world preset")
     ap.add_argument('--rt-priority', type=int, default=0,
                     help="every node's realtime_priority (SCHED_FIFO; 0: default scheduler)")
+    ap.add_argument('--recorder', action='store_true',
+                    help='a bag_recorder process subscribed to every topic (the bag is removed)')
     ap.add_argument('--floor', action='store_true', help='the ping-pong floor first (5 s)')
     args = ap.parse_args()
     if args.floor:
         import pingpong
+        import rclpy
         pingpong.measure(5.0)
+        rclpy.try_shutdown()  # the stack below initializes its own context, as gimbal_stack does
     from gimbal_bringup import composed
     from gimbal_sim.worlds import world_values
     ros_args = ['--ros-args', '--params-file', GAINS, '-p', 'mode:=realtime',
                 '-p', f'realtime_priority:={args.rt_priority}']
     for k, v in world_values(args.world).items():
         ros_args += ['-p', f'{k}:={_fmt(v)}']
+    recorder = None
+    if args.recorder:
+        import tempfile
+
+        from dds import NodeProcess
+        bag_dir = tempfile.mkdtemp(prefix='bench_callbacks_')
+        recorder = NodeProcess('gimbal_analysis', 'bag_recorder',
+                               {'output_dir': os.path.join(bag_dir, 'bag')})
+        # The first step waits for the controller, the stabilizer and the recorder.
+        ros_args += ['-p', 'min_subscribers:=3', '-p', 'min_imu_subscribers:=2']
     print(f'wrapper cost {wrapper_cost_us():.2f} us per timed call')
     timeline = Timeline()
     instrument(timeline)
@@ -210,10 +245,17 @@ def main() -> None:
         os.kill(os.getpid(), signal.SIGINT)
 
     threading.Thread(target=clock, daemon=True).start()
-    composed.main(ros_args)
+    try:
+        composed.main(ros_args)
+    finally:
+        if recorder is not None:
+            recorder.stop(timeout=30.0)
+            import shutil
+            shutil.rmtree(bag_dir, ignore_errors=True)
     if 'wall' not in state:
         sys.exit('the stack stopped before the window ended')
     report(timeline, state['wall'], state['cpu'])
+    startup_report(timeline)
 
 
 if __name__ == '__main__':

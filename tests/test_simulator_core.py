@@ -186,6 +186,43 @@ def test_step_accounting_counts_late_and_stale_once():
     assert StepAccounting(lockstep=True).validity(10) == (None, 0.0)
 
 
+def test_a_run_is_called_invalid_only_once_the_rest_cannot_save_it():
+    acc = StepAccounting(max_invalid_fraction=0.001)
+    for _ in range(30):                 # a late start-up burst
+        acc.count_step(stale=False)
+        acc.count_lateness(1e-4)
+    assert acc.validity(450)[0] is False                      # over the limit so far
+    assert not acc.invalid_whatever_follows(60000)            # 30 of 60 allowed
+    assert acc.invalid_whatever_follows(29999)                # 30 > 29.999
+    assert acc.invalid_whatever_follows(None)                 # no planned end: so far counts
+    assert not StepAccounting(lockstep=True).invalid_whatever_follows(None)
+
+
+@pytest.mark.parametrize('duration_s, steps, finished, level, start', [
+    (60.0, 450, False, 'WARN', 'real time at risk'),      # 30 late of the 60 the run allows
+    (20.0, 450, False, 'ERROR', 'real time not held'),    # 30 late, 20 allowed: certain
+    (0.0, 450, False, 'ERROR', 'real time not held'),     # no planned end
+    (60.0, 20000, True, 'ERROR', 'done; real time not held'),   # ended over the limit
+    (60.0, 60000, True, 'OK', 'done; running'),                 # ended within it
+])
+def test_plant_status_says_error_only_when_the_run_cannot_end_valid(duration_s, steps, finished,
+                                                                    level, start):
+    from types import SimpleNamespace
+
+    from gimbal_ros.diagnostics import ERROR, OK, WARN, RollingStats
+    from gimbal_sim.sim_diagnostics import plant_status
+    acc = StepAccounting(max_invalid_fraction=0.001)
+    acc.invalid_steps = acc.overruns = 30
+    node = SimpleNamespace(
+        sim=SimpleNamespace(k=steps, t_s=steps * 1e-3, dt=1e-3, command_timed_out=False),
+        accounting=acc, window=RecorderWindow(100, 1.0), step_period=RollingStats(10),
+        finished=finished, values={'mode': 'realtime', 'world': 'ideal', 'duration_s': duration_s})
+    got_level, message, values = plant_status(node, steps * 1e-3)
+    assert got_level == {'OK': OK, 'WARN': WARN, 'ERROR': ERROR}[level], message
+    assert message.startswith(start), message
+    assert values['valid_realtime'] == ('true' if 30 / steps <= 0.001 else 'false')
+
+
 def test_timer_slots_follow_the_timers_own_schedule():
     slots = TimerSlots(period_s=1e-3, due_s=1e-3)
     assert slots.tick(2e-3) == (pytest.approx(1e-3), 0)    # on time

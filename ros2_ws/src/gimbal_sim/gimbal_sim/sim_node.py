@@ -13,7 +13,8 @@ Publication order within a step: the IMU sample (and the base truth), the joint 
 integrated (they depend on the base motion only, so the stabilizer works while the plant
 integrates: lockstep throughput +25 %). Every message carries its sim-time stamp. A real-time
 run whose late + stale steps exceed ``realtime_max_invalid_fraction`` is flagged
-(``valid_realtime: false``, diagnostics ERROR, in the bag for ``analyze_bag --strict``).
+(``valid_realtime: false``; diagnostics WARN while the rest of the run could still bring it
+within the limit, ERROR once it cannot; in the bag for ``analyze_bag --strict``).
 """
 from __future__ import annotations
 
