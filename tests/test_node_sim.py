@@ -1,6 +1,7 @@
 """gimbal_sim over DDS in lockstep: truth match, repeatability, moving base, bad input, IMU."""
 import math
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -26,6 +27,7 @@ class LockstepPlantProbe:
     def __init__(self, probe, torque=torque_sequence, n_steps=1000, corrupt_at=()):
         self.states, self.truth, self.imu = [], [], []
         self.torque, self.n, self.corrupt_at = torque, n_steps, set(corrupt_at)
+        self.rejected = None  # with corrupt_at: a callable that returns once the sim rejected
         self.done = threading.Event()
         node = probe.node
         self.pub = node.create_publisher(Float64MultiArray, '/gimbal/torque_command', RELIABLE)
@@ -40,9 +42,13 @@ class LockstepPlantProbe:
         if k >= self.n:
             self.done.set()
             return
-        if k in self.corrupt_at:  # a malformed command first; the sim must keep the last one
+        if k in self.corrupt_at:  # malformed commands first; the sim must keep the last one
             self.pub.publish(Float64MultiArray(data=[float('nan'), 1.0]))
             self.pub.publish(Float64MultiArray(data=[1.0, 2.0, 3.0]))
+            # Handshake: the simulator's torque subscription keeps only the newest sample
+            # (LOOP_QOS, depth 1), so a good torque sent at once could replace the bad ones
+            # unread. It goes out once the simulator has said it rejected one.
+            self.rejected()
         self.pub.publish(Float64MultiArray(data=[float(v) for v in self.torque(k)]))
 
 
@@ -52,6 +58,13 @@ def run_sim(params, n_steps, tmp_path=None, torque=torque_sequence, corrupt_at=(
     base = {'mode': 'lockstep', 'start_delay_s': 0.5,
             'duration_s': n_steps / 1000.0 + 0.0005, 'lockstep_timeout_s': 5.0}
     sim = NodeProcess('gimbal_sim', 'gimbal_sim_node', dict(base, **params))
+
+    def rejected(timeout_s=20.0):
+        deadline = time.monotonic() + timeout_s
+        while 'rejected torque command' not in sim.output():
+            assert time.monotonic() < deadline, 'no rejection logged: ' + sim.output()[-2000:]
+            time.sleep(0.005)
+    plant.rejected = rejected
     try:
         assert plant.done.wait(60.0), 'lockstep run did not finish: ' + sim.output()[-2000:]
         assert sim.alive(), sim.output()
@@ -87,7 +100,9 @@ def test_lockstep_matches_offline_truth_and_repeats(tmp_path, backend):
 
 
 def test_malformed_torque_is_rejected_and_last_one_kept():
-    a, log = run_sim({}, 300, corrupt_at=(100, 200))
+    """A NaN and a wrong-length torque command at step 100 are rejected with the reason, and
+    the step takes the good one sent after them: the trajectory is the offline one."""
+    a, log = run_sim({}, 300, corrupt_at=(100,))
     q_node = np.array([s[1] for s in a.states[:301]])
     assert np.all(np.isfinite(q_node))
     q_off = offline(GimbalParams.from_urdf(), 300, [0.0, 1.2, 0.0, 0.0])[:, :2]
