@@ -47,6 +47,7 @@ from dds import _fmt  # noqa: E402
 ROOT = os.path.join(os.path.dirname(__file__), '..')
 GAINS = os.path.join(ROOT, 'ros2_ws', 'src', 'gimbal_control', 'config', 'gains_tuned.yaml')
 AFTER_S = 3e-3   #: a stale step is put down to the callback that ended at most this long before
+STEP_TIMER = '_realtime_timer_step'   #: the simulator's step timer's callback (its label ends so)
 
 
 class Timeline:
@@ -179,7 +180,7 @@ def report(timeline: Timeline, wall_s: float, cpu_s: float) -> None:
 def startup_report(timeline: Timeline, first_s: float = 1.0, most: int = 10) -> None:
     """The longest calls of the first ``first_s`` seconds after the first step (start-up is
     outside the window, but the simulator's run verdict counts it)."""
-    steps = [v for k, v in timeline.calls.items() if 'timer 0.001 s' in k]
+    steps = [v for k, v in timeline.calls.items() if k.endswith(STEP_TIMER)]
     if not steps or not steps[0]:
         return
     t_first = steps[0][0][0]
@@ -233,7 +234,7 @@ def main() -> None:
     def clock():
         # The window opens `warmup` s after the simulator's first step.
         steps = timeline.calls
-        while not any('timer 0.001 s' in k and v for k, v in steps.items()):
+        while not any(k.endswith(STEP_TIMER) and v for k, v in steps.items()):
             time.sleep(0.05)
         time.sleep(args.warmup)
         state['cpu0'], t0 = time.process_time(), time.perf_counter()

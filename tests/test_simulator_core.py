@@ -192,10 +192,10 @@ def test_a_run_is_called_invalid_only_once_the_rest_cannot_save_it():
         acc.count_step(stale=False)
         acc.count_lateness(1e-4)
     assert acc.validity(450)[0] is False                      # over the limit so far
-    assert not acc.invalid_whatever_follows(60000)            # 30 of 60 allowed
-    assert acc.invalid_whatever_follows(29999)                # 30 > 29.999
-    assert acc.invalid_whatever_follows(None)                 # no planned end: so far counts
-    assert not StepAccounting(lockstep=True).invalid_whatever_follows(None)
+    assert not acc.invalid_whatever_follows(450, 60000)            # 30 of 60 allowed
+    assert acc.invalid_whatever_follows(450, 29999)                # 30 > 29.999
+    assert acc.invalid_whatever_follows(450)                 # no planned end: so far counts
+    assert not StepAccounting(lockstep=True).invalid_whatever_follows(450)
 
 
 @pytest.mark.parametrize('duration_s, steps, finished, level, start', [

@@ -23,10 +23,10 @@ def plant_status(node, elapsed_wall_s: float) -> tuple[int, str, dict]:
     level = OK if acc.lockstep_timeouts == 0 and not sim.command_timed_out else WARN
     message = 'command timed out' if sim.command_timed_out else 'running'
     if valid is False:
-        planned = sim.k if node.finished else planned_steps(node)
+        planned = None if node.finished else planned_steps(node)
         so_far = (f'{100 * fraction:.3f} % of steps so far late or stale (limit '
                   f'{100 * acc.max_invalid_fraction:.3f} %')
-        if acc.invalid_whatever_follows(planned):
+        if acc.invalid_whatever_follows(sim.k, planned):
             level = ERROR
             message = f'real time not held: {so_far})'
         else:

@@ -53,18 +53,16 @@ class StepAccounting:
             return None, fraction
         return fraction <= self.max_invalid_fraction, fraction
 
-    def invalid_whatever_follows(self, planned_steps: int | None) -> bool:
-        """True once a run of ``planned_steps`` steps in all (``None``: no planned end) cannot
-        end valid: its late or stale steps already exceed ``max_invalid_fraction`` of the whole
+    def invalid_whatever_follows(self, steps: int, planned_steps: int | None = None) -> bool:
+        """True once a run that has taken ``steps`` steps of ``planned_steps`` in all cannot end
+        valid: its late or stale steps already exceed ``max_invalid_fraction`` of the whole
         run. A run that is over its limit so far but may still end within it (a late start-up
-        burst early in a long run) is not. Without a planned end there is no whole run: over
-        the limit so far counts. Never in lockstep."""
+        burst early in a long run) is not. Without a planned end (``None``), or once it is
+        over, the whole run is the steps taken so far. Never in lockstep."""
         if self.lockstep:
             return False
-        if planned_steps is None:
-            return True
-        return self.invalid_steps > self.max_invalid_fraction * planned_steps
-
+        whole = steps if planned_steps is None else max(steps, planned_steps)
+        return self.invalid_steps > self.max_invalid_fraction * whole
 
 @dataclass
 class TimerSlots:
