@@ -125,6 +125,48 @@ def test_a_stop_signal_while_a_node_exits_by_itself_is_harmless(when):
         proc.kill()
 
 
+#: A node holding native objects made after the heap was frozen (a Ruckig slew planned in a
+#: callback, as the stabilizer's first LOS target does), in a reference cycle with the node.
+HOLDS_A_SLEW = '''
+import os, signal, sys
+from rclpy.node import Node
+import gimbal_ros.runtime as runtime
+from los_stabilizer.trajectories import Slew, SlewLimits
+
+if sys.argv[1] == 'frozen':
+    runtime.release_heap = lambda: 0  # what spin_nodes did before it released the heap
+
+class Planner(Node):
+    def __init__(self):
+        super().__init__('holds_a_slew')
+        self.slew = Slew('scurve', SlewLimits(), [0.0, 0.0])
+        self.timer = self.create_timer(0.02, self.plan)
+
+    def plan(self):
+        self.timer.cancel()
+        self.slew.retarget([0.5, 0.2], 0.0)
+        print('planned', file=sys.stderr, flush=True)
+        os.kill(os.getpid(), signal.SIGINT)
+
+runtime.spin_node(Planner)
+'''
+
+
+@pytest.mark.parametrize('heap', ['released', 'frozen'])
+def test_a_stopped_node_leaves_no_native_object_behind(heap):
+    """The nodes are in reference cycles and the heap is frozen once they are built, so they
+    outlived the interpreter's teardown and nanobind reported Ruckig's objects in the log of
+    every node that had planned a slew (``nanobind: leaked 3 instances!``, then dozens of types
+    and functions). spin_nodes releases the heap after the nodes are destroyed; the ``frozen``
+    case, without that, shows the test sees the report."""
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    proc = subprocess.run([sys.executable, '-c', HOLDS_A_SLEW, heap], capture_output=True,
+                          text=True, timeout=60, env=env)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert 'planned' in proc.stderr, proc.stderr[-2000:]
+    assert ('nanobind: leaked' in proc.stderr) == (heap == 'frozen'), proc.stderr[-2000:]
+
+
 #: A 10 ms steady timer whose third call blocks for 25 ms, read with the simulator's
 #: bookkeeping of its slots (what the composed stack's real-time stepping does at 1 kHz).
 SKIPS = '''

@@ -191,6 +191,20 @@ def freeze_heap() -> int:
     return gc.get_freeze_count()
 
 
+def release_heap() -> int:
+    """Undo :func:`freeze_heap` and collect; returns how many unreachable objects were found.
+
+    Called once the nodes are destroyed. The nodes sit in reference cycles (their callbacks
+    are their bound methods) and frozen objects are never collected, not even at interpreter
+    exit, so without this the nodes and all they hold outlive the process's teardown: nanobind
+    then reports every object of its modules still alive (``nanobind: leaked 3 instances!
+    ... "ruckig.Trajectory"``, with dozens of types and functions, in the log of every node that
+    had planned a slew).
+    """
+    gc.unfreeze()
+    return gc.collect()
+
+
 def spin_node(node_cls, args=None, executor_cls=None) -> None:
     """Create ``node_cls()`` and spin it until SIGINT, SIGTERM or SIGHUP; exit code 0 on a clean
     stop.
@@ -285,6 +299,9 @@ def spin_nodes(node_classes, args=None, executor_cls=None) -> None:
         for node in reversed(nodes):
             _close(node)
         rclpy.try_shutdown()
+        nodes.clear()
+        executor = None
+        release_heap()
         # The process is ending: a stop signal now (a script stopping a node that is exiting by
         # itself, e.g. the commander's exit_when_done) must not kill it during the interpreter's
         # finalization, which puts SIG_DFL back for every Python handler (seen: exit -2).
