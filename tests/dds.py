@@ -130,6 +130,32 @@ class NodeProcess:
         return self.proc.returncode
 
 
+class PacedSource:
+    """A test-side source (a fake plant or gimbal): :meth:`tick` every ``period_s`` of wall
+    time in a background thread, from :meth:`start` until :meth:`stop`."""
+
+    def __init__(self, period_s: float):
+        self.period_s = period_s
+        self.running = False
+        self.thread = threading.Thread(target=self._loop, daemon=True)
+
+    def tick(self) -> None:
+        raise NotImplementedError
+
+    def start(self) -> None:
+        self.running = True
+        self.thread.start()
+
+    def _loop(self):
+        while self.running:
+            self.tick()
+            time.sleep(self.period_s)
+
+    def stop(self) -> None:
+        self.running = False
+        self.thread.join(1.0)
+
+
 class Probe:
     """A test-side node spinning in a background thread."""
 

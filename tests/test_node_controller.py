@@ -1,6 +1,5 @@
 """gimbal_controller over DDS: law switching, parameter rejection, malformed input, watchdog."""
 import math
-import threading
 import time
 
 import numpy as np
@@ -10,7 +9,7 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from dds import RELIABLE, NodeProcess, Probe
+from dds import RELIABLE, NodeProcess, PacedSource, Probe
 from gimbal_ros.messages import s_to_stamp
 
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
@@ -18,10 +17,11 @@ CONFIG = __import__('os').path.join(__import__('os').path.dirname(__file__), '..
                                     'src', 'gimbal_control', 'config', 'gains_tuned.yaml')
 
 
-class FakePlant:
+class FakePlant(PacedSource):
     """Publishes joint states at ~500 Hz (wall clock) and records every torque."""
 
     def __init__(self, probe):
+        super().__init__(0.002)
         node = probe.node
         self.torques, self.states = [], []
         self.pub = node.create_publisher(JointState, '/gimbal/joint_states', RELIABLE)
@@ -34,27 +34,19 @@ class FakePlant:
                                  lambda m: self.states.append(m), RELIABLE)
         self.q = [0.3, 1.1]
         self.names = ['azimuth', 'elevation']
-        self.running = True
         self.paused = False
         self.t = 0.0
-        self.thread = threading.Thread(target=self.loop, daemon=True)
-        self.thread.start()
+        self.start()
 
-    def loop(self):
-        while self.running:
-            if not self.paused:
-                msg = JointState()
-                self.t += 0.002
-                s_to_stamp(self.t, msg.header.stamp)
-                msg.name = list(self.names)
-                msg.position = list(self.q)
-                msg.velocity = [0.0, 0.0]
-                self.pub.publish(msg)
-            time.sleep(0.002)
-
-    def stop(self):
-        self.running = False
-        self.thread.join(1.0)
+    def tick(self):
+        if not self.paused:
+            msg = JointState()
+            self.t += 0.002
+            s_to_stamp(self.t, msg.header.stamp)
+            msg.name = list(self.names)
+            msg.position = list(self.q)
+            msg.velocity = [0.0, 0.0]
+            self.pub.publish(msg)
 
 
 @pytest.fixture()

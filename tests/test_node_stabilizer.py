@@ -1,6 +1,6 @@
 """los_stabilizer over DDS: joint and LOS targets, re-targeting mid-slew, rejected targets."""
+import contextlib
 import math
-import threading
 import time
 
 import numpy as np
@@ -9,16 +9,17 @@ from sensor_msgs.msg import Imu, JointState
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray
 
-from dds import RELIABLE, NodeProcess, Probe
+from dds import RELIABLE, NodeProcess, PacedSource, Probe
 from gimbal_ros.messages import s_to_stamp
 
 pytestmark = [pytest.mark.dds, pytest.mark.slow]
 
 
-class FakeGimbal:
+class FakeGimbal(PacedSource):
     """Static base IMU and joint states that follow the reference (an ideal inner loop)."""
 
     def __init__(self, probe, q0=(0.2, 1.0), rates_only=False):
+        super().__init__(0.001)
         node = probe.node
         self.rates_only = rates_only  # an IMU without orientation (REP 145: covariance[0] -1)
         self.q = list(q0)
@@ -31,50 +32,55 @@ class FakeGimbal:
         deep = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
         node.create_subscription(Float64MultiArray, '/gimbal/joint_reference', self.on_ref, deep)
         self.t = 0.0
-        self.running = True
-        self.thread = threading.Thread(target=self.loop, daemon=True)
-        self.thread.start()
+        self.start()
 
     def on_ref(self, msg):
         self.refs.append((time.monotonic(), np.array(msg.data)))
         self.q = list(msg.data[:2])
 
-    def loop(self):
-        while self.running:
-            self.t += 0.001
-            js = JointState(name=['azimuth', 'elevation'], position=list(self.q),
-                            velocity=[0.0, 0.0])
-            s_to_stamp(self.t, js.header.stamp)
-            imu = Imu()
-            s_to_stamp(self.t, imu.header.stamp)
-            if self.rates_only:
-                imu.orientation.w = 0.0
-                imu.orientation_covariance[0] = -1.0
-                imu.linear_acceleration.z = 9.80665
-            else:
-                imu.orientation.w = 1.0
-            self.pub_js.publish(js)
-            self.pub_imu.publish(imu)
-            time.sleep(0.001)
+    def tick(self):
+        self.t += 0.001
+        js = JointState(name=['azimuth', 'elevation'], position=list(self.q),
+                        velocity=[0.0, 0.0])
+        s_to_stamp(self.t, js.header.stamp)
+        imu = Imu()
+        s_to_stamp(self.t, imu.header.stamp)
+        if self.rates_only:
+            imu.orientation.w = 0.0
+            imu.orientation_covariance[0] = -1.0
+            imu.linear_acceleration.z = 9.80665
+        else:
+            imu.orientation.w = 1.0
+        self.pub_js.publish(js)
+        self.pub_imu.publish(imu)
 
-    def stop(self):
-        self.running = False
-        self.thread.join(1.0)
+
+#: Slew limits of the rig's stabilizer: slews that settle within the tests' waits.
+FAST_SLEWS = {'trajectory.max_velocity_rad_s': 2.0, 'trajectory.max_acceleration_rad_s2': 4.0}
+
+
+@contextlib.contextmanager
+def running_rig(params=None, wait_for_references=True):
+    """A probe, a :class:`FakeGimbal` and a stabilizer with ``params``; once the body is done
+    (or has failed), all three are stopped, and the node must have exited cleanly."""
+    probe = Probe()
+    gimbal = FakeGimbal(probe)
+    node = NodeProcess('los_stabilizer', 'los_stabilizer_node', params)
+    try:
+        if wait_for_references:
+            probe.wait_for(lambda: len(gimbal.refs) > 50, timeout=20, what='references')
+        yield probe, gimbal, node
+    finally:
+        gimbal.stop()
+        rc = node.stop()
+        probe.close()
+    assert rc == 0, node.output()
 
 
 @pytest.fixture()
 def rig():
-    probe = Probe()
-    gimbal = FakeGimbal(probe)
-    node = NodeProcess('los_stabilizer', 'los_stabilizer_node',
-                       {'trajectory.max_velocity_rad_s': 2.0,
-                        'trajectory.max_acceleration_rad_s2': 4.0})
-    probe.wait_for(lambda: len(gimbal.refs) > 50, timeout=20, what='references')
-    yield probe, gimbal, node
-    gimbal.stop()
-    rc = node.stop()
-    probe.close()
-    assert rc == 0, node.output()
+    with running_rig(FAST_SLEWS) as parts:
+        yield parts
 
 
 def wait_settled(probe, gimbal, goal, tol=1e-6, timeout=10.0):
@@ -132,11 +138,9 @@ def test_inputs_wait_until_the_reference_reaches_every_reader():
     """min_reference_subscribers: the stabilizer takes no joint state or IMU sample (so
     publishes no reference) until that many readers are matched, and then its first reference
     reaches all of them (a reference 0 lost to a late-matched controller stalled lockstep)."""
-    probe = Probe()
-    gimbal = FakeGimbal(probe)
-    node = NodeProcess('los_stabilizer', 'los_stabilizer_node', {'min_reference_subscribers': 2})
     second = []
-    try:
+    with running_rig({'min_reference_subscribers': 2}, wait_for_references=False) as (
+            probe, gimbal, node):
         # The gate repeats what it waits for every 5 s: wait for the line that has the fake
         # gimbal's reader matched (a loaded machine matches it after the first line).
         probe.wait_for(lambda: '/gimbal/joint_reference (have 1 of 2)' in node.output(),
@@ -149,11 +153,6 @@ def test_inputs_wait_until_the_reference_reaches_every_reader():
                        what='references to both readers')
         np.testing.assert_array_equal(second[0], gimbal.refs[0][1])
         assert 'holding the current LOS' in node.output()
-    finally:
-        gimbal.stop()
-        rc = node.stop()
-        probe.close()
-    assert rc == 0, node.output()
 
 
 def test_attitude_estimate_takes_an_imu_without_orientation():
@@ -204,14 +203,8 @@ def test_timed_targets_need_their_label_and_at_stamp(rig):
 
 
 def test_at_stamp_a_target_acts_at_its_stamp_and_a_far_one_is_rejected():
-    probe = Probe()
-    gimbal = FakeGimbal(probe)
-    node = NodeProcess('los_stabilizer', 'los_stabilizer_node',
-                       {'command_timing': 'at_stamp', 'command_max_lead_s': 2.0,
-                        'trajectory.max_velocity_rad_s': 2.0,
-                        'trajectory.max_acceleration_rad_s2': 4.0})
-    try:
-        probe.wait_for(lambda: len(gimbal.refs) > 50, timeout=20, what='references')
+    with running_rig({'command_timing': 'at_stamp', 'command_max_lead_s': 2.0,
+                      **FAST_SLEWS}) as (probe, gimbal, node):
         gimbal.pub_joint_target.publish(_timed(0.6, 1.3, gimbal.t + 5.0))
         probe.wait_for(lambda: 'ahead of the loop' in node.output(), timeout=10,
                        what='the far stamp rejected')
@@ -233,11 +226,6 @@ def test_at_stamp_a_target_acts_at_its_stamp_and_a_far_one_is_rejected():
         gimbal.pub_joint_target.publish(_timed(0.4, 1.1, gimbal.t - 1.0))
         wait_settled(probe, gimbal, [0.4, 1.1])
         assert '(1 late so far)' in node.output()
-    finally:
-        gimbal.stop()
-        rc = node.stop()
-        probe.close()
-    assert rc == 0, node.output()
 
 
 def test_at_stamp_a_zero_stamp_before_the_first_sample_acts_at_that_sample():
