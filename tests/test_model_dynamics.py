@@ -192,11 +192,16 @@ def test_urdf_round_trip_and_yaml_overrides(params, tmp_path):
     assert variant.joints[0].coulomb_friction_nm == 0.1
     assert variant.links[0].mass_kg == pytest.approx(1.3 * params.links[0].mass_kg)
     np.testing.assert_array_equal(variant.links[1].com_m, 0.0)
-    cfg.write_text('links:\n  elevation_link: {mass: 1.0}\n')
-    with pytest.raises(InvalidParameterError, match='unknown keys'):
-        load_params(str(cfg))
-    cfg.write_text('joints:\n  azimuth: {viscous_friction_nm_s_rad: -1}\n')
-    with pytest.raises(InvalidParameterError, match='viscous'):
+
+
+@pytest.mark.parametrize('text, reason', [
+    ('links:\n  elevation_link: {mass: 1.0}\n', 'unknown keys'),
+    ('joints:\n  azimuth: {viscous_friction_nm_s_rad: -1}\n', 'viscous'),
+])
+def test_a_bad_yaml_override_is_rejected_with_the_reason(tmp_path, text, reason):
+    cfg = tmp_path / 'variant.yaml'
+    cfg.write_text(text)
+    with pytest.raises(InvalidParameterError, match=reason):
         load_params(str(cfg))
 
 

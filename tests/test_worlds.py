@@ -26,15 +26,19 @@ def test_ideal_world_is_the_simulator_default_and_the_others_are_not():
     assert world_config('harsh').imu.grade == 'consumer'
 
 
-def test_bad_world_is_rejected_with_the_reason(tmp_path):
+def test_an_unknown_world_is_rejected_with_the_reason():
     with pytest.raises(WorldError, match='unknown world'):
         world_file('martian')
+
+
+@pytest.mark.parametrize('parameter, reason', [
+    ('friction.model: dahl', 'friction.model must be one of'),
+    ('controller: robust', 'not simulator parameters'),
+])
+def test_a_bad_world_file_is_rejected_with_the_reason(tmp_path, parameter, reason):
     bad = tmp_path / 'bad.yaml'
-    bad.write_text('gimbal_sim:\n  ros__parameters:\n    friction.model: dahl\n')
-    with pytest.raises(WorldError, match='friction.model must be one of'):
-        world_values(str(bad))
-    bad.write_text('gimbal_sim:\n  ros__parameters:\n    controller: robust\n')
-    with pytest.raises(WorldError, match='not simulator parameters'):
+    bad.write_text(f'gimbal_sim:\n  ros__parameters:\n    {parameter}\n')
+    with pytest.raises(WorldError, match=reason):
         world_values(str(bad))
 
 
