@@ -197,6 +197,10 @@ def test_urdf_round_trip_and_yaml_overrides(params, tmp_path):
 @pytest.mark.parametrize('text, reason', [
     ('links:\n  elevation_link: {mass: 1.0}\n', 'unknown keys'),
     ('joints:\n  azimuth: {viscous_friction_nm_s_rad: -1}\n', 'viscous'),
+    ('joints:\n  azimuth: {friction: 0.1}\n', r"unknown keys \['friction'\] for joint azimuth"),
+    ('links:\n  camera_link: {mass_kg: 1.0}\n', "unknown link 'camera_link'; links are"),
+    ('joints:\n  roll: {coulomb_friction_nm: 0.1}\n', "unknown joint 'roll'; joints are"),
+    ('masses: 2\n', r"unknown parameter keys \['masses'\]"),
 ])
 def test_a_bad_yaml_override_is_rejected_with_the_reason(tmp_path, text, reason):
     cfg = tmp_path / 'variant.yaml'

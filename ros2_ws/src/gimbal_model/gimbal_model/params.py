@@ -141,6 +141,12 @@ class JointParams:
                 f'{self.viscous_friction_nm_s_rad}')
 
 
+def _per_joint(attribute: str, doc: str) -> property:
+    """A read-only view ``[azimuth, elevation]`` of one :class:`JointParams` attribute."""
+    return property(lambda self: np.array([getattr(j, attribute) for j in self.joints]),
+                    doc=doc)
+
+
 @dataclass(frozen=True)
 class GimbalParams:
     """The whole gimbal: two links, two joints, friction smoothing and gravity.
@@ -176,28 +182,14 @@ class GimbalParams:
             raise InvalidParameterError('gravity_m_s2 must be >= 0')
 
     # ----------------------------------------------------------------- convenient views
-    @property
-    def coulomb_friction_nm(self) -> np.ndarray:
-        """Coulomb friction levels ``[F_c,az, F_c,el]`` (N m)."""
-        return np.array([j.coulomb_friction_nm for j in self.joints])
-
-    @property
-    def viscous_friction_nm_s_rad(self) -> np.ndarray:
-        """Viscous coefficients ``[b_az, b_el]`` (N m s/rad)."""
-        return np.array([j.viscous_friction_nm_s_rad for j in self.joints])
-
-    @property
-    def effort_limit_nm(self) -> np.ndarray:
-        """Torque limits ``[az, el]`` (N m) from the URDF."""
-        return np.array([j.effort_limit_nm for j in self.joints])
-
-    @property
-    def lower_limit_rad(self) -> np.ndarray:
-        return np.array([j.lower_rad for j in self.joints])
-
-    @property
-    def upper_limit_rad(self) -> np.ndarray:
-        return np.array([j.upper_rad for j in self.joints])
+    coulomb_friction_nm = _per_joint('coulomb_friction_nm',
+                                     'Coulomb friction levels ``[F_c,az, F_c,el]`` (N m).')
+    viscous_friction_nm_s_rad = _per_joint('viscous_friction_nm_s_rad',
+                                           'Viscous coefficients ``[b_az, b_el]`` (N m s/rad).')
+    effort_limit_nm = _per_joint('effort_limit_nm', 'Torque limits ``[az, el]`` (N m) from the '
+                                 'URDF.')
+    lower_limit_rad = _per_joint('lower_rad', 'Lower joint limits ``[az, el]`` (rad).')
+    upper_limit_rad = _per_joint('upper_rad', 'Upper joint limits ``[az, el]`` (rad).')
 
     # ----------------------------------------------------------------- variants
     def with_link(self, index: int, **changes) -> 'GimbalParams':
@@ -260,6 +252,17 @@ _LINK_KEYS = {'mass_kg', 'com_m', 'inertia_com_kgm2'}
 _JOINT_KEYS = {f.name for f in dataclasses.fields(JointParams)} - {'name'}
 
 
+def _override_index(kind: str, name: str, changes: Mapping, names: tuple, keys: set) -> int:
+    """Index of the ``kind`` (link or joint) ``name`` of an override; raises
+    :class:`InvalidParameterError` for an unknown name or key."""
+    if name not in names:
+        raise InvalidParameterError(f'unknown {kind} {name!r}; {kind}s are {names}')
+    bad = set(changes) - keys
+    if bad:
+        raise InvalidParameterError(f'unknown keys {sorted(bad)} for {kind} {name}')
+    return names.index(name)
+
+
 def apply_overrides(params: GimbalParams, overrides: Mapping[str, Any]) -> GimbalParams:
     """Apply a mapping of overrides (the YAML format of :func:`load_params`) to ``params``.
 
@@ -279,19 +282,11 @@ def apply_overrides(params: GimbalParams, overrides: Mapping[str, Any]) -> Gimba
         if key in overrides:
             p = dataclasses.replace(p, **{key: float(overrides[key])})
     for name, changes in (overrides.get('links') or {}).items():
-        if name not in LINK_NAMES:
-            raise InvalidParameterError(f'unknown link {name!r}; links are {LINK_NAMES}')
-        bad = set(changes) - _LINK_KEYS
-        if bad:
-            raise InvalidParameterError(f'unknown keys {sorted(bad)} for link {name}')
-        p = p.with_link(LINK_NAMES.index(name), **changes)
+        p = p.with_link(_override_index('link', name, changes, LINK_NAMES, _LINK_KEYS),
+                        **changes)
     for name, changes in (overrides.get('joints') or {}).items():
-        if name not in JOINT_NAMES:
-            raise InvalidParameterError(f'unknown joint {name!r}; joints are {JOINT_NAMES}')
-        bad = set(changes) - _JOINT_KEYS
-        if bad:
-            raise InvalidParameterError(f'unknown keys {sorted(bad)} for joint {name}')
-        p = p.with_joint(JOINT_NAMES.index(name), **{k: float(v) for k, v in changes.items()})
+        p = p.with_joint(_override_index('joint', name, changes, JOINT_NAMES, _JOINT_KEYS),
+                         **{k: float(v) for k, v in changes.items()})
     if 'inertia_scale' in overrides:
         p = p.scaled_inertia(float(overrides['inertia_scale']))
     return p
