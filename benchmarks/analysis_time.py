@@ -38,7 +38,8 @@ def main():
             times.append(time.perf_counter() - t0)
     size = sum(os.path.getsize(os.path.join(bag, f)) for f in os.listdir(bag))
     print(f'bag {bag}: {size / 1e6:.1f} MB')
-    print(f'analysis (metrics + 4 plots), {args.repeat} runs: median {statistics.median(times):.2f} s,'
+    print(f'analysis (metrics + 4 plots), {args.repeat} runs: '
+          f'median {statistics.median(times):.2f} s,'
           f' min {min(times):.2f} s, max {max(times):.2f} s (goal < 5 s)')
     return 0
 

@@ -79,7 +79,8 @@ def bench_compiled(truth, repeat, duration_s):
         setup = timed(lambda: shake_run(law, truth, ImuConfig(), 0.001, 'compiled'), repeat)
         total = timed(lambda: shake_run(law, truth, ImuConfig(), duration_s, 'compiled'), repeat)
         loop = total - setup
-        print(f'throughput compiled {law:17s} (world {WORLD or "ideal"}): {duration_s / total:6.1f} x real time for the '
+        print(f'throughput compiled {law:17s} (world {WORLD or "ideal"}): '
+              f'{duration_s / total:6.1f} x real time for the '
               f'whole {duration_s:.0f} s scenario (median of {repeat}; goal >= 50 x); loop alone '
               f'{duration_s / loop:6.1f} x ({1e6 * loop / (1000 * duration_s):.1f} us per 1 kHz '
               f'step), set-up {1e3 * setup:.0f} ms')

@@ -151,7 +151,8 @@ def measure(duration_s: float = 8.0, rate_hz: float = 1000.0, quiet: bool = Fals
 def floor_line(f: dict) -> str:
     executor = os.environ.get('GIMBAL_EXECUTOR', 'events')
     return (f"machine floor (rclpy ping-pong at 1 kHz, {executor} executor): RTT p50 "
-            f"{f['rtt_ms_p50']:.3f} ms, p99 {f['rtt_ms_p99']:.3f} ms, p99.9 {f['rtt_ms_p999']:.3f} ms; answered {f['answered_pct']:.2f} % "
+            f"{f['rtt_ms_p50']:.3f} ms, p99 {f['rtt_ms_p99']:.3f} ms, "
+            f"p99.9 {f['rtt_ms_p999']:.3f} ms; answered {f['answered_pct']:.2f} % "
             f"({f['answered_before_next_pct']:.2f} % before the next ping); echo process "
             f"{f['echo_cpu_cores']:.2f} cores")
 

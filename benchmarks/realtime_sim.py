@@ -72,6 +72,7 @@ def main():
     probe.node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
     gains = os.path.join(os.path.dirname(__file__), '..', 'ros2_ws', 'src', 'gimbal_control',
                          'config', 'gains_tuned.yaml')
+
     def rt(offset):  # the plant's stepping above the inner loop above the outer loop
         return ('chrt', '-f', str(args.rt_priority + offset)) if args.rt_priority else ()
     if args.composed:
@@ -115,9 +116,10 @@ def main():
         late = int(sim1['overruns']) - int(sim0['overruns'])
         invalid = int(sim1['invalid_steps']) - int(sim0['invalid_steps'])
         limit = SIM_SCHEMA.defaults['realtime_max_invalid_fraction']
-        print(f'at the simulator (1 s diagnostics, same window): {steps} steps, {stale} integrated '
-              f'with no torque since the last state ({100 * (1 - stale / steps):.3f} % of cycles '
-              f'completed), {late} late deadlines (skipped slots included); late or stale '
+        print(f'at the simulator (1 s diagnostics, same window): {steps} steps, {stale} '
+              f'integrated with no torque since the last state '
+              f'({100 * (1 - stale / steps):.3f} % of cycles completed), {late} late deadlines '
+              f'(skipped slots included); late or stale '
               f'{100 * invalid / steps:.3f} % (valid real time: <= {100 * limit:.1f} %)')
     print('CPU (cores): ' + ', '.join(f'{n} {c:.2f}' for n, c in cpu.items()) +
           f'; stack total {sum(cpu.values()):.2f}')

@@ -10,9 +10,9 @@ of the copy's log times (the recorder's DDS reception times) about their median 
 p50/p99/max per run, for the joint states and the worst played topic; the player's own publish
 lateness beside it; and in how many runs every topic met the goal (1 ms p99). The machine's
 floor (the ping-pong of ``benchmarks/pingpong.py``, 5 s) is measured before and after the runs,
-in the same minutes: a timing figure means something only beside it. ``--rt-priority N`` runs the player (``--rt-priority``) and the recorder
-(``realtime_priority``) at SCHED_FIFO N; ``--spin-us`` goes to the player, ``--sched-slice-us``
-to the player and the recorder (their defaults otherwise).
+in the same minutes: a timing figure means something only beside it. ``--rt-priority N`` runs the
+player (``--rt-priority``) and the recorder (``realtime_priority``) at SCHED_FIFO N; ``--spin-us``
+goes to the player, ``--sched-slice-us`` to the player and the recorder (their defaults otherwise).
 """
 import argparse
 import os

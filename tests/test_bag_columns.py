@@ -36,8 +36,8 @@ def joint_states(n=50, names=('azimuth', 'elevation')):
 def test_field_offsets_name_the_stamp_and_every_run_of_doubles():
     raw = joint_states(1)[0]
     fields = field_offsets(decode_joint_state, raw)
-    assert [(kind, count) for kind, _, count in fields] == [('stamp', 1), ('f64', 2),
-                                                           ('f64', 2), ('f64', 2)]
+    assert [(kind, count) for kind, _, count in fields] == [
+        ('stamp', 1), ('f64', 2), ('f64', 2), ('f64', 2)]
     assert fields[0][1] == 4  # right after the encapsulation header
     assert all((offset - 4) % 8 == 0 for kind, offset, _ in fields if kind == 'f64')
     imu = ImuCodec('base_link', [0.0] * 9, [0.0] * 9, [0.0] * 9).encode(

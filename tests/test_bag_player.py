@@ -122,8 +122,8 @@ def test_round_trip_at_a_realtime_priority_keeps_every_message_on_its_schedule(o
     assert 'SCHED_FIFO priority 20 on all' in log, log
     rows = compare_messages(messages(original_5s, ROUND_TRIP_TOPICS),
                             messages(tmp_path / 'copy', ROUND_TRIP_TOPICS), ROUND_TRIP_TOPICS)
-    summary = {t: (r['count'], r['expected'], *(None if r[k] is None else round(r[k], 3)
-                                                 for k in ('p50_ms', 'p99_ms')))
+    summary = {t: (r['count'], r['expected'],
+                   *(None if r[k] is None else round(r[k], 3) for k in ('p50_ms', 'p99_ms')))
                for t, r in rows.items()}
     print(f'\nround trip at SCHED_FIFO 20: (copied, recorded, timing error p50, p99 ms) per '
           f'topic: {summary}; ' + ' '.join(line for line in log.splitlines()

@@ -45,7 +45,7 @@ def test_moving_base_dynamics_equals_pinocchio(imbalanced, rng):
 
 
 def test_static_base_bias_is_coriolis_plus_gravity(imbalanced, rng):
-    """On a static upright base the Newton-Euler bias is ``C(q, q_dot) q_dot + g(q)`` of eq. (5)."""
+    """On a static upright base the Newton-Euler bias is eq. (5)'s ``C(q, q_dot) q_dot + g(q)``."""
     truth, m = TruthModel(imbalanced), model_array(imbalanced)
     for _ in range(50):
         q, qd = rng.uniform(-3, 3, 2), rng.uniform(-4, 4, 2)

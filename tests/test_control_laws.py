@@ -135,8 +135,10 @@ def test_adaptive_converges_and_lyapunov_function_does_not_increase(truth, nomin
         s = e_dot + lam * e
         p_err = (pi_before[0] - pi_true)[adapted]   # pi_hat the torque was computed with
         d = dyn.mass_matrix(q)
-        values.append(0.5 * s @ d @ s + e @ (lam * kd * e) + 0.5 * p_err @ (cfg.km[adapted] * p_err))
-        # V_dot at t_k: s^T D s_dot + 1/2 s^T D_dot s + 2 e^T Lambda K_D e_dot + pi~^T K_m pi_hat_dot
+        values.append(0.5 * s @ d @ s + e @ (lam * kd * e)
+                      + 0.5 * p_err @ (cfg.km[adapted] * p_err))
+        # V_dot at t_k:
+        #   s^T D s_dot + 1/2 s^T D_dot s + 2 e^T Lambda K_D e_dot + pi~^T K_m pi_hat_dot
         qdd = truth_model.forward_dynamics(q, qd, out.torque_nm)
         s_dot = (qdd - qdd_d) + lam * e_dot
         y = regressor(q, qd, qd_d - lam * e, qdd_d - lam * e_dot, dyn.gravity_base,
@@ -303,8 +305,8 @@ def test_compiled_and_interpreted_kernels_agree(truth, nominal, law, monkeypatch
         state = (rng.uniform(-1, 1, 2) + [0.0, 1.2], rng.uniform(-2, 2, 2))
         ref = (state[0] + rng.normal(0, 0.02 if k % 50 else 0.5, 2), rng.normal(0, 1, 2),
                rng.normal(0, 5, 2))
-        a, b = (laws[m].compute(state, ref, 1e-3 if k else 0.0) for m in ('interpreted',
-                                                                         'compiled'))
+        a, b = (laws[m].compute(state, ref, 1e-3 if k else 0.0)
+                for m in ('interpreted', 'compiled'))
         for field in ('torque_nm', 'error_rad', 'error_rate_rad_s', 'extra'):
             np.testing.assert_allclose(getattr(a, field), getattr(b, field), rtol=1e-12,
                                        atol=1e-14, err_msg=field)

@@ -129,6 +129,7 @@ def test_joint_states_and_transforms_carry_the_stacks_values(stack, received):
     stack['probe'].wait_for(lambda: stamp_key(js[-1].header.stamp) in states, 10.0, 'probe')
     for m in js:
         assert tuple(m.position) == states[stamp_key(m.header.stamp)]
+
     def matrix(t):
         r = t.transform.rotation
         return quaternion_matrix(r.x, r.y, r.z, r.w)

@@ -105,7 +105,8 @@ def test_estimator_integral_term_learns_the_gyro_bias():
 
 
 def test_grades_set_their_error_model_and_keep_rate_latency_and_seed():
-    cfg = ImuConfig(grade='industrial', rate_hz=500.0, seed=3, gyro_noise_density_rad_s_sqrt_hz=1.0)
+    cfg = ImuConfig(grade='industrial', rate_hz=500.0, seed=3,
+                    gyro_noise_density_rad_s_sqrt_hz=1.0)
     assert cfg.gyro_noise_density_rad_s_sqrt_hz == IMU_PRESETS['industrial'][
         'gyro_noise_density_rad_s_sqrt_hz']
     assert (cfg.rate_hz, cfg.seed, cfg.attitude) == (500.0, 3, 'estimated')

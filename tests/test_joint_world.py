@@ -140,7 +140,8 @@ def test_drive_step_response_ripple_period_dac_and_current_limit():
     ripple = [jw.joint_torque(w, s, 3e-3, np.array([q, 0.0]), np.zeros(2), np.zeros(2))[0]
               for q in qs]
     assert ripple[0] == pytest.approx(ripple[-1], abs=1e-12)
-    assert max(ripple) == pytest.approx(0.01, rel=1e-3) and min(ripple) == pytest.approx(-0.01, rel=1e-3)
+    assert max(ripple) == pytest.approx(0.01, rel=1e-3)
+    assert min(ripple) == pytest.approx(-0.01, rel=1e-3)
     # Current limit and torque-constant error on a settled large command.
     s[jw.S_CURRENT:jw.S_CURRENT + 2] = [1.4, 1.4]
     s[jw.S_T0] = -1.0

@@ -25,6 +25,9 @@ from pymavlink.dialects.v20 import common as mav  # noqa: E402
 
 from gimbal_mavlink.protocol import CAP_FLAGS, pitch_yaw_of_ned_quaternion  # noqa: E402
 
+#: Yaw locked in the earth frame (the flags of the commands below).
+EARTH_LOCKED = mav.GIMBAL_MANAGER_FLAGS_YAW_LOCK | mav.GIMBAL_MANAGER_FLAGS_YAW_IN_EARTH_FRAME
+
 
 def free_udp_port() -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
@@ -107,8 +110,7 @@ def test_ground_station_takes_control_points_the_gimbal_and_others_are_denied():
         assert info.pitch_max == pytest.approx(math.pi / 2) and info.pitch_min < -1.0
         # yaw 30 deg from north, pitch -20 deg, earth frame (world = base here)
         gcs.conn.mav.gimbal_manager_set_pitchyaw_send(
-            1, 154, mav.GIMBAL_MANAGER_FLAGS_YAW_LOCK | mav.GIMBAL_MANAGER_FLAGS_YAW_IN_EARTH_FRAME,
-            0, math.radians(-20), math.radians(30), math.nan, math.nan)
+            1, 154, EARTH_LOCKED, 0, math.radians(-20), math.radians(30), math.nan, math.nan)
         pointing(gcs, -20.0, 30.0)
         status = gcs.wait('GIMBAL_MANAGER_STATUS', lambda m: m.flags &
                           mav.GIMBAL_MANAGER_FLAGS_YAW_LOCK)
@@ -129,9 +131,9 @@ def test_ground_station_takes_control_points_the_gimbal_and_others_are_denied():
         from gimbal_mavlink.protocol import geodetic_to_enu
         lat = 47.0 + 300.0 / geodetic_to_enu(48.0, 8.0, 500.0, (47.0, 8.0, 500.0))[1]
         lon = 8.0 + 300.0 / geodetic_to_enu(47.0, 9.0, 500.0, (47.0, 8.0, 500.0))[0]
-        gcs.conn.mav.command_int_send(1, 154, mav.MAV_FRAME_GLOBAL, mav.MAV_CMD_DO_SET_ROI_LOCATION,
-                                      0, 0, 0, 0, 0, 0, int(round(lat * 1e7)),
-                                      int(round(lon * 1e7)), 200.0)
+        gcs.conn.mav.command_int_send(1, 154, mav.MAV_FRAME_GLOBAL,
+                                      mav.MAV_CMD_DO_SET_ROI_LOCATION, 0, 0, 0, 0, 0, 0,
+                                      int(round(lat * 1e7)), int(round(lon * 1e7)), 200.0)
         ack = gcs.wait('COMMAND_ACK', lambda m: m.command == mav.MAV_CMD_DO_SET_ROI_LOCATION)
         assert ack.result == mav.MAV_RESULT_ACCEPTED
         roi_pitch = -math.degrees(math.atan(1 / math.sqrt(2)))
@@ -158,8 +160,7 @@ def test_ground_station_takes_control_points_the_gimbal_and_others_are_denied():
         status = gcs.wait('GIMBAL_MANAGER_STATUS', lambda m: m.secondary_control_sysid == 42)
         assert (status.primary_control_sysid, status.secondary_control_compid) == (255, 190)
         other.conn.mav.gimbal_manager_set_manual_control_send(
-            1, 154, mav.GIMBAL_MANAGER_FLAGS_YAW_LOCK | mav.GIMBAL_MANAGER_FLAGS_YAW_IN_EARTH_FRAME,
-            0, -0.25, 0.5, math.nan, math.nan)
+            1, 154, EARTH_LOCKED, 0, -0.25, 0.5, math.nan, math.nan)
         pointing(other, -22.5, 90.0)
         third = Station(port, 9)
         third.heartbeat()

@@ -8,10 +8,9 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 pytest.importorskip('pymavlink')
-from gimbal_mavlink.protocol import (CAP_FLAGS, F, GimbalManagerProtocol, device_attitude,  # noqa: E402
-                                     geodetic_to_enu, manager_flags, ned_quaternion_of_ros,
-                                     pitch_yaw_of_ned_quaternion, ros_quaternion_of_ned,
-                                     yaw_frame)
+from gimbal_mavlink.protocol import (  # noqa: E402 (after the importorskip)
+    CAP_FLAGS, F, GimbalManagerProtocol, device_attitude, geodetic_to_enu, manager_flags,
+    ned_quaternion_of_ros, pitch_yaw_of_ned_quaternion, ros_quaternion_of_ned, yaw_frame)
 
 
 def los_of(xyzw):
@@ -38,7 +37,8 @@ def test_ned_frd_to_enu_flu():
     assert los[2] == pytest.approx(-math.sin(1.2), abs=1e-12)  # down in ENU
     for _ in range(20):
         q = Rotation.random(random_state=_)
-        back = ned_quaternion_of_ros(Rotation.from_quat(ros_quaternion_of_ned(wxyz(q))).as_matrix())
+        ros = Rotation.from_quat(ros_quaternion_of_ned(wxyz(q))).as_matrix()
+        back = ned_quaternion_of_ros(ros)
         assert abs(abs(np.dot(back, wxyz(q))) - 1.0) < 1e-12
 
 

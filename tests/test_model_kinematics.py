@@ -100,7 +100,8 @@ def test_geometric_jacobian_matches_finite_differences(rng):
 def test_quaternion_round_trip(rng):
     from gimbal_model.rotations import quaternion_matrix, quaternion_xyzw
     for _ in range(500):
-        r = kin.rot_z(rng.uniform(-3, 3)) @ kin.rot_x(rng.uniform(-3, 3)) @ kin.rot_z(rng.uniform(-3, 3))
+        a, b, c = rng.uniform(-3, 3, 3)
+        r = kin.rot_z(a) @ kin.rot_x(b) @ kin.rot_z(c)
         q = quaternion_xyzw(r)
         assert abs(np.linalg.norm(q) - 1.0) < 1e-12
         np.testing.assert_allclose(quaternion_matrix(*q), r, atol=1e-12)

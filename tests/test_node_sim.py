@@ -116,10 +116,11 @@ def yaw_from_quaternion(o):
 
 def moving_base_run(tmp_path, friction):
     cfg = tmp_path / 'truth.yaml'
-    lines = ['links:', '  azimuth_link: {com_m: [0, 0, 0]}', '  elevation_link: {com_m: [0, 0, 0]}']
+    lines = ['links:', '  azimuth_link: {com_m: [0, 0, 0]}',
+             '  elevation_link: {com_m: [0, 0, 0]}']
     if not friction:
-        lines += ['joints:', '  azimuth: {coulomb_friction_nm: 0.0, viscous_friction_nm_s_rad: 0.0}',
-                  '  elevation: {coulomb_friction_nm: 0.0, viscous_friction_nm_s_rad: 0.0}']
+        no_friction = '{coulomb_friction_nm: 0.0, viscous_friction_nm_s_rad: 0.0}'
+        lines += ['joints:', f'  azimuth: {no_friction}', f'  elevation: {no_friction}']
     cfg.write_text('\n'.join(lines) + '\n')
     params = {'model.params_file': str(cfg), 'base_motion.profile': 'sinusoid',
               'base_motion.amplitude_rad': [0.0, 0.0, 0.2],

@@ -32,8 +32,8 @@ def _stamp(m) -> float:
 
 def test_switching_modes_live_during_a_shake_keeps_torque_and_los_bounded():
     """Each mode is asked for at its sim time (the answer lands a few steps later: the
-    simulator does not wait for the probe); every valid value is accepted, ``payload`` is refused with
-    the list of modes, ``true`` runs ``indirect``; /gimbal/status reports each running mode.
+    simulator does not wait for the probe); every valid value is accepted, ``payload`` is refused
+    with the list of modes, ``true`` runs ``indirect``; /gimbal/status reports each running mode.
     The torque stays inside its 1.5 N m limit and never steps by more than 0.6 N m in 1 ms
     (the blend; a switch between off and indirect without it steps by over 1 N m, see
     tests/test_direct_stabilization.py); the true LOS error stays under 1.5 mrad in every

@@ -75,10 +75,11 @@ def test_a_tactical_payload_gyro_stays_within_its_error_budget():
     cfg = sim.payload_imu.model.cfg
     err = gyro - rates
     wdot = np.gradient(rates, 1e-3, axis=0)
-    budget = np.sqrt(cfg.gyro_sigma_rad_s ** 2
-                     + (np.sqrt(np.mean(wdot ** 2, axis=0)) / (2 * math.pi * cfg.bandwidth_hz)) ** 2
-                     + ((cfg.gyro_scale_factor_error + 2 * cfg.gyro_misalignment_rad)
-                        * np.sqrt(np.mean(rates ** 2))) ** 2 + (3 * cfg.gyro_turn_on_bias_rad_s) ** 2)
+    lag = np.sqrt(np.mean(wdot ** 2, axis=0)) / (2 * math.pi * cfg.bandwidth_hz)
+    scale = ((cfg.gyro_scale_factor_error + 2 * cfg.gyro_misalignment_rad)
+             * np.sqrt(np.mean(rates ** 2)))
+    budget = np.sqrt(cfg.gyro_sigma_rad_s ** 2 + lag ** 2 + scale ** 2
+                     + (3 * cfg.gyro_turn_on_bias_rad_s) ** 2)
     rms = np.sqrt(np.mean(err ** 2, axis=0))
     assert np.all(rms < 1.5 * budget), (rms, budget)
     assert np.all(rms > 0.5 * cfg.gyro_sigma_rad_s)

@@ -12,9 +12,9 @@ from gimbal_model.kinematics import inverse_kinematics, los_vector
 from gimbal_model.vec3 import angle_between
 from los_stabilizer.outer_loop import OuterLoop, TargetError
 from los_stabilizer.pointing import (PointingConfig, PointingError, PointingManager,
-                                     attitude_target_direction, los_attitude_xyzw, az_polar_to_ned_yaw_pitch,
-                                     heading_rad, heading_rate_rad_s, ned_yaw_pitch_to_az_polar,
-                                     sqrt_controller)
+                                     attitude_target_direction, los_attitude_xyzw,
+                                     az_polar_to_ned_yaw_pitch, heading_rad, heading_rate_rad_s,
+                                     ned_yaw_pitch_to_az_polar, sqrt_controller)
 from los_stabilizer.stabilization import StabilizerConfig
 
 LIMITS = ((-2 * math.pi, 2 * math.pi), (0.0, 2.9))
@@ -209,7 +209,8 @@ def test_nadir_and_zenith_give_finite_rate_limited_references(tilt_rate):
         t += DT
         if k % 100 == 0:
             loop.manage(t, 'rate_command', [0.0, tilt_rate, 0.05], 'world')
-        q, qd, qdd = loop.step(t, rz(0.01 * math.sin(3 * t)), np.array([0, 0, 0.03 * math.cos(3 * t)]))
+        q, qd, qdd = loop.step(t, rz(0.01 * math.sin(3 * t)),
+                               np.array([0, 0, 0.03 * math.cos(3 * t)]))
         assert np.all(np.isfinite(q)) and np.all(np.isfinite(qd)) and np.all(np.isfinite(qdd))
         assert np.all(np.abs(qd) <= cfg.max_rate_rad_s + 1e-9)
         assert 0.0 <= q[1] <= 2.9

@@ -49,8 +49,8 @@ def test_a_recorded_sinusoid_gives_the_sinusoid_rate_and_acceleration(tmp_path):
     1e-6 rad/s and angular acceleration within 1e-3 rad/s^2 of the analytic profile (its
     amplitudes: 0.3 rad/s, 2.4 rad/s^2); the specific force gives back a static base."""
     truth = BaseMotion(SINE, G)
-    rec = BaseMotion(BaseMotionConfig(profile='recorded', bag=write_record(tmp_path / 'b',
-                                                                            truth)), G)
+    rec = BaseMotion(BaseMotionConfig(profile='recorded',
+                                      bag=write_record(tmp_path / 'b', truth)), G)
     err = np.zeros(4)
     for t in np.arange(0.1, 1.9, 0.00025):
         a, b = truth(t), rec(t)

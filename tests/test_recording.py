@@ -84,8 +84,8 @@ def test_bag_opens_with_rosbags_and_mcap_and_counts_match(lockstep_bag):
 
 def test_bag_has_the_3d_scene_tf_and_robot_description(lockstep_bag):
     """/tf at 50 Hz of the joint-state stamps (world -> base_link -> azimuth_link ->
-    elevation_link -> camera_link, the base from the truth, the joints from the states) and the URDF on
-    /robot_description, readable by rosbags and by mcap's ROS 2 decoder."""
+    elevation_link -> camera_link, the base from the truth, the joints from the states) and the
+    URDF on /robot_description, readable by rosbags and by mcap's ROS 2 decoder."""
     from mcap_ros2.decoder import DecoderFactory
     from gimbal_model.kinematics import DH_TABLE, dh_rotation, los_vector
     from gimbal_model.rotations import quaternion_matrix

@@ -1,4 +1,5 @@
-"""gimbal_ros.runtime.apply_sched_slice: a short fair-scheduler slice on every thread, no privilege.
+"""gimbal_ros.runtime.apply_sched_slice: a short fair-scheduler slice on every thread (no
+privilege needed).
 
 Each case runs in a child process, so that the slice of the test process itself is never
 changed. No DDS: the node is a stand-in with a logger.
@@ -35,7 +36,8 @@ node = StandIn()
 default = thread_slice_ns(threading.get_native_id())
 ok = apply_sched_slice(node, float(sys.argv[1]))
 seen = {}
-later = threading.Thread(target=lambda: seen.update(later=thread_slice_ns(threading.get_native_id())))
+later = threading.Thread(
+    target=lambda: seen.update(later=thread_slice_ns(threading.get_native_id())))
 later.start()
 later.join()
 result = {'ok': ok, 'default': default, 'main': thread_slice_ns(threading.get_native_id()),

@@ -82,8 +82,6 @@ def test_encoder_model_quantizes_and_estimates_the_rate():
             EncoderConfig(**bad)
 
 
-
-
 @pytest.fixture(scope='module')
 def params():
     return GimbalParams.from_urdf()

@@ -24,7 +24,8 @@ def test_groups_hold_each_kernel_once(monkeypatch):
     monkeypatch.setenv('GIMBAL_KERNELS', 'interpreted')
     names = [what for group in warm_kernels.GROUPS for what, _ in warm_kernels.warm_group(group)]
     assert len(names) == len(set(names)) == 15
-    assert {'offline compiled loop', 'plant step', 'IMU', 'law adaptive', 'base motion', 'stabilizer'} <= set(names)
+    assert {'offline compiled loop', 'plant step', 'IMU', 'law adaptive', 'base motion',
+            'stabilizer'} <= set(names)
 
 
 def test_jobs_warm_the_same_kernels_as_one_process():

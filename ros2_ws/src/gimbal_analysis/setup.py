@@ -19,7 +19,8 @@ setup(
     zip_safe=True,
     maintainer='Founding Engineer',
     maintainer_email='founding.engineer@gimbal-stack.dev',
-    description='Bag recording, recovery and analysis of the gimbal stack (metrics, plots, reports).',
+    description='Bag recording, recovery and analysis of the gimbal stack (metrics, plots, '
+                'reports).',
     license='Apache-2.0',
     entry_points={'console_scripts': [
         'bag_recorder = gimbal_analysis.recorder_node:main',

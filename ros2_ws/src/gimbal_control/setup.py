@@ -19,7 +19,9 @@ setup(
     zip_safe=True,
     maintainer='Founding Engineer',
     maintainer_email='founding.engineer@gimbal-stack.dev',
-    description='Inner-loop torque controller of the gimbal: inverse dynamics, robust inverse dynamics and Slotine-Li adaptive laws, switchable at run time.',
+    description='Inner-loop torque controller of the gimbal: inverse dynamics, robust inverse '
+                'dynamics and Slotine-Li adaptive laws, switchable at run time.',
     license='Apache-2.0',
-    entry_points={'console_scripts': ['gimbal_controller_node = gimbal_control.controller_node:main']},
+    entry_points={'console_scripts': [
+        'gimbal_controller_node = gimbal_control.controller_node:main']},
 )

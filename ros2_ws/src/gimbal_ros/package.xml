@@ -3,7 +3,7 @@
 <package format="3">
   <name>gimbal_ros</name>
   <version>0.1.0</version>
-  <description>Shared ROS 2 adapter helpers of the gimbal nodes: parameter descriptors, labelled Float64MultiArray layouts, message validation, diagnostics.</description>
+  <description>Shared ROS 2 adapter layer of the gimbal nodes: parameter schemas, CDR codecs, message validation, QoS, diagnostics, the runtime (executor, clean stop).</description>
   <maintainer email="founding.engineer@gimbal-stack.dev">Founding Engineer</maintainer>
   <license>Apache-2.0</license>
 

@@ -1,5 +1,3 @@
-from glob import glob
-
 from setuptools import find_packages, setup
 
 package_name = 'gimbal_ros'
@@ -16,7 +14,8 @@ setup(
     zip_safe=True,
     maintainer='Founding Engineer',
     maintainer_email='founding.engineer@gimbal-stack.dev',
-    description='Shared ROS 2 adapter helpers of the gimbal nodes: parameter descriptors, labelled Float64MultiArray layouts, message validation, diagnostics.',
+    description='Shared ROS 2 adapter layer of the gimbal nodes: parameter schemas, CDR codecs, '
+                'message validation, QoS, diagnostics, the runtime (executor, clean stop).',
     license='Apache-2.0',
     entry_points={'console_scripts': []},
 )

@@ -3,7 +3,7 @@
 <package format="3">
   <name>gimbal_sim</name>
   <version>0.1.0</version>
-  <description>Gimbal plant simulator (Pinocchio truth model) with base motion profiles and a base IMU; real-time and lockstep modes.</description>
+  <description>Gimbal plant simulator (closed-form or Pinocchio truth dynamics, joint friction, drive and cable models) with base motion, base IMU, payload IMU and encoder models; real-time and lockstep modes.</description>
   <maintainer email="founding.engineer@gimbal-stack.dev">Founding Engineer</maintainer>
   <license>Apache-2.0</license>
 

@@ -20,7 +20,9 @@ setup(
     zip_safe=True,
     maintainer='Founding Engineer',
     maintainer_email='founding.engineer@gimbal-stack.dev',
-    description='Gimbal plant simulator (Pinocchio truth model) with base motion profiles and a base IMU; real-time and lockstep modes.',
+    description='Gimbal plant simulator (closed-form or Pinocchio truth dynamics, joint friction, '
+                'drive and cable models) with base motion, base IMU, payload IMU and encoder '
+                'models; real-time and lockstep modes.',
     license='Apache-2.0',
     entry_points={'console_scripts': ['gimbal_sim_node = gimbal_sim.sim_node:main']},
 )

@@ -19,7 +19,10 @@ setup(
     zip_safe=True,
     maintainer='Founding Engineer',
     maintainer_email='founding.engineer@gimbal-stack.dev',
-    description='Outer loop: slew trajectories (trapezoid, Ruckig s-curve), the gimbal manager, and LOS stabilization: indirect from the base IMU, direct and hybrid from the payload gyro.',
+    description='Outer loop: slew trajectories (trapezoid, Ruckig s-curve), the gimbal manager, '
+                'and LOS stabilization: indirect from the base IMU, direct and hybrid from the '
+                'payload gyro.',
     license='Apache-2.0',
-    entry_points={'console_scripts': ['los_stabilizer_node = los_stabilizer.stabilizer_node:main']},
+    entry_points={'console_scripts': [
+        'los_stabilizer_node = los_stabilizer.stabilizer_node:main']},
 )

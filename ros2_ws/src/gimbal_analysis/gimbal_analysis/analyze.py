@@ -82,7 +82,8 @@ def bag_metrics(d: BagData) -> dict:
     m['settling_time_s'] = (settling_time(d.ctl_t, np.linalg.norm(err, axis=1), last_cmd, 1e-3)
                             if d.commands else None)
     tau = d.tau
-    m['torque'] = {'rms_nm': rms(tau).tolist(), 'total_variation_nm': total_variation(tau).tolist(),
+    m['torque'] = {'rms_nm': rms(tau).tolist(),
+                   'total_variation_nm': total_variation(tau).tolist(),
                    'hf_rms_nm': high_frequency_rms(tau).tolist(),
                    'max_abs_nm': np.abs(tau).max(axis=0).tolist()}
     sat = ctl[:, [col['sat_az'], col['sat_el']]] if len(ctl) else np.zeros((0, 2))
@@ -215,9 +216,9 @@ def summary_row(name: str, m: dict) -> dict:
 
 
 def markdown_table(rows: list[dict]) -> str:
-    head = ('| run | world | law | track RMS az/el (mrad) | track max az/el (mrad) | LOS RMS (mrad) | '
-            'LOS max (mrad) | settle (s) | torque RMS az/el (N m) | torque HF RMS az/el (N m) '
-            '| torque TV az/el (N m) | sat | rate (Hz) | missing |')
+    head = ('| run | world | law | track RMS az/el (mrad) | track max az/el (mrad) '
+            '| LOS RMS (mrad) | LOS max (mrad) | settle (s) | torque RMS az/el (N m) '
+            '| torque HF RMS az/el (N m) | torque TV az/el (N m) | sat | rate (Hz) | missing |')
     lines = [head, '|' + '---|' * 14]
     for r in rows:
         los = '-' if r['los_rms_mrad'] is None else f"{r['los_rms_mrad']:.3f}"
@@ -226,8 +227,9 @@ def markdown_table(rows: list[dict]) -> str:
             f"{r['settling_s']:.3f}"
         lines.append(f"| {r['run']} | {r['world']} | {r['law']} | "
                      f"{_fmt_pair(r['track_rms_mrad'])} | "
-                     f"{_fmt_pair(r['track_max_mrad'], '{:.3f}')} | {los} | {los_max} | {settle} | "
-                     f"{_fmt_pair(r['torque_rms_nm'])} | {_fmt_pair(r['torque_hf_rms_nm'], '{:.5f}')}"
+                     f"{_fmt_pair(r['track_max_mrad'], '{:.3f}')} | {los} | {los_max} | "
+                     f"{settle} | {_fmt_pair(r['torque_rms_nm'])} | "
+                     f"{_fmt_pair(r['torque_hf_rms_nm'], '{:.5f}')}"
                      f" | {_fmt_pair(r['torque_tv_nm'], '{:.2f}')}"
                      f" | {r['sat']:.3f} | {r['rate_hz']:.1f} | {r['missing']} |")
     return '\n'.join(lines)

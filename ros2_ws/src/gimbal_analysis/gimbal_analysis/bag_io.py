@@ -28,7 +28,6 @@ def _ctl_width(fields: tuple) -> int:
     return 11 if tuple(fields[10:11]) == ('stamp_s',) else 10
 
 
-
 @dataclass
 class BagData:
     """Arrays of one run. Times in s (sim time in lockstep)."""

@@ -181,7 +181,6 @@ def _value(policy) -> int:
     return int(getattr(policy, 'value', policy))
 
 
-
 class BagPlayer:
     """The playback of one bag through an rclpy ``node`` (publishers, services, clock)."""
 
@@ -378,8 +377,9 @@ class BagPlayer:
             if self.tty and time.monotonic() >= next_progress:
                 next_progress = time.monotonic() + 0.2
                 done = (t_ns - self.t0_ns) / total
+                paused = '  paused' if self.paused.is_set() else ''
                 print(f'\r[bag_player] {self._bag_s():8.3f} s  [{"#" * int(20 * done):<20s}] '
-                      f'{100 * done:3.0f} %  x{rate:g}{"  paused" if self.paused.is_set() else ""}',
+                      f'{100 * done:3.0f} %  x{rate:g}{paused}',
                       end='', file=sys.stderr, flush=True)
 
     def close(self) -> None:

@@ -31,7 +31,7 @@ def high_frequency_rms(x, window: int = 50):
 
 
 def settling_time(t, error_norm, t_command, band):
-    """Time from ``t_command`` until ``error_norm`` stays within ``band`` (nan if it never does)."""
+    """Time from ``t_command`` until ``error_norm`` stays within ``band`` (nan if never)."""
     t, e = np.asarray(t), np.asarray(error_norm)
     after = t >= t_command
     if not np.any(after):

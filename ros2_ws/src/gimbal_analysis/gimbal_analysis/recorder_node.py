@@ -49,8 +49,8 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from gimbal_analysis.bag_recovery import flush_chunk
 from gimbal_analysis.scene import (DESCRIPTION_QOS, DESCRIPTION_TOPIC, DESCRIPTION_TYPE, TF_QOS,
                                    TF_TOPIC, TF_TYPE, SceneFrames)
-from gimbal_ros.accounting import (ACCOUNTING_KEY, PROGRESS_TOPIC, StampGapCounter, header_stamp_ns,
-                                   last_double_stamp_ns)
+from gimbal_ros.accounting import (ACCOUNTING_KEY, PROGRESS_TOPIC, StampGapCounter,
+                                   header_stamp_ns, last_double_stamp_ns)
 from gimbal_ros.messages import message_class
 from gimbal_ros.parameters import declare_all
 from gimbal_ros.schema import REALTIME_PRIORITY_PARAMETER, Schema
@@ -148,7 +148,6 @@ def rosbags_qos(profile):
                bool(profile.avoid_ros_namespace_conventions))
 
 
-
 class BagRecorder(Node):
     """Serialized subscriptions -> queue -> writer thread -> rosbag2/MCAP.
 
@@ -160,7 +159,8 @@ class BagRecorder(Node):
         v = declare_all(self, PARAMETERS)
         unknown = [t for t in (*v['topics'], *v['wait_for_publishers']) if t not in STACK_TOPICS]
         if unknown:
-            raise SystemExit(f'bag_recorder: unknown topics {unknown}; known: {list(STACK_TOPICS)}')
+            raise SystemExit(f'bag_recorder: unknown topics {unknown}; '
+                             f'known: {list(STACK_TOPICS)}')
         self.path = v['output_dir']
         self.flush_period_s = v['flush_period_s']
         self.write_delay_s = v['write_delay_s']

@@ -51,7 +51,8 @@ class SceneFrames:
         self._tf, self._stamped = t[TF_TYPE], t['geometry_msgs/msg/TransformStamped']
         self._header, self._time = t['std_msgs/msg/Header'], t['builtin_interfaces/msg/Time']
         self._transform = t['geometry_msgs/msg/Transform']
-        self._vector, self._quat = t['geometry_msgs/msg/Vector3'], t['geometry_msgs/msg/Quaternion']
+        self._vector = t['geometry_msgs/msg/Vector3']
+        self._quat = t['geometry_msgs/msg/Quaternion']
 
     def update_base(self, raw_imu: bytes) -> None:
         """Keep the newest serialized base truth (``sensor_msgs/Imu``); it is decoded only

@@ -12,8 +12,9 @@ Channels (every one also in the bags, so the layout works on a bag too, except t
   ``/gimbal/joint_states.position[0]`` is the same live and on a bag;
 - ``/tf`` (``tf2_msgs/msg/TFMessage``): ``world -> base_link -> azimuth_link ->
   elevation_link -> camera_link`` (:mod:`gimbal_model.frames`) from each forwarded joint state
-  and the ``base_attitude_topic`` sample of the same stamp (:class:`~gimbal_analysis.view_streams.StampPairing`: the scene
-  is of one instant; the two streams arrive on separate subscriptions in either order);
+  and the ``base_attitude_topic`` sample of the same stamp
+  (:class:`~gimbal_analysis.view_streams.StampPairing`: the scene is of one instant; the two
+  streams arrive on separate subscriptions in either order);
 - ``/robot_description`` (``std_msgs/msg/String``, the URDF with its visual geometry), sent to
   each client when it subscribes (the WebSocket counterpart of a latched topic);
 - ``/gimbal_view/rays`` (``foxglove.SceneUpdate``): the LOS ray (an arrow along
@@ -39,8 +40,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from gimbal_analysis.recorder_node import STACK_TOPICS
 from gimbal_analysis.scene import DESCRIPTION_TOPIC, DESCRIPTION_TYPE, TF_TOPIC, TF_TYPE, \
     SceneFrames
-from gimbal_analysis.view_streams import (RAYS_TOPIC, StampPairing, WallDecimator, arrow_orientation_xyzw,
-                                          target_direction_world)
+from gimbal_analysis.view_streams import (RAYS_TOPIC, StampPairing, WallDecimator,
+                                          arrow_orientation_xyzw, target_direction_world)
 from gimbal_ros.accounting import header_stamp_ns
 from gimbal_ros.cdr import CdrError, decode_float64_array, decode_joint_state
 from gimbal_ros.messages import Throttle, message_class

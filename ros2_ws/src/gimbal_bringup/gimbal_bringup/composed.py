@@ -1,4 +1,5 @@
-"""The loop's three nodes in one process and one executor: ``ros2 run gimbal_bringup gimbal_stack``.
+"""The loop's three nodes in one process and one executor:
+``ros2 run gimbal_bringup gimbal_stack``.
 
 ``gimbal_sim``, ``gimbal_controller`` and ``los_stabilizer`` stay separate rclpy nodes, with their
 own names, parameters (``ros2 param`` reaches each), topics and diagnostics; only the process
@@ -16,6 +17,7 @@ from gimbal_control.controller_node import GimbalControllerNode
 from gimbal_ros.runtime import spin_nodes
 from gimbal_sim.sim_node import GimbalSimNode
 from los_stabilizer.stabilizer_node import LosStabilizerNode
+
 
 class ComposedSimNode(GimbalSimNode):
     """The simulator with ``realtime_stepping`` defaulting to ``executor`` (a ``-p`` still

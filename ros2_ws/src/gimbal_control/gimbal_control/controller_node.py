@@ -5,9 +5,10 @@ while ``gravity_compensation`` is not ``upright``); publishes ``/gimbal/torque_c
 as each joint state arrives, ``/gimbal/controller_state`` and ``/diagnostics`` (1 Hz). All
 algorithms live in :mod:`gimbal_control.laws` and :mod:`gimbal_control.gravity`, and the step
 the node takes per joint state in :class:`gimbal_control.core.ControllerCore` (no rclpy
-there; the bag replay runs the same core). The gravity of a joint state's step comes from the IMU sample of the same stamp, else
-the newest earlier one (counted: ``imu_behind``); with ``reference_sync`` the controller waits
-for that sample as it waits for the reference, so lockstep runs are deterministic.
+there; the bag replay runs the same core). The gravity of a joint state's step comes from the IMU
+sample of the same stamp, else the newest earlier one (counted: ``imu_behind``); with
+``reference_sync`` the controller waits for that sample as it waits for the reference, so lockstep
+runs are deterministic.
 """
 from __future__ import annotations
 
@@ -224,8 +225,9 @@ class GimbalControllerNode(Node):
                                         f'<= {last:.6f})')
             return
         if self.last_state_clock is None:
+            timeout_s = self.node_values['state_timeout_s']
             self.get_logger().info(f'first joint state (stamp {stamp:.6f} s): the state '
-                                   f"watchdog ({self.node_values['state_timeout_s']:g} s) is armed")
+                                   f'watchdog ({timeout_s:g} s) is armed')
         now = self.last_state_clock = self._now_s()
         if self.node_values['reference_sync'] and not self._inputs_ready(stamp):
             if self.pending_state is not None:  # reference never came: use the last one
@@ -295,12 +297,13 @@ class GimbalControllerNode(Node):
         self.pub_diag.publish(encode_diagnostic_array(
             self.get_clock().now().nanoseconds, level, 'gimbal_controller: inner loop', message,
             'gimbal', {'controller': self.selector.active_name, 'states_total': self.n_states,
-                      'gravity_compensation': self.core.gravity.mode, 'imu_behind': self.imu_behind,
-                      'state_rate_hz_wall': f'{rate_hz:.1f}',
-                      'compute_time_p50_s': f'{c50:.3g}', 'compute_time_p99_s': f'{c99:.3g}',
-                      'state_to_torque_latency_p50_s': f'{l50:.3g}',
-                      'state_to_torque_latency_p99_s': f'{l99:.3g}',
-                      **process_gc_pauses().values()}))
+                       'gravity_compensation': self.core.gravity.mode,
+                       'imu_behind': self.imu_behind,
+                       'state_rate_hz_wall': f'{rate_hz:.1f}',
+                       'compute_time_p50_s': f'{c50:.3g}', 'compute_time_p99_s': f'{c99:.3g}',
+                       'state_to_torque_latency_p50_s': f'{l50:.3g}',
+                       'state_to_torque_latency_p99_s': f'{l99:.3g}',
+                       **process_gc_pauses().values()}))
 
     def _now_s(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9

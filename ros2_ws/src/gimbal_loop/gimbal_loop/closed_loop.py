@@ -27,6 +27,7 @@ from los_stabilizer.outer_loop import OuterLoop
 
 from .wiring import ClosedLoop, FunctionReference, OuterLoopReference
 
+
 @dataclass
 class ClosedLoopRun:
     """Sampled signals of one run (rows = control steps)."""
@@ -79,8 +80,8 @@ def simulate(truth_params, law, reference, duration_s: float, *, dt_s: float = 1
         ``pinocchio`` (default: the oracle) or ``closed_form`` (the simulator node's default).
     world : str or SimulatorConfig, optional
         A world preset (:mod:`gimbal_sim.worlds`: ``ideal``, ``realistic``, ``harsh`` or a
-        file), or a config whose truth side is taken: the truth's friction, cable, drive, base vibration, IMU and encoder; an
-        ``imu`` or ``encoder`` given here wins over the world's.
+        file), or a config whose truth side is taken: the truth's friction, cable, drive, base
+        vibration, IMU and encoder; an ``imu`` or ``encoder`` given here wins over the world's.
     gravity_compensation : str
         The controller's gravity: ``upright`` (default), ``attitude`` or ``specific_force``
         (:mod:`gimbal_control.gravity`, from the IMU samples).

@@ -15,7 +15,8 @@ Scope: the LOS-hold scenario of :func:`gimbal_loop.experiments.shake_scenario` (
 target fixed, IMU-driven outer loop in any ``stabilization`` mode, on the IMU's attitude or its
 own estimate (:mod:`los_stabilizer.attitude_source`); in ``direct`` and ``hybrid`` the payload
 gyro of :mod:`gimbal_sim.payload_imu` every step (:mod:`los_stabilizer.payload_reference`);
-the encoder model, the truth's joint elements and base vibration; no IMU latency). The first call in a fresh cache compiles (about 20 s); later processes load it from
+the encoder model, the truth's joint elements and base vibration; no IMU latency). The first call
+in a fresh cache compiles (about 20 s); later processes load it from
 :func:`gimbal_model.jit.kernel_cache_dir`.
 """
 from __future__ import annotations
@@ -234,8 +235,10 @@ def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseM
     lo, hi = stabilizer_cfg.elevation_limits_rad
     stab_args = (float(stabilizer_cfg.accel_filter_time_constant_s), np.zeros(3), np.zeros(1),
                  float(initial_azimuth_rad), float(lo), float(hi),
-                 float(stabilizer_cfg.max_rate_rad_s), float(stabilizer_cfg.max_acceleration_rad_s2),
-                 float(stabilizer_cfg.singularity_damping), float(stabilizer_cfg.singularity_region))
+                 float(stabilizer_cfg.max_rate_rad_s),
+                 float(stabilizer_cfg.max_acceleration_rad_s2),
+                 float(stabilizer_cfg.singularity_damping),
+                 float(stabilizer_cfg.singularity_region))
     f = lambda v: np.ascontiguousarray(v, dtype=float)  # noqa: E731
     dummy_ct, dummy_ad = _dummy_args()
     ct_args = _writable(law.kernel_args()) if isinstance(law, ComputedTorqueLaw) else dummy_ct
@@ -252,15 +255,13 @@ def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseM
     payload_z = (payload.model.rng.standard_normal((n, payload.model.cfg.draws_per_sample))
                  if payload_code != PAYLOAD_NONE else np.zeros((1, imu_z.shape[1])))
     hybrid_gain = (1.0 / stabilizer_cfg.hybrid_time_constant_s if mode == 'hybrid' else 0.0)
-    done = compiled(_los_hold_loop)(n, float(dt_s), int(substeps), f(x0), plant_params, imu_z,
-                          imu_args, enc.kernel_args, att_args, f(u_w), f(u_w_dot), f(u_w_ddot),
-                          stab_args, mode == 'indirect',
-                          GRAVITY_COMPENSATION.index(gravity_compensation),
-                          float(law.nominal.gravity_m_s2),
-                          LAWS[law.name].code, law.model.packed, ct_args, ad_args, payload_code,
-                          payload_z, payload.model.kernel_args, f(payload.camera_rotation),
-                          np.eye(3), float(hybrid_gain), rec['q'],
-                          rec['qd'], rec['qr'], rec['qdr'], rec['tau'], sat, extra, los, los_err)
+    done = compiled(_los_hold_loop)(
+        n, float(dt_s), int(substeps), f(x0), plant_params, imu_z, imu_args, enc.kernel_args,
+        att_args, f(u_w), f(u_w_dot), f(u_w_ddot), stab_args, mode == 'indirect',
+        GRAVITY_COMPENSATION.index(gravity_compensation), float(law.nominal.gravity_m_s2),
+        LAWS[law.name].code, law.model.packed, ct_args, ad_args, payload_code, payload_z,
+        payload.model.kernel_args, f(payload.camera_rotation), np.eye(3), float(hybrid_gain),
+        rec['q'], rec['qd'], rec['qr'], rec['qdr'], rec['tau'], sat, extra, los, los_err)
     if done < n:
         raise FloatingPointError(f'plant state became non-finite at t = {done * dt_s:.4f} s')
     return ClosedLoopRun(np.arange(n) * dt_s, rec['q'], rec['qd'], rec['qr'], rec['qdr'],

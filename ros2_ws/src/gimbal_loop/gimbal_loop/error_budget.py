@@ -5,7 +5,8 @@ standard shake (0.05 rad at 1 Hz on roll, pitch and yaw, phases 0/1/2 rad; LOS h
 0.3, polar angle 1.2; tuned gains; the controller's model 30 % off in inertia and the URDF's
 friction) on the compiled offline loop (the nodes' kernels, :mod:`gimbal_loop.compiled_loop`)
 with the ideal world plus one source of the chosen world at a time, then with the whole world
-(on the IMU's attitude, and on the stabilizer's own estimate), and writes ``error_budget.md``, ``error_budget.json`` and ``error_budget.png`` (a bar chart).
+(on the IMU's attitude, and on the stabilizer's own estimate), and writes ``error_budget.md``,
+``error_budget.json`` and ``error_budget.png`` (a bar chart).
 
 The sources are groups of the world file's simulator parameters (:data:`SOURCES`); each is
 applied alone on the ideal world. Two are split out of the friction group: the *mismatch*
@@ -71,7 +72,8 @@ def sources(world: dict) -> dict[str, dict]:
         estimator = {'imu.attitude': 'estimated',
                      'imu.estimator_kp_rad_s': p['estimator_kp_rad_s'],
                      'imu.estimator_ki_rad_s2': p['estimator_ki_rad_s2'],
-                     'imu.heading_gain_rad_s': p['heading_gain_rad_s'], 'imu.heading_noise_rad': 0.0}
+                     'imu.heading_gain_rad_s': p['heading_gain_rad_s'],
+                     'imu.heading_noise_rad': 0.0}
         out['attitude estimate: filter'] = {
             **estimator, 'imu.accel_noise_density': p['accel_noise_density_m_s2_sqrt_hz']}
         out['attitude estimate: accelerometer bias'] = {
@@ -147,7 +149,8 @@ def bar_chart(rows, path: str, laws=LAWS) -> None:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument('--world', default='realistic', help='world preset or file (default realistic)')
+    ap.add_argument('--world', default='realistic',
+                    help='world preset or file (default realistic)')
     ap.add_argument('--duration', type=float, default=10.0, help='sim seconds per run (10)')
     ap.add_argument('--stabilization', default='indirect', choices=STABILIZATION_MODES[1:],
                     help='the stabilizer mode (default indirect, the paper\'s)')
@@ -158,7 +161,8 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     rows = run_budget(args.world, args.duration, stabilization=args.stabilization)
     text = (f'# LOS error budget: world {args.world}, standard shake, {args.duration:g} s, tuned '
-            f'gains, stabilization {args.stabilization}\n\nEach source of the world alone on the ideal world, then all of them '
+            f'gains, stabilization {args.stabilization}\n\nEach source of the world alone on the '
+            f'ideal world, then all of them '
             f'(compiled offline loop; `python -m gimbal_loop.error_budget --world '
             f'{args.world}`). LOS RMS: the true LOS against the world target; jitter: the same '
             f'error about its mean (the constant pointing offset removed).\n\n'

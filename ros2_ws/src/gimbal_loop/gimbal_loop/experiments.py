@@ -82,10 +82,10 @@ def shake_scenario(law_name: str, gains: str, stabilize, duration_s: float = 10.
     (:func:`.compiled_loop.simulate_los_hold`, the same kernels compiled with numba).
     ``world``: a world preset or a :class:`SimulatorConfig` whose truth side (friction, cable,
     drive, vibration, IMU, encoder) is used (default: the ideal world, ``imu_cfg``).
-    ``gravity_compensation``: the controller's gravity from the IMU (:mod:`gimbal_control.gravity`).
-    ``attitude``: the outer loop's attitude source (default: the IMU's attitude); with
-    ``estimate`` its heading starts at the base's true initial heading, as after a transfer
-    alignment (its tilt comes from the first accelerometer sample).
+    ``gravity_compensation``: the controller's gravity from the IMU
+    (:mod:`gimbal_control.gravity`). ``attitude``: the outer loop's attitude source (default: the
+    IMU's attitude); with ``estimate`` its heading starts at the base's true initial heading, as
+    after a transfer alignment (its tilt comes from the first accelerometer sample).
     """
     if engine not in ('python', 'compiled'):
         raise ValueError(f"engine must be 'python' or 'compiled', got {engine!r}")

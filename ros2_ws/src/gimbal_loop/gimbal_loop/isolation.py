@@ -17,8 +17,8 @@ gets below that.
 
 The **inner loop's closed-loop response** (:func:`inner_loop_response`) is measured from a
 chirp: on a static base the law tracks ``q_d(t) = q_0 + A sin(phi(t))`` on one joint, ``phi``
-an exponential sweep from ``f0`` to ``f1`` (:func:`chirp`), and ``H(f) = P_xy(f) / P_xx(f)`` (Welch cross- and
-auto-spectra of reference ``x`` and position ``y``, :func:`scipy.signal.csd`) gives its
+an exponential sweep from ``f0`` to ``f1`` (:func:`chirp`), and ``H(f) = P_xy(f) / P_xx(f)`` (Welch
+cross- and auto-spectra of reference ``x`` and position ``y``, :func:`scipy.signal.csd`) gives its
 magnitude and phase; the bandwidth is the lowest frequency where ``|H|`` falls 3 dB below
 its low-frequency value (NaN if it stays within 3 dB over the band: a computed-torque law
 with the reference's acceleration fed forward tracks the reference to well above its
@@ -277,7 +277,8 @@ def inner_loop_response(law_name: str, joint: int = 1, *, f0_hz: float = 0.5,
     mag = 20.0 * np.log10(np.abs(h[band]))
     low = float(np.median(mag[f[band] <= max(2.0 * f0_hz, 1.0)]))
     below = np.nonzero(mag < low - 3.0)[0]
-    return dict(law=law_name, joint=joint, frequency_hz=f[band].tolist(), magnitude_db=mag.tolist(),
+    return dict(law=law_name, joint=joint, frequency_hz=f[band].tolist(),
+                magnitude_db=mag.tolist(),
                 phase_deg=np.degrees(np.unwrap(np.angle(h[band]))).tolist(),
                 bandwidth_hz=float(f[band][below[0]]) if len(below) else math.nan,
                 saturated_fraction=float(np.mean(np.any(run.saturated, axis=1))))
@@ -285,8 +286,8 @@ def inner_loop_response(law_name: str, joint: int = 1, *, f0_hz: float = 0.5,
 
 def inner_loop_table(responses: list[dict], frequencies_hz=TABLE_FREQUENCIES_HZ) -> str:
     """Markdown: -3 dB bandwidth and ``|H|`` at ``frequencies_hz`` per law."""
-    lines = ['| law | joint | -3 dB bandwidth | ' + ' | '.join(f'|H| {f:g} Hz'
-                                                          for f in frequencies_hz) + ' |',
+    columns = ' | '.join(f'|H| {f:g} Hz' for f in frequencies_hz)
+    lines = [f'| law | joint | -3 dB bandwidth | {columns} |',
              '|---|---|---:|' + '---:|' * len(frequencies_hz)]
     for r in responses:
         f = np.array(r['frequency_hz'])
@@ -350,7 +351,8 @@ def main(argv=None) -> int:
                 print(f'isolation: {exc}', file=sys.stderr)
                 return 1
             print(f"| {path} | {r['frequency_hz']:g} Hz | {r['ratio_db']:.1f} dB | "
-                  f"{r['los_jitter_rms_mrad']:.3f} mrad | {r['start_s']:.2f}-{r['stop_s']:.2f} s |")
+                  f"{r['los_jitter_rms_mrad']:.3f} mrad | "
+                  f"{r['start_s']:.2f}-{r['stop_s']:.2f} s |")
         return 0
     if args.rate_amplitude <= 0 or any(f <= 0 for f in args.frequencies):
         ap.error('--rate-amplitude and every frequency must be > 0')

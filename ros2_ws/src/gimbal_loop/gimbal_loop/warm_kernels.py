@@ -9,8 +9,8 @@ users do (same argument types), and the compiled offline loop once. A second run
 The kernels fall into groups (:data:`GROUPS`). With ``--jobs N`` the dispatchers that two groups
 call compile first; the other groups then compile in ``N`` processes at once (numba compiles on
 one core), so that no two processes write one function's cache. The parent then calls every
-kernel once more; with the cache full that only loads, and a kernel that compiled again there is named in the report (the run still
-succeeds: the check has just filled the cache).
+kernel once more; with the cache full that only loads, and a kernel that compiled again there is
+named in the report (the run still succeeds: the check has just filled the cache).
 """
 from __future__ import annotations
 

@@ -8,8 +8,8 @@ accepted
     GIMBAL_MANAGER_SET_ATTITUDE, GIMBAL_MANAGER_SET_PITCHYAW, GIMBAL_MANAGER_SET_MANUAL_CONTROL
     (a stick's -1..1, rates scaled by ``manual_max_rate_rad_s``), COMMAND_LONG
     DO_GIMBAL_MANAGER_PITCHYAW, DO_GIMBAL_MANAGER_CONFIGURE (primary and secondary control;
-    commands from any other system are then denied with COMMAND_ACK), DO_SET_ROI_LOCATION (COMMAND_LONG or
-    COMMAND_INT; converted to the stack's ENU world about ``home_lat_lon_alt``),
+    commands from any other system are then denied with COMMAND_ACK), DO_SET_ROI_LOCATION
+    (COMMAND_LONG or COMMAND_INT; converted to the stack's ENU world about ``home_lat_lon_alt``),
     DO_SET_ROI_NONE, REQUEST_MESSAGE for GIMBAL_MANAGER_INFORMATION;
 sent
     HEARTBEAT, GIMBAL_MANAGER_INFORMATION (capability flags of what the stack does: pitch and
@@ -254,8 +254,8 @@ class MavlinkGimbal(Node):
         if c == mav.MAV_CMD_DO_GIMBAL_MANAGER_CONFIGURE:
             result = self.protocol.configure(sender, msg.param1, msg.param2, msg.param3,
                                              msg.param4)
-            self.get_logger().info(f'DO_GIMBAL_MANAGER_CONFIGURE from {sender}: '
-                                   f'{"accepted" if result == mav.MAV_RESULT_ACCEPTED else "denied"}'
+            verdict = 'accepted' if result == mav.MAV_RESULT_ACCEPTED else 'denied'
+            self.get_logger().info(f'DO_GIMBAL_MANAGER_CONFIGURE from {sender}: {verdict}'
                                    f'; primary control {self.protocol.primary}, secondary '
                                    f'{self.protocol.secondary}')
             if result != mav.MAV_RESULT_ACCEPTED:

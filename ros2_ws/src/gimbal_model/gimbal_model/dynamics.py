@@ -7,10 +7,11 @@ Equation of motion (paper section 4.3, eq. (5)):
     D(q) q_ddot + C(q, q_dot) q_dot + F(q_dot) + g(q) = tau
 
 Both joint axes pass through the gimbal centre, which is fixed on a static base, so each link's
-kinetic energy is ``1/2 w_i^T J_i w_i`` with ``J_i`` the link inertia about the centre (parallel-axis
-theorem on the CAD inertia and the centre-of-mass offset) and ``w_i`` the link angular velocity in
-its own frame: ``w_1 = [0, -q1_dot, 0]``, ``w_2 = q1_dot a + q2_dot e_y``, ``a = [-s2, 0, c2]``. This
-gives (``s = sin q2``, ``c = cos q2``, ``J`` = ``J_2`` entries unless marked):
+kinetic energy is ``1/2 w_i^T J_i w_i`` with ``J_i`` the link inertia about the centre
+(parallel-axis theorem on the CAD inertia and the centre-of-mass offset) and ``w_i`` the link
+angular velocity in its own frame: ``w_1 = [0, -q1_dot, 0]``, ``w_2 = q1_dot a + q2_dot e_y``,
+``a = [-s2, 0, c2]``. This gives (``s = sin q2``, ``c = cos q2``, ``J`` = ``J_2`` entries unless
+marked):
 
     D11 = J1_yy + J_xx s^2 + J_zz c^2 - 2 J_xz s c,   D12 = -J_xy s + J_yz c,   D22 = J_yy
 
@@ -41,7 +42,8 @@ from .kinematics import link_rotations, link_transforms
 from .params import GimbalParams
 from .vec3 import cross3, mat3_vec, mat3t_vec
 
-#: Names of the entries of the base-parameter vector ``pi`` (eq. (34)); see :func:`parameter_vector`.
+#: Names of the entries of the base-parameter vector ``pi`` (eq. (34)); see
+#: :func:`parameter_vector`.
 PARAMETER_NAMES = (
     'J_az_el0_kgm2',      # J1_yy + J2_zz: azimuth inertia with the LOS along the azimuth axis
     'J_az_el90_kgm2',     # J1_yy + J2_xx: azimuth inertia with the LOS perpendicular to it
@@ -69,7 +71,7 @@ def gravity_in_base(gravity_m_s2: float, rotation_world_from_base=None) -> np.nd
 
 
 def parameter_vector(params: GimbalParams) -> np.ndarray:
-    """Base-parameter vector ``pi`` (16,) of ``params`` such that ``Y pi`` is the dynamics (eq. 34).
+    """Base-parameter vector ``pi`` (16,) of ``params``: ``Y pi`` is the dynamics (eq. (34)).
 
     Inertias are about the gimbal centre in the D-H link frames (kg m^2), first moments in kg m,
     Coulomb levels in N m, viscous coefficients in N m s/rad, ordered as :data:`PARAMETER_NAMES`.
@@ -148,7 +150,8 @@ def coriolis_product(m, q2: float, qd, v) -> np.ndarray:
 def friction_kernel(m, qd, smoothing_rad_s: float) -> np.ndarray:
     """``F = F_c tanh(q_dot / v_s) + b q_dot`` (N m) with smooth-sign scale ``v_s`` (rad/s)."""
     return np.array([m[MODEL_FC] * math.tanh(qd[0] / smoothing_rad_s) + m[MODEL_B] * qd[0],
-                     m[MODEL_FC + 1] * math.tanh(qd[1] / smoothing_rad_s) + m[MODEL_B + 1] * qd[1]])
+                     m[MODEL_FC + 1] * math.tanh(qd[1] / smoothing_rad_s)
+                     + m[MODEL_B + 1] * qd[1]])
 
 
 @jitable
@@ -227,7 +230,8 @@ class ClosedFormDynamics:
                          [-0.5 * d11p * qd[0], 0.0]])
 
     def friction_torque(self, qd) -> np.ndarray:
-        """Friction ``F(q_dot) = F_c tanh(q_dot / v_s) + b q_dot`` (N m), on relative joint rates."""
+        """Friction ``F(q_dot) = F_c tanh(q_dot / v_s) + b q_dot`` (N m), on the
+        relative joint rates."""
         return friction_kernel(self.packed, np.asarray(qd, dtype=float), self._vs)
 
     def gravity_torque(self, q, gravity_base_m_s2=None) -> np.ndarray:

@@ -12,9 +12,9 @@ function (``GIMBAL_KERNELS=interpreted``). Compiled code is cached on disk in
 kernels: numba's own cache check looks only at the decorated function's file, so an edited
 kernel in another module would otherwise be served stale. A package says that it holds kernels
 by installing the ament index resource ``gimbal_kernels`` (its ``setup.py``), so this module
-names no package above it; without an ament index (sources run in place) nothing is cached. The first call of a kernel in a fresh cache
-compiles it (seconds); ``python -m gimbal_loop.warm_kernels`` (run by the bootstrap) fills
-the cache.
+names no package above it; without an ament index (sources run in place) nothing is cached. The
+first call of a kernel in a fresh cache compiles it (seconds);
+``python -m gimbal_loop.warm_kernels`` (run by the bootstrap) fills the cache.
 """
 from __future__ import annotations
 
@@ -100,7 +100,8 @@ def compiled(fn):
 
 
 def kernel(fn):
-    """The form of kernel ``fn`` to call: :func:`compiled` or ``fn`` itself (:func:`kernel_mode`)."""
+    """The form of kernel ``fn`` to call: :func:`compiled` or ``fn`` itself
+    (:func:`kernel_mode`)."""
     return compiled(fn) if kernel_mode() == 'compiled' else fn
 
 

@@ -54,7 +54,7 @@ DH_TABLE = ((0.0, -math.pi / 2.0, 0.0), (0.0, math.pi / 2.0, 0.0))
 
 
 def link_transforms(q_rad) -> tuple[np.ndarray, np.ndarray]:
-    """Homogeneous transforms ``(T_0^1, T_0^2)`` of the link frames in the base frame (4x4 each)."""
+    """Homogeneous transforms ``(T_0^1, T_0^2)`` (4x4) of the link frames in the base frame."""
     (a1, al1, d1), (a2, al2, d2) = DH_TABLE
     t01 = dh_transform(q_rad[0], d1, a1, al1)
     return t01, t01 @ dh_transform(q_rad[1], d2, a2, al2)
@@ -87,10 +87,11 @@ def camera_motion(rotation_world_from_base, omega_base_rad_s, q_rad, qd_rad_s,
                   camera_rotation) -> tuple:
     """``(R_WC, omega_C)``: attitude in the world and inertial rate (rad/s, camera frame) of
     the camera frame ``C`` fixed on the elevation link (``R_2C``: ``camera_rotation``, the
-    URDF's camera joint). ``R_WC = R_WB R_0^2(q) R_2C`` and ``omega_C = R_2C^T R_0^2^T (omega_B + q1_dot z0 + q2_dot z1)``:
-    the base rate ``omega_B`` (base frame) plus the joint rates about the D-H axes ``z0``
-    (azimuth, the base z) and ``z1`` (elevation, ``R_0^1 e_z``), eq. (1)'s frames; what a
-    payload gyro measures (its x component, along the LOS, is the roll about the LOS)."""
+    URDF's camera joint). ``R_WC = R_WB R_0^2(q) R_2C`` and
+    ``omega_C = R_2C^T R_0^2^T (omega_B + q1_dot z0 + q2_dot z1)``: the base rate ``omega_B`` (base
+    frame) plus the joint rates about the D-H axes ``z0`` (azimuth, the base z) and ``z1``
+    (elevation, ``R_0^1 e_z``), eq. (1)'s frames; what a payload gyro measures (its x component,
+    along the LOS, is the roll about the LOS)."""
     r01, r02 = link_rotations(q_rad)
     r0c = r02 @ camera_rotation
     w = np.empty(3)
@@ -109,7 +110,7 @@ def link_rotations(q_rad) -> tuple:
 
 
 def forward_kinematics(q_rad) -> np.ndarray:
-    """``T_0^2(theta1, theta2)``, paper eq. (1): pose of the camera (inner) frame in the base frame.
+    """``T_0^2(theta1, theta2)``, eq. (1): pose of the camera (inner) frame in the base frame.
 
     ``[[c1 c2, -s1, c1 s2, 0], [s1 c2, c1, s1 s2, 0], [-s2, 0, c2, 0], [0, 0, 0, 1]]``.
 
@@ -123,7 +124,7 @@ def forward_kinematics(q_rad) -> np.ndarray:
 
 @jitable
 def los_vector(q_rad) -> np.ndarray:
-    """LOS unit vector ``u = [c1 s2, s1 s2, c2]`` in the base frame (z axis of frame 2, eq. (1))."""
+    """LOS unit vector ``u = [c1 s2, s1 s2, c2]`` in the base frame (frame 2's z, eq. (1))."""
     c1, s1 = math.cos(q_rad[0]), math.sin(q_rad[0])
     c2, s2 = math.cos(q_rad[1]), math.sin(q_rad[1])
     return np.array([c1 * s2, s1 * s2, c2])
@@ -141,8 +142,8 @@ def inverse_kinematics(u, previous_azimuth_rad: float = 0.0,
 
     ``theta1 = atan2(y, x)``, ``theta2 = atan2(sqrt(x^2 + y^2), z)`` with ``theta2`` in [0, pi].
     The azimuth branch nearest ``previous_azimuth_rad`` is returned (no 2 pi jumps). At the
-    singularity (``sqrt(x^2 + y^2) <= singular_tol |u|``, LOS along the azimuth axis) the azimuth is
-    undefined and ``previous_azimuth_rad`` is kept.
+    singularity (``sqrt(x^2 + y^2) <= singular_tol |u|``, LOS along the azimuth axis) the azimuth
+    is undefined and ``previous_azimuth_rad`` is kept.
 
     Parameters
     ----------
@@ -197,8 +198,9 @@ def joint_rates_from_los_rate(q_rad, u_dot, damping: float = 0.0,
     Least squares on :func:`los_jacobian`: ``theta2_dot = e2 . u_dot`` with
     ``e2 = [c1 c2, s1 c2, -s2]`` and ``theta1_dot = s2 (t1 . u_dot) / (s2^2 + damping^2)`` with
     ``t1 = [-s1, c1, 0]``. With ``damping = 0`` this is the exact inverse away from the singularity
-    (raises :class:`SingularityError` when ``|s2| <= singular_tol``); with ``damping > 0`` it is the
-    damped least-squares inverse, bounded by ``|t1 . u_dot| / (2 damping)`` near the singularity.
+    (raises :class:`SingularityError` when ``|s2| <= singular_tol``); with ``damping > 0`` it is
+    the damped least-squares inverse, bounded by ``|t1 . u_dot| / (2 damping)`` near the
+    singularity.
     """
     if not damping > 0.0 and abs(math.sin(q_rad[1])) <= singular_tol:
         raise SingularityError(f'azimuth rate undefined at theta2 = {q_rad[1]} rad '
@@ -236,7 +238,8 @@ def geometric_jacobian(q_rad) -> np.ndarray:
 
 @jitable
 def los_acceleration_bias(q_rad, qd_rad_s) -> np.ndarray:
-    """``J_dot(q, q_dot) q_dot`` (1/s^2): the velocity-product part of ``u_ddot = J q_ddot + J_dot q_dot``.
+    """``J_dot(q, q_dot) q_dot`` (1/s^2): the velocity-product part of
+    ``u_ddot = J q_ddot + J_dot q_dot``.
 
     ``[-c1 s2 (q1d^2 + q2d^2) - 2 s1 c2 q1d q2d, -s1 s2 (q1d^2 + q2d^2) + 2 c1 c2 q1d q2d,
     -c2 q2d^2]``.

@@ -60,7 +60,8 @@ def moving_base_bias_tuple(m, q1: float, q2: float, q1d: float, q2d: float,
 
 
 @jitable
-def moving_base_bias(m, q, qd, rotation_world_from_base, omega_b, alpha_b, accel_world) -> np.ndarray:
+def moving_base_bias(m, q, qd, rotation_world_from_base, omega_b, alpha_b,
+                     accel_world) -> np.ndarray:
     """Joint torques (N m) that hold ``q_ddot = 0`` on a moving base, friction excluded.
 
     Newton-Euler about the gimbal centre ``O`` (fixed in the base), vectors in base coordinates:

@@ -3,8 +3,8 @@
 The URDF shipped in ``share/gimbal_model/urdf/gimbal.urdf`` is the one source of the physical
 parameters. :meth:`GimbalParams.from_urdf` reads it; :meth:`GimbalParams.to_urdf` writes a
 parameter set back to URDF text, which is how variants (a balanced gimbal, a perturbed one) reach
-the Pinocchio truth model (both in :mod:`gimbal_model.urdf_io`). :func:`load_params` applies the overrides of a YAML file on top of a
-URDF.
+the Pinocchio truth model (both in :mod:`gimbal_model.urdf_io`). :func:`load_params` applies the
+overrides of a YAML file on top of a URDF.
 
 Conventions: SI units; link frames are the paper's D-H frames (Table 1); the inertia of a link is
 about its centre of mass, expressed in its link frame.
@@ -127,7 +127,8 @@ class JointParams:
                 raise InvalidParameterError(f'{self.name}.{attr} must be finite')
         if not self.lower_rad < self.upper_rad:
             raise InvalidParameterError(
-                f'{self.name}: lower_rad ({self.lower_rad}) must be < upper_rad ({self.upper_rad})')
+                f'{self.name}: lower_rad ({self.lower_rad}) must be < upper_rad '
+                f'({self.upper_rad})')
         if self.effort_limit_nm <= 0.0:
             raise InvalidParameterError(f'{self.name}.effort_limit_nm must be > 0')
         if self.velocity_limit_rad_s <= 0.0:

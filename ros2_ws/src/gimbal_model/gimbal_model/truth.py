@@ -97,7 +97,7 @@ class TruthModel:
         return pin.crba(self.model, self.data, self._q)[6:8, 6:8].copy()
 
     def coriolis_torque(self, q, qd) -> np.ndarray:
-        """``C(q, q_dot) q_dot`` (N m) on a static base: RNEA with zero acceleration and gravity."""
+        """``C(q, q_dot) q_dot`` (N m) on a static base: RNEA at zero acceleration and gravity."""
         static = BaseState.static()
         self._set_base(static)
         self._q[7:9] = q

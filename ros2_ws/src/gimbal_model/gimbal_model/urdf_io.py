@@ -32,7 +32,6 @@ def default_urdf_path() -> str:
     raise FileNotFoundError('gimbal.urdf not found in: ' + ', '.join(candidates))
 
 
-
 def read_urdf(source: str | None = None, *, friction_smoothing_rad_s: float = 0.005,
               gravity_m_s2: float = STANDARD_GRAVITY_M_S2) -> GimbalParams:
     """The parameters of a URDF file path or URDF XML text (default: the shipped URDF).
@@ -75,8 +74,8 @@ def read_urdf(source: str | None = None, *, friction_smoothing_rad_s: float = 0.
             viscous_friction_nm_s_rad=float(dyn.get('damping', 0.0)) if dyn is not None
             else 0.0))
     return GimbalParams(links=tuple(links), joints=tuple(joints),
-               friction_smoothing_rad_s=friction_smoothing_rad_s, gravity_m_s2=gravity_m_s2)
-
+                        friction_smoothing_rad_s=friction_smoothing_rad_s,
+                        gravity_m_s2=gravity_m_s2)
 
 
 def write_urdf(params: GimbalParams) -> str:
@@ -93,7 +92,8 @@ def write_urdf(params: GimbalParams) -> str:
             f'    <parent link="{parent}"/>', f'    <child link="{child}"/>',
             f'    <origin xyz="0 0 0" rpy="{rpy}"/>', f'    <axis xyz="{axis}"/>',
             f'    <limit lower="{_num(joint.lower_rad)}" upper="{_num(joint.upper_rad)}" '
-            f'effort="{_num(joint.effort_limit_nm)}" velocity="{_num(joint.velocity_limit_rad_s)}"/>',
+            f'effort="{_num(joint.effort_limit_nm)}" '
+            f'velocity="{_num(joint.velocity_limit_rad_s)}"/>',
             f'    <dynamics damping="{_num(joint.viscous_friction_nm_s_rad)}" '
             f'friction="{_num(joint.coulomb_friction_nm)}"/>',
             '  </joint>']
@@ -108,8 +108,6 @@ def write_urdf(params: GimbalParams) -> str:
             '    </inertial>', '  </link>']
     parts.append('</robot>')
     return '\n'.join(parts) + '\n'
-
-
 
 
 def _num(value) -> str:

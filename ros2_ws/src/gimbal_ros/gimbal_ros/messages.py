@@ -15,7 +15,8 @@ class MessageError(ValueError):
 
 
 def layout(*dims: tuple[str, int]) -> MultiArrayLayout:
-    """Row-major layout with labelled dimensions, e.g. ``('order:q,qd,qdd', 3), ('joint:..', 2)``."""
+    """Row-major layout with labelled dimensions, e.g.
+    ``('order:q,qd,qdd', 3), ('joint:..', 2)``."""
     out = MultiArrayLayout()
     stride = int(np.prod([n for _, n in dims])) if dims else 0
     for label, size in dims:

@@ -28,6 +28,7 @@ SPIN_SLICE_S = 0.1
 #: Seconds of a stuck ``destroy_node()`` after which every thread's stack goes to stderr.
 DESTROY_DIAGNOSE_AFTER_S = 5.0
 
+
 def steady_clock() -> Clock:
     """A steady (monotonic wall) clock for a node's supervision timers: timers on sim time
     stall whenever ``/clock`` does, and were seen to block shutdown on SIGTERM."""
@@ -158,7 +159,8 @@ def apply_scheduling(node, priority: int, slice_us: float, realtime: bool) -> st
 
 
 def executor_from_env():
-    """The executor class named by ``GIMBAL_EXECUTOR``: ``events`` (default) or ``single_threaded``.
+    """The executor class named by ``GIMBAL_EXECUTOR``: ``events`` (default) or
+    ``single_threaded``.
 
     ``events`` is rclpy's C++ ``EventsExecutor`` (``rclpy.experimental``, in Jazzy's rclpy 7.1).
     Measured on the whole stack at 1 kHz in real time (``scripts/bench_realtime.sh``): 100 % of
@@ -219,7 +221,8 @@ def spin_node(node_cls, args=None, executor_cls=None) -> None:
     raises KeyboardInterrupt (a Ctrl-C that insists). The executor runs callbacks for 0.1 s at
     a time and the flag is re-checked in between, so a stop takes at most 0.1 s to be seen, with
     or without traffic (a Python handler runs only between callbacks). SIGUSR1 dumps every
-    thread's stack to stderr. Once the nodes are built, the heap is frozen (:func:`freeze_heap`), so that no collection of it stalls a callback.
+    thread's stack to stderr. Once the nodes are built, the heap is frozen (:func:`freeze_heap`),
+    so that no collection of it stalls a callback.
     """
     spin_nodes([node_cls], args, executor_cls)
 

@@ -20,6 +20,7 @@ from typing import Callable, Sequence
 
 from gimbal_ros.runtime import steady_clock
 
+
 class StartGate:
     """Calls ``on_open()`` once every ``(publisher, minimum)`` has ``minimum`` matched readers.
 

@@ -443,7 +443,8 @@ class BaseMotion:
         """Band-limited random attitude: K sines per axis with seeded frequencies and phases.
 
         ``random_swing``: flat spectrum up to ``bandwidth_hz``; ``aircraft``: a first-order
-        (Dryden-like) roll-off above ``bandwidth_hz`` up to 5x that. Scaled to ``rms_rad`` per axis.
+        (Dryden-like) roll-off above ``bandwidth_hz`` up to 5x that. Scaled to ``rms_rad``
+        per axis.
         """
         rng = np.random.default_rng(cfg.seed)
         k = cfg.n_components

@@ -11,8 +11,9 @@ instability (flicker bias approximated by five first-order Gauss-Markov processe
 correlation times a decade apart, 1 s .. 10^4 s, scaled so that the Allan deviation of the
 bias alone averages ``gyro_bias_instability`` over 10-1000 s: the IEEE Std 952 reading of
 "bias instability" as the floor of the Allan curve), and ``LP`` the sensor's first-order
-bandwidth. The Allan deviation at 1 s is the angle random walk ``N`` (rad/s/sqrt(Hz) = rad/sqrt(s)):
-``sigma_A(tau) = N / sqrt(tau)`` (``tests/test_imu_grades.py`` checks both from a long record).
+bandwidth. The Allan deviation at 1 s is the angle random walk ``N`` (rad/s/sqrt(Hz) =
+rad/sqrt(s)): ``sigma_A(tau) = N / sqrt(tau)`` (``tests/test_imu_grades.py`` checks both from a
+long record).
 
 Attitude output (``attitude``): ``noisy_truth`` (``R_WB Exp(sigma_o n)``, the ideal world) or
 ``estimated``: started aligned (:func:`attitude_filter_step`), then the explicit complementary
@@ -237,8 +238,8 @@ class ImuConfig:
     def history(self) -> bool:
         """The filter runs a history before t = 0 (:meth:`ImuModel.run_history`)."""
         return self.attitude == 'estimated' and (self.ground_alignment_s > 0
-                                                  or self.calibration_s > 0
-                                                  or self.in_flight_s > 0)
+                                                 or self.calibration_s > 0
+                                                 or self.in_flight_s > 0)
 
     @property
     def extended(self) -> bool:

@@ -117,8 +117,8 @@ SIM_SCHEMA = Schema('gimbal_sim', {
                             'either way: flight_path.direction; its centripetal acceleration '
                             'acts on the base); published as /sim/base_pose', 'none',
                             {'read_only': True, 'choices': FLIGHT_PATHS}),
-    'flight_path.speed_m_s': ('Ground speed (m/s)', 25.0, {'read_only': True, 'minimum': 0.0,
-                                                          'maximum': 1000.0}),
+    'flight_path.speed_m_s': ('Ground speed (m/s)', 25.0,
+                              {'read_only': True, 'minimum': 0.0, 'maximum': 1000.0}),
     'flight_path.altitude_m': ('Height above the world origin (m)', 150.0,
                                {'read_only': True, 'minimum': -1e5, 'maximum': 1e5}),
     'flight_path.radius_m': ('orbit: radius (m)', 300.0,

@@ -66,7 +66,7 @@ class SimOutputs:
             self.published[PAYLOAD_IMU_TOPIC] = 0
 
     def exogenous(self, sim, k: int) -> None:
-        """IMU sample(s) due at step ``k`` and the base truth: functions of the base motion only."""
+        """IMU sample(s) due at step ``k`` and the base truth (functions of the base motion)."""
         base = sim.imu_due(k)
         for sample in sim.imu_ready(k):
             self.imu.publish(_encode_imu(self.imu_codec, sample))

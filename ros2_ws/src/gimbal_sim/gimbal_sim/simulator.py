@@ -3,10 +3,10 @@
 ``Simulator.step()`` advances one control period ``dt = 1 / rate_hz`` with the held torque
 command (zero-order hold, ``substeps`` RK4 steps of the plant ``x_dot = f(t, x, u)``, paper eq.
 (5); the command reaches the joints through the truth's drive, friction and cable of
-:mod:`gimbal_sim.joint_world`, and the base may translate), and the outputs of the step are read from it: the joint state through the encoder
-model, the base IMU samples through the IMU error model, and the base truth (for analysis
-only). What the simulator node adds is transport: messages, the clock, the lockstep handshake
-and diagnostics (:mod:`gimbal_sim.sim_node`).
+:mod:`gimbal_sim.joint_world`, and the base may translate), and the outputs of the step are read
+from it: the joint state through the encoder model, the base IMU samples through the IMU error
+model, and the base truth (for analysis only). What the simulator node adds is transport: messages,
+the clock, the lockstep handshake and diagnostics (:mod:`gimbal_sim.sim_node`).
 
 Timing (the same in every path: the node, :mod:`gimbal_loop.closed_loop`, the compiled loop):
 at step ``k`` the state is ``x(t_k)``, ``t_k = k dt``; a torque command received before the
@@ -198,8 +198,8 @@ class Simulator:
         self.imu = ImuModel(cfg.imu, params.gravity_m_s2, self.motion)
         self.payload_imu = None
         if cfg.payload_imu.enabled:
-            self.payload_imu = PayloadImu(cfg.payload_imu, GimbalFrames.from_urdf().camera.rotation,
-                                          params.gravity_m_s2)
+            camera_rotation = GimbalFrames.from_urdf().camera.rotation
+            self.payload_imu = PayloadImu(cfg.payload_imu, camera_rotation, params.gravity_m_s2)
             self._payload_every = int(round(cfg.rate_hz / cfg.payload_imu.rate_hz))
         self.encoder = Encoder(cfg.encoder)
         self._static = BaseState.static()

@@ -64,6 +64,7 @@ class StepAccounting:
         whole = steps if planned_steps is None else max(steps, planned_steps)
         return self.invalid_steps > self.max_invalid_fraction * whole
 
+
 @dataclass
 class TimerSlots:
     """The slots of a periodic rcl timer, from the time its next call is due after each

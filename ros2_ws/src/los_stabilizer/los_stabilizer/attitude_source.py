@@ -15,9 +15,9 @@ The start-up gain ``1 / (t + dt)`` makes the tilt the running mean of the accele
 direction until the filter's own time constant ``1 / k_P`` is reached: an in-motion coarse
 alignment (one sample of a vibrating base is off by the vibration's ``a / g``: 0.5 rad at 0.5 g),
 with the bias estimate off until then and the yaw left to the gyro (the correction sets roll
-and pitch only: large corrections about tilted axes would turn it). Without a heading aid the yaw is relative: ``psi_0``
-(``initial_heading_rad``) fixes the frame the LOS targets are expressed in, and the yaw drifts
-at the gyro's z bias (the outer loop holds the LOS in that drifting frame).
+and pitch only: large corrections about tilted axes would turn it). Without a heading aid the yaw
+is relative: ``psi_0`` (``initial_heading_rad``) fixes the frame the LOS targets are expressed in,
+and the yaw drifts at the gyro's z bias (the outer loop holds the LOS in that drifting frame).
 """
 from __future__ import annotations
 

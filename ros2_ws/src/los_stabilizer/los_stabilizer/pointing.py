@@ -454,7 +454,8 @@ class PointingManager:
                 self.pose(t, cfg.command_loss_action)
         desired, accel = np.zeros(2), np.zeros(2)
         if self.mode == 'rate':
-            fresh = self.rate_cmd_t is not None and t - self.rate_cmd_t <= cfg.rate_command_timeout_s
+            fresh = (self.rate_cmd_t is not None
+                     and t - self.rate_cmd_t <= cfg.rate_command_timeout_s)
             desired = self.rate_cmd if fresh else np.zeros(2)
         elif self.mode in ('attitude', 'neutral', 'retract', 'roi'):
             if self.mode == 'roi':

@@ -16,7 +16,6 @@ from .inverse_dynamics import InverseDynamicsLaw
 from .robust import RobustLaw
 
 
-
 class LawInfo(NamedTuple):
     """A law of the registry: its ``controller`` name, its code in compiled loops and
     ``controller_state`` (``law_index``), its class, and the names of its extra outputs."""
@@ -65,6 +64,6 @@ def make_law(name: str, nominal, settings: LawSettings) -> ControlLaw:
     raise ControllerConfigError(f'unknown controller {name!r}; choose one of {LAW_NAMES}')
 
 
-__all__ = ['LAWS', 'LawInfo', 'LAW_NAMES', 'LawSettings', 'make_law', 'ControlLaw', 'ControlOutput',
-           'ControllerConfigError', 'CommonConfig', 'PidGains', 'RobustConfig', 'AdaptiveConfig',
-           'InverseDynamicsLaw', 'RobustLaw', 'AdaptiveLaw']
+__all__ = ['LAWS', 'LawInfo', 'LAW_NAMES', 'LawSettings', 'make_law', 'ControlLaw',
+           'ControlOutput', 'ControllerConfigError', 'CommonConfig', 'PidGains', 'RobustConfig',
+           'AdaptiveConfig', 'InverseDynamicsLaw', 'RobustLaw', 'AdaptiveLaw']

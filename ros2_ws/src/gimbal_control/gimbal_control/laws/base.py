@@ -79,7 +79,9 @@ class ControlLaw(abc.ABC):
                              out[OUT_E:OUT_E + 2].copy(), out[OUT_EDOT:OUT_EDOT + 2].copy(),
                              extra)
 
-#: Robust-term arguments that switch the term off (see :meth:`ComputedTorqueLaw.robust_kernel_args`).
+
+#: Robust-term arguments that switch the term off (see
+#: :meth:`ComputedTorqueLaw.robust_kernel_args`).
 _INERT_ROBUST_ARGS = (False, np.zeros((2, 6)), 1.0, 1.0, False, np.eye(2))
 
 
@@ -105,7 +107,8 @@ def typed_entry(fn, lead: tuple, tail: tuple):
 
 
 class ComputedTorqueLaw(ControlLaw):
-    """Shared part of eq. (6)-(10)/(25): ``tau = D_hat(q) y + N_hat``, ``y`` a PID on ``e = q_d - q``.
+    """Shared part of eq. (6)-(10)/(25): ``tau = D_hat(q) y + N_hat``, ``y`` a PID on
+    ``e = q_d - q``.
 
     The position error is clamped to ``max_position_error_rad``. The error integral uses
     conditional integration (anti-windup): an axis whose torque is saturated does not integrate
@@ -157,4 +160,3 @@ class ComputedTorqueLaw(ControlLaw):
                      as_vector(q_d), as_vector(qd_d), as_vector(qdd_d), float(dt),
                      self._args or self._build_args(), self._out)
         return self._out
-

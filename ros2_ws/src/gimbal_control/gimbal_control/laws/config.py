@@ -104,7 +104,8 @@ class PidGains:
         eig = np.linalg.eigvals(self.h_matrix)
         if not np.all(eig.real < 0):
             raise ControllerConfigError(
-                f'H must be Hurwitz (ki > 0 on both axes); eigenvalues {np.round(eig, 4).tolist()}')
+                f'H must be Hurwitz (ki > 0 on both axes); '
+                f'eigenvalues {np.round(eig, 4).tolist()}')
 
     @property
     def h_matrix(self) -> np.ndarray:

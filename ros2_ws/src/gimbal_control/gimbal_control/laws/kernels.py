@@ -140,7 +140,8 @@ def computed_torque_kernel(m, q, qd, q_d, qd_d, qdd_d, dt: float, args, out) -> 
 
 @jitable
 def adaptive_kernel(q, qd, q_d, qd_d, qdd_d, dt: float, args, out) -> None:
-    """Slotine-Li adaptive torque and one adaptation step (eq. (34)-(43); ``e = -q~``, ``s = -sigma``).
+    """Slotine-Li adaptive torque and one adaptation step (eq. (34)-(43); ``e = -q~``,
+    ``s = -sigma``).
 
     ``e = clip(q - q_d, +-e_max)``, ``q_dot_r = qd_d - Lambda e``, ``q_ddot_r = qdd_d - Lambda
     e_dot``, ``s = q_dot - q_dot_r``; ``tau = Y(q, q_dot, q_dot_r, q_ddot_r) pi_hat - K_D s``;
