@@ -27,6 +27,7 @@ load_stop() {
 }
 
 # Pull --under-load N out of the arguments: sets GIMBAL_UNDER_LOAD and GIMBAL_ARGS (the rest).
+# shellcheck disable=SC2034  # both are read by the scripts that source this file
 load_parse_args() {
   GIMBAL_UNDER_LOAD=0; GIMBAL_ARGS=()
   while [ $# -gt 0 ]; do

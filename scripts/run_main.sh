@@ -114,7 +114,7 @@ for i in "${!runs[@]}"; do
     --gains "$gains" --stabilization "$stab" --mode lockstep --out "$dir" --world "$w" \
     ${overlay_args[@]+"${overlay_args[@]}"} ${composed[@]+"${composed[@]}"} \
     > "$dir/run_stack.out" 2>&1 &
-  pids[$i]=$!; dirs[$i]=$dir; started=$(( i + 1 ))
+  pids[i]=$!; dirs[i]=$dir; started=$(( i + 1 ))
   bags+=("$dir/bag"); laws+=("$law")
 done
 while [ "$next" -lt "$started" ]; do finish_next; done

@@ -87,7 +87,8 @@ case "$world" in
   *) world_file=$share/gimbal_sim/share/gimbal_sim/config/worlds/$world.yaml;;
 esac
 [ -f "$world_file" ] || { echo "run_stack.sh: no world $world ($world_file; worlds:" \
-  "$(ls "$share/gimbal_sim/share/gimbal_sim/config/worlds" | sed 's/\.yaml//' | tr '\n' ' '))" >&2; exit 2; }
+  "$(cd "$share/gimbal_sim/share/gimbal_sim/config/worlds" && printf '%s ' *.yaml | sed 's/\.yaml//g'))" >&2
+  exit 2; }
 scen_files=(--params-file "$scen" --params-file "$world_file")
 if [ -n "$overlay" ]; then
   overlay_file=$share/gimbal_analysis/share/gimbal_analysis/config/overlays/$overlay.yaml
@@ -180,6 +181,7 @@ stop_all() {
     kill -KILL -- "-$pg" 2>/dev/null || true
   done
 }
+# shellcheck disable=SC2329  # invoked by the traps below
 on_signal() {  # on_signal WHAT EXIT_CODE: stop every node, then exit
   trap '' PIPE  # the output may be what went away: a write must not kill the clean-up
   echo "run_stack.sh: $1, stopping" >&2 || true
@@ -198,6 +200,7 @@ trap 'on_signal "hung up (SIGHUP)" 129' HUP
 trap 'on_signal "output closed (SIGPIPE)" 141' PIPE
 # A reader that went away after the first line (`| head -1`) is seen only at the report, where
 # an external command (sed) takes the SIGPIPE and errexit ends the script with its 141.
+# shellcheck disable=SC2154  # exit_rc is assigned inside the trap's own text
 trap 'exit_rc=$?; trap "" PIPE; stop_all
   [ "$exit_rc" != 141 ] || echo "run_stack.sh: output closed (SIGPIPE) at the report" >&2 || true' EXIT
 
@@ -252,7 +255,7 @@ for name in controller stabilizer recorder commander view mavlink; do
   [ -n "${pids[$name]:-}" ] || continue
   if [ -n "${exited[$name]:-}" ]; then rc=${exited[$name]}
   else rc=0; wait "${pids[$name]}" 2>/dev/null || rc=$?; fi
-  if [ $rc != 0 ]; then echo "run_stack.sh: $name exited with $rc (see $out/$name.log)" >&2; status=1; fi
+  if [ "$rc" != 0 ]; then echo "run_stack.sh: $name exited with $rc (see $out/$name.log)" >&2; status=1; fi
 done
 grep -h "done:" "$out/sim.log" | sed 's/^/[run_stack] /' || true
 # command_timing at_stamp (the scenarios): a command delivered after its stamp acted on arrival,
