@@ -48,8 +48,9 @@ def test_schema_check_and_config_mapping():
 
 
 def test_schema_defaults_equal_the_core_config_defaults():
-    """Each value is stored once: a schema default that differs from its config's default
-    would make a node and an offline run disagree silently."""
+    """A schema default and its config's default are one value, written in both places (the
+    node's table and the ROS-free core's dataclass) and kept equal here: had they differed, a
+    node and an offline run would disagree silently."""
     from gimbal_control.laws import LawSettings
     from gimbal_control.laws.settings import settings_from_flat
     from gimbal_sim.parameters import simulator_config
