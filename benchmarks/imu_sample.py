@@ -10,7 +10,8 @@ import time
 from gimbal_model.params import GimbalParams
 from gimbal_sim.base_motion import BaseMotion, BaseMotionConfig
 from gimbal_sim.flight_path import FlightPathConfig
-from gimbal_sim.imu import ImuConfig, ImuModel
+from gimbal_sim.imu import ImuModel
+from gimbal_sim.imu_config import ImuConfig
 
 CASES = {
     'ideal (noisy truth)': dict(),

@@ -30,7 +30,7 @@ from gimbal_loop.experiments import shake_scenario
 from gimbal_loop.monte_carlo import draws, run_campaign, summarize, table
 from gimbal_control.laws import LAW_NAMES
 from gimbal_model.params import GimbalParams
-from gimbal_sim.imu import ImuConfig
+from gimbal_sim.imu_config import ImuConfig
 
 
 WORLD = None  # --world: every model of a world preset on (gimbal_sim.worlds)

@@ -21,7 +21,8 @@ from gimbal_model.moving_base import moving_base_bias, moving_base_forward_dynam
 from gimbal_model.params import GimbalParams
 from gimbal_model.truth import TruthModel
 from gimbal_sim.base_motion import BaseMotion, BaseMotionConfig
-from gimbal_sim.imu import ImuConfig, ImuModel
+from gimbal_sim.imu import ImuModel
+from gimbal_sim.imu_config import ImuConfig
 from los_stabilizer.stabilization import StabilizerConfig, world_target_derivatives
 
 

@@ -17,7 +17,8 @@ from gimbal_model.kinematics import camera_motion, los_vector
 from gimbal_model.params import GimbalParams
 from gimbal_ros.schema import ParameterValueError
 from gimbal_sim.base_motion import BaseMotion, BaseMotionConfig
-from gimbal_sim.imu import ImuConfig, ImuModel
+from gimbal_sim.imu import ImuModel
+from gimbal_sim.imu_config import ImuConfig
 from gimbal_sim.payload_imu import PayloadImuConfig
 from los_stabilizer.outer_loop import OuterLoop
 from los_stabilizer.parameters import STABILIZER_SCHEMA, make_outer_loop

@@ -12,7 +12,8 @@ import pytest
 
 from gimbal_sim.base_motion import BaseMotion, BaseMotionConfig
 from gimbal_sim.flight_path import FlightPathConfig
-from gimbal_sim.imu import ImuConfig, ImuConfigError, ImuModel
+from gimbal_sim.imu import ImuModel
+from gimbal_sim.imu_config import ImuConfig, ImuConfigError
 
 G = 9.80665
 #: A 300 m orbit at 25 m/s in a coordinated turn: W = V / R = 0.0833 rad/s, 75.4 s a turn.

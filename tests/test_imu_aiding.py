@@ -10,7 +10,7 @@ import pytest
 from gimbal_model.params import load_params
 from gimbal_model.vec3 import angle_between
 from gimbal_sim.flight_path import FlightPathConfig
-from gimbal_sim.imu import ImuConfig
+from gimbal_sim.imu_config import ImuConfig
 from gimbal_sim.simulator import Simulator, SimulatorConfig
 
 ORBIT = FlightPathConfig(profile='orbit', speed_m_s=25.0, radius_m=300.0)

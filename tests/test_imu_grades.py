@@ -10,7 +10,8 @@ import pytest
 
 from gimbal_model.base_state import BaseState
 from gimbal_model.rotations import euler_zyx_matrix
-from gimbal_sim.imu import IMU_PRESETS, ImuConfig, ImuConfigError, ImuModel
+from gimbal_sim.imu import ImuModel
+from gimbal_sim.imu_config import IMU_PRESETS, ImuConfig, ImuConfigError
 
 G = 9.80665
 

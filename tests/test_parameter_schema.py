@@ -31,7 +31,7 @@ def test_readme_parameter_tables_are_generated_from_the_schemas():
 
 
 def test_schema_check_and_config_mapping():
-    from gimbal_sim.imu import ImuConfig
+    from gimbal_sim.imu_config import ImuConfig
     from gimbal_sim.parameters import SIM_SCHEMA, simulator_config
     cfg = simulator_config({'imu.gyro_noise_density': 2e-4, 'base_motion.profile': 'shake',
                             'initial_position_rad': [0.1, 0.2], 'encoder.resolution_bits': 16})

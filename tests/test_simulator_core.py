@@ -156,7 +156,7 @@ def test_simulator_config_rejects_bad_settings(bad, match):
 
 
 def test_imu_must_divide_the_step_rate():
-    from gimbal_sim.imu import ImuConfig
+    from gimbal_sim.imu_config import ImuConfig
     with pytest.raises(SimulatorConfigError, match='must divide'):
         SimulatorConfig(rate_hz=1000.0, imu=ImuConfig(rate_hz=300.0))
     assert SimulatorConfig(rate_hz=1000.0, imu=ImuConfig(rate_hz=250.0)).imu_decimation == 4
@@ -171,7 +171,7 @@ def test_the_monitoring_rate_must_divide_the_step_rate(rate):
 
 
 def test_imu_is_sampled_at_its_own_rate(params):
-    from gimbal_sim.imu import ImuConfig
+    from gimbal_sim.imu_config import ImuConfig
     sim = Simulator(SimulatorConfig(imu=ImuConfig(rate_hz=250.0)), params)
     due = [k for k in range(12) if sim.imu_due(k) is not None]
     assert due == [0, 4, 8]

@@ -19,7 +19,7 @@ from gimbal_model.kinematics import los_vector
 from gimbal_model.vec3 import angle_between
 from gimbal_sim.base_motion import BaseMotionConfig
 from gimbal_sim.encoder import EncoderConfig
-from gimbal_sim.imu import ImuConfig
+from gimbal_sim.imu_config import ImuConfig
 from gimbal_sim.payload_imu import PayloadImuConfig
 from gimbal_sim.simulator import Simulator, SimulatorConfig
 from gimbal_sim.worlds import apply_world, world_config

@@ -60,7 +60,7 @@ def sources(world: dict) -> dict[str, dict]:
     out['quantization (DAC)'] = _keys(world, 'drive.dac')
     out['vibration x imbalance'] = _keys(world, 'base_motion.vibration')
     if imu_grade != 'custom':
-        from gimbal_sim.imu import IMU_PRESETS
+        from gimbal_sim.imu_config import IMU_PRESETS
         p = IMU_PRESETS[imu_grade]
         out['gyro noise'] = {'imu.gyro_noise_density': p['gyro_noise_density_rad_s_sqrt_hz'],
                              'imu.accel_noise_density': p['accel_noise_density_m_s2_sqrt_hz'],

@@ -21,7 +21,8 @@ from gimbal_control.laws.settings import load_gain_set
 from gimbal_model.params import GimbalParams
 from gimbal_sim.base_motion import BaseMotion, BaseMotionConfig
 from gimbal_sim.encoder import EncoderConfig
-from gimbal_sim.imu import ImuConfig, ImuModel
+from gimbal_sim.imu import ImuModel
+from gimbal_sim.imu_config import ImuConfig
 from gimbal_sim.joint_world import JointWorld
 from gimbal_sim.payload_imu import PayloadImuConfig
 from gimbal_sim.simulator import SimulatorConfig

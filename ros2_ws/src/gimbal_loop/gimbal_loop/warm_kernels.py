@@ -62,7 +62,8 @@ def _warm_sensors(timings):
     from gimbal_model.frames import GimbalFrames
     from gimbal_model.params import GimbalParams
     from gimbal_sim.base_motion import BaseMotion, BaseMotionConfig
-    from gimbal_sim.imu import ImuConfig, ImuModel
+    from gimbal_sim.imu import ImuModel
+    from gimbal_sim.imu_config import ImuConfig
     from gimbal_sim.payload_imu import PayloadImu, PayloadImuConfig
     params = GimbalParams.from_urdf()
     state = _state()

@@ -10,7 +10,7 @@ from gimbal_ros.schema import REALTIME_PRIORITY_PARAMETER, Schema, monitor_rate_
 from .base_motion import PROFILES, BaseMotionConfig
 from .encoder import EncoderConfig
 from .flight_path import FLIGHT_PATHS, ORBIT_DIRECTIONS, PATH_ATTITUDES, FlightPathConfig
-from .imu import ATTITUDE_OUTPUTS, ESTIMATORS, IMU_GRADES, ImuConfig
+from .imu_config import ATTITUDE_OUTPUTS, ESTIMATORS, IMU_GRADES, ImuConfig
 from .payload_imu import PayloadImuConfig
 from .joint_world import FRICTION_MODELS, CableConfig, DriveConfig, FrictionConfig
 from .simulator import PLANT_BACKENDS, SimulatorConfig

@@ -20,7 +20,8 @@ from gimbal_model.frames import CAMERA_FRAME
 from gimbal_model.jit import kernel
 from gimbal_model.kinematics import camera_motion
 
-from .imu import IMU_GRADES, ImuConfig, ImuModel
+from .imu import ImuModel
+from .imu_config import IMU_GRADES, ImuConfig
 
 #: The topic and frame of the payload IMU.
 PAYLOAD_IMU_TOPIC = '/gimbal/payload_imu'
@@ -43,7 +44,7 @@ class PayloadImuConfig:
     enabled : bool
         Simulate and publish the payload IMU.
     grade : str
-        One of :data:`gimbal_sim.imu.IMU_GRADES` but ``custom`` (datasheet-class presets).
+        One of :data:`gimbal_sim.imu_config.IMU_GRADES` but ``custom`` (datasheet-class presets).
     rate_hz : float
         Sample rate (Hz); must divide the simulator's rate.
     seed : int
@@ -63,7 +64,7 @@ class PayloadImuConfig:
             raise PayloadImuError(f'payload_imu.rate_hz must be > 0, got {self.rate_hz}')
 
     def imu_config(self) -> ImuConfig:
-        """The error model of this grade (:class:`gimbal_sim.imu.ImuConfig`)."""
+        """The error model of this grade (:class:`gimbal_sim.imu_config.ImuConfig`)."""
         return ImuConfig(rate_hz=self.rate_hz, grade=self.grade, seed=self.seed)
 
 

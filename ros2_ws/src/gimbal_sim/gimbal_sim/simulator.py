@@ -29,7 +29,8 @@ from gimbal_model.params import GimbalParams
 from .base_motion import BaseMotion, BaseMotionConfig, make_base_motion
 from .flight_path import FlightPathConfig, flight_path_kernel
 from .encoder import Encoder, EncoderConfig
-from .imu import ImuConfig, ImuModel, ImuSample
+from .imu import ImuModel, ImuSample
+from .imu_config import ImuConfig
 from .payload_imu import PayloadImu, PayloadImuConfig
 from .joint_world import (CableConfig, DriveConfig, FrictionConfig, JointWorld,
                           integrate_with_joint_world, joint_torque)
