@@ -1,11 +1,12 @@
 """One parameter schema per node: the shared callback enforces choices, the README tables are
 generated from the schemas, and the flat names map onto the frozen configs."""
 import os
+from dataclasses import dataclass
 
 import pytest
 
 from gimbal_bringup import param_docs
-from gimbal_ros.schema import ParameterValueError, Schema
+from gimbal_ros.schema import FROM_CONFIG, ParameterValueError, Schema, SchemaError
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCHEMAS = param_docs.node_schemas()
@@ -48,9 +49,9 @@ def test_schema_check_and_config_mapping():
 
 
 def test_schema_defaults_equal_the_core_config_defaults():
-    """A schema default and its config's default are one value, written in both places (the
-    node's table and the ROS-free core's dataclass) and kept equal here: had they differed, a
-    node and an offline run would disagree silently."""
+    """A default a core config holds is written there only (the table says FROM_CONFIG): the
+    configs built from the nodes' default values are the configs' defaults, so a node and an
+    offline run cannot disagree."""
     from gimbal_control.laws import LawSettings
     from gimbal_control.laws.settings import settings_from_flat
     from gimbal_sim.parameters import simulator_config
@@ -63,6 +64,34 @@ def test_schema_defaults_equal_the_core_config_defaults():
     assert loop.stabilizer.cfg == StabilizerConfig()
     a, b = settings_from_flat({}), LawSettings()
     assert repr(a) == repr(b)
+
+
+@dataclass(frozen=True)
+class _Toy:
+    gain: float = 2
+    limits_rad: tuple = (0, 1.5)
+    count: int = 3
+    mode: str = 'a'
+
+
+def test_a_config_held_default_is_taken_from_the_config_and_written_nowhere_else():
+    toy = Schema('toy', {'toy.gain': ('g', FROM_CONFIG), 'toy.limits_rad': ('l', FROM_CONFIG),
+                         'toy.n': ('n', FROM_CONFIG, {'field': 'count'}),
+                         'other': ('o', 0.5)}, configs=[('toy.', _Toy)])
+    # A float field's integral default is a double parameter; a tuple with a float, double[].
+    assert toy.defaults == {'toy.gain': 2.0, 'toy.limits_rad': [0.0, 1.5], 'toy.n': 3,
+                            'other': 0.5}
+    assert type(toy['toy.gain'].default) is float and toy['toy.limits_rad'].type_name == \
+        'double[]' and toy['toy.n'].type_name == 'integer'
+    assert toy.config(_Toy, {'toy.n': 5}, 'toy.') == _Toy(count=5, limits_rad=(0.0, 1.5))
+    assert toy.with_defaults(other=1.0).merged(Schema('x', {})).configs == toy.configs
+    with pytest.raises(SchemaError, match=r"toy.mode: the default is _Toy.mode's; write "
+                       'FROM_CONFIG'):
+        Schema('toy', {'toy.mode': ('m', 'a')}, configs=[('toy.', _Toy)])
+    with pytest.raises(SchemaError, match='toy.other: FROM_CONFIG, but none of the configs'):
+        Schema('toy', {'toy.other': ('o', FROM_CONFIG)}, configs=[('toy.', _Toy)])
+    with pytest.raises(SchemaError, match=r"\('x.', _Toy\) is not one of the configs"):
+        toy.config(_Toy, {}, 'x.')
 
 
 #: Values another choice needs (a cross-parameter rule, checked with its own reason): the

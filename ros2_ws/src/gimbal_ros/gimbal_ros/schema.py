@@ -17,6 +17,12 @@ The idea of ``generate_parameter_library``, in Python: a node's table is a dict
 ``field``
     the config dataclass field the value maps to (default: the name after its prefix).
 
+A schema names the core configs its parameters map to, ``configs=((prefix, cls), ...)``: the
+parameter ``prefix + field`` is ``cls``'s field. Such a parameter's default is the one the
+core's dataclass holds, written there only: its table entry says :data:`FROM_CONFIG` in place
+of a value, and a value written in the table as well is refused (a value stored twice can
+drift, and a node and an offline run would then disagree silently).
+
 :mod:`gimbal_ros.parameters` declares a schema on a node and installs the shared
 set-parameters callback that enforces it; :meth:`Schema.config` builds a core config from the
 flat values; :meth:`Schema.markdown` writes the README's tables
@@ -31,6 +37,17 @@ from typing import Any, Iterable, Mapping
 
 OPTIONS = ('minimum', 'maximum', 'choices', 'read_only', 'field', 'aliases')
 
+
+class _FromConfig:
+    """The type of :data:`FROM_CONFIG`."""
+
+    def __repr__(self) -> str:
+        return 'FROM_CONFIG'
+
+
+#: A table entry's default that is the bound config dataclass field's default (module docstring).
+FROM_CONFIG = _FromConfig()
+
 #: The ``realtime_priority`` parameter every node of the loop declares.
 REALTIME_PRIORITY_PARAMETER = {
     'realtime_priority': ('SCHED_FIFO priority (1-98) of every thread of this node in real-time '
@@ -42,16 +59,18 @@ REALTIME_PRIORITY_PARAMETER = {
 }
 
 
-def monitor_rate_parameter(topics: str, read_only: bool = False, rule: str = '') -> tuple:
+def monitor_rate_parameter(topics: str, read_only: bool = False, rule: str = '',
+                           default: Any = 0.0) -> tuple:
     """The :mod:`gimbal_ros.schema` entry of a node's ``monitor_rate_hz`` parameter: the
     samples a second of its monitoring ``topics`` (:class:`gimbal_ros.decimation.StampDecimator`,
-    by the stamps); ``rule``: what else the node requires of it."""
+    by the stamps); ``rule``: what else the node requires of it; ``default``: 0.0, or
+    :data:`FROM_CONFIG` where a config holds it."""
     return (f'Samples a second of {topics} (Hz of stamp time): the samples whose stamps are '
             'whole multiples of 1/rate, so every node keeps the same stamps, a lockstep run '
             'repeats and a lost sample is counted missing; use a rate that divides the '
             f'simulator\'s rate_hz{rule}. For a real-time run with a recorder, where each message '
             'of a 1 kHz monitoring topic costs the loop a publish to another process; the loop '
-            'topics keep every sample. 0: every sample', 0.0,
+            'topics keep every sample. 0: every sample', default,
             {'minimum': 0.0, 'maximum': 100000.0, 'read_only': read_only})
 
 
@@ -65,6 +84,10 @@ def min_subscribers_parameter(topic: str, readers: str) -> tuple:
 
 class ParameterValueError(ValueError):
     """A parameter value outside its schema (the message names the parameter and the rule)."""
+
+
+class SchemaError(ValueError):
+    """A schema table that breaks a rule of :mod:`gimbal_ros.schema` (the message says which)."""
 
 
 @dataclass(frozen=True)
@@ -129,26 +152,56 @@ class Schema:
     node_name : str
         The node the table belongs to (README section, parameter files).
     table : mapping
-        ``{name: (description, default[, {options}])}`` (see the module docstring).
+        ``{name: (description, default or FROM_CONFIG[, {options}])}`` (module docstring).
+    configs : iterable of (str, type)
+        ``(prefix, config dataclass)`` pairs the parameters map to (module docstring): the
+        source of the :data:`FROM_CONFIG` defaults and the pairs :meth:`config` builds.
+
+    Raises
+    ------
+    SchemaError
+        An unknown option; a default written for a parameter that a config holds, or
+        :data:`FROM_CONFIG` for one that no config holds.
     """
 
-    def __init__(self, node_name: str, table: Mapping[str, tuple] | Iterable[Param]):
+    def __init__(self, node_name: str, table: Mapping[str, tuple] | Iterable[Param],
+                 configs: Iterable[tuple[str, type]] = ()):
         self.node_name = node_name
+        self.configs: tuple[tuple[str, type], ...] = tuple(configs)
         if isinstance(table, Mapping):
             params = []
             for name, entry in table.items():
                 options = dict(entry[2]) if len(entry) > 2 else {}
                 unknown = set(options) - set(OPTIONS)
                 if unknown:
-                    raise ValueError(f'{node_name}.{name}: unknown schema options {unknown}')
+                    raise SchemaError(f'{node_name}.{name}: unknown schema options {unknown}')
                 if 'choices' in options:
                     options['choices'] = tuple(options['choices'])
                 if 'aliases' in options:
                     options['aliases'] = tuple(dict(options['aliases']).items())
-                params.append(Param(name, entry[0], entry[1], **options))
+                default = self._default(name, entry[1], options.get('field'))
+                params.append(Param(name, entry[0], default, **options))
         else:
             params = list(table)
         self.params: dict[str, Param] = {p.name: p for p in params}
+
+    def _default(self, name: str, written: Any, field: str | None) -> Any:
+        """The default of parameter ``name``: ``written``, or its config field's default."""
+        held = [(cls, f) for prefix, cls in self.configs if name.startswith(prefix)
+                for f in dataclasses.fields(cls) if f.name == (field or name[len(prefix):])]
+        where = ' and '.join(f'{cls.__name__}.{f.name}' for cls, f in held)
+        if held and written is not FROM_CONFIG:
+            raise SchemaError(f'{self.node_name}.{name}: the default is {where}\'s; write '
+                              'FROM_CONFIG in the table (one value, stored once)')
+        if not held:
+            if written is FROM_CONFIG:
+                raise SchemaError(f'{self.node_name}.{name}: FROM_CONFIG, but none of the '
+                                  'configs has the field')
+            return written
+        values = [_parameter_value(f) for _, f in held]
+        if any(repr(v) != repr(values[0]) for v in values):
+            raise SchemaError(f'{self.node_name}.{name}: {where} have different defaults')
+        return values[0]
 
     def __iter__(self):
         return iter(self.params.values())
@@ -169,18 +222,19 @@ class Schema:
         if unknown:
             raise KeyError(f'{self.node_name}: no parameters {sorted(unknown)}')
         return Schema(self.node_name, [dataclasses.replace(p, default=defaults[p.name])
-                                       if p.name in defaults else p for p in self])
+                                       if p.name in defaults else p for p in self],
+                      self.configs)
 
     def merged(self, other: 'Schema') -> 'Schema':
         """This schema followed by ``other``'s parameters (one node, two tables)."""
         clash = set(self.params) & set(other.params)
         if clash:
-            raise ValueError(f'{self.node_name}: parameters declared twice: {sorted(clash)}')
-        return Schema(self.node_name, [*self, *other])
+            raise SchemaError(f'{self.node_name}: parameters declared twice: {sorted(clash)}')
+        return Schema(self.node_name, [*self, *other], self.configs + other.configs)
 
     def subset(self, names) -> 'Schema':
         """The parameters of this schema named in ``names`` (a schema or names), in order."""
-        return Schema(self.node_name, [p for p in self if p.name in names])
+        return Schema(self.node_name, [p for p in self if p.name in names], self.configs)
 
     def string_choices(self) -> dict[str, tuple[str, ...]]:
         """``{name: choices}`` of every string parameter with choices."""
@@ -198,8 +252,12 @@ class Schema:
         Each parameter maps to the field its ``field`` option names, else to its name without
         ``prefix``; list values become tuples (frozen configs hold tuples), integral
         fields get ints. ``fixed`` adds fields that are not parameters. The dataclass checks
-        its own invariants (and raises its own errors).
+        its own invariants (and raises its own errors). ``(prefix, cls)`` must be one of the
+        schema's ``configs`` (else :class:`SchemaError`): the pair its defaults come from.
         """
+        if (prefix, cls) not in self.configs:
+            raise SchemaError(f'{self.node_name}: ({prefix!r}, {cls.__name__}) is not one of '
+                              'the configs the schema names')
         fields = {f.name: f for f in dataclasses.fields(cls)}
         kwargs = dict(fixed)
         for p in self:
@@ -230,6 +288,28 @@ class Schema:
             lines.append(f'| `{p.name}` | {p.type_name} | `{_default_text(p.default)}` | '
                          f'{rule} | {description}{flags} |')
         return '\n'.join(lines)
+
+
+def _parameter_value(field: dataclasses.Field) -> Any:
+    """A config field's default as a ROS parameter value: a list for a tuple or an array, a
+    float for an integral default of a ``float`` field (the parameter's type follows it)."""
+    if field.default is not dataclasses.MISSING:
+        value = field.default
+    elif field.default_factory is not dataclasses.MISSING:
+        value = field.default_factory()
+    else:
+        raise SchemaError(f'{field.name}: the config field has no default')
+    if hasattr(value, 'tolist'):
+        value = value.tolist()
+    if isinstance(value, tuple):
+        value = list(value)
+    if isinstance(value, list):
+        kinds = {type(v) for v in value}
+        if float in kinds and kinds <= {int, float}:
+            value = [float(v) for v in value]
+    elif field.type in ('float', float) and type(value) is int:
+        value = float(value)
+    return value
 
 
 def _range_text(lo, hi) -> str:

@@ -82,8 +82,8 @@ class ScanConfig:
     """Sinusoidal LOS scan ``A_i sin(2 pi f_i t)`` per axis [az, el] around the LOS target."""
 
     enabled: bool = False
-    amplitude_rad: tuple = (0.0, 0.0)
-    frequency_hz: tuple = (0.2, 0.2)
+    amplitude_rad: tuple = (0.1, 0.05)
+    frequency_hz: tuple = (0.2, 0.3)
 
     def __post_init__(self):
         if len(self.amplitude_rad) != 2 or len(self.frequency_hz) != 2:

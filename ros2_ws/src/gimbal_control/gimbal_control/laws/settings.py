@@ -10,42 +10,42 @@ from typing import Any, Mapping
 import yaml
 
 from gimbal_model.dynamics import N_PARAMETERS
-from gimbal_ros.schema import Schema
+from gimbal_ros.schema import FROM_CONFIG, Schema
 
 from . import LawSettings
 from .config import (AdaptiveConfig, CommonConfig, ControllerConfigError, PidGains,
                      RobustConfig)
 
-#: Flat name -> (description with units, default[, schema options]), in declaration order.
+#: Flat name -> (description with units, default or FROM_CONFIG[, schema options]), in order.
 LAW_PARAMETERS: dict[str, tuple] = {
     'torque_limit_nm': ('Torque saturation per axis [az, el] (N m); default: URDF effort limits',
-                        [1.5, 1.5]),
+                        FROM_CONFIG),
     'friction_smoothing_rad_s': ('Velocity scale of the smooth sign tanh(qd/v) in friction '
-                                 'compensation (rad/s)', 0.005),
+                                 'compensation (rad/s)', FROM_CONFIG),
     'max_position_error_rad': ('Clamp of the position error the laws act on (rad): gentle '
-                               'recovery from large upsets', 0.05),
+                               'recovery from large upsets', FROM_CONFIG),
     'inverse_dynamics.kp': ('Computed-torque PID proportional gain K_P per axis (1/s^2), eq. (8)',
-                            [20.0, 20.0]),
+                            FROM_CONFIG),
     'inverse_dynamics.kd': ('Computed-torque PID derivative gain K_D per axis (1/s), eq. (8)',
-                            [5.0, 5.0]),
+                            FROM_CONFIG),
     'inverse_dynamics.ki': ('Computed-torque PID integral gain K_I per axis (1/s^3), eq. (8)',
-                            [0.4, 0.2]),
-    'robust.kp': ('Robust law K_P per axis (1/s^2), eq. (25)', [20.0, 20.0]),
-    'robust.kd': ('Robust law K_D per axis (1/s), eq. (25)', [5.0, 5.0]),
+                            FROM_CONFIG),
+    'robust.kp': ('Robust law K_P per axis (1/s^2), eq. (25)', FROM_CONFIG),
+    'robust.kd': ('Robust law K_D per axis (1/s), eq. (25)', FROM_CONFIG),
     'robust.ki': ('Robust law K_I per axis (1/s^3), eq. (25); > 0 so that H is Hurwitz',
-                  [0.4, 0.2]),
-    'robust.rho': ('Uncertainty bound rho (rad/s^2), eq. (33)', 10.0),
-    'robust.epsilon': ('Boundary-layer width on |G^T Q zeta|, eq. (33b)', 0.04),
-    'robust.p_scale': ('P = p_scale * I in H^T Q + Q H = -P, eq. (31)', 1.0),
+                  FROM_CONFIG),
+    'robust.rho': ('Uncertainty bound rho (rad/s^2), eq. (33)', FROM_CONFIG),
+    'robust.epsilon': ('Boundary-layer width on |G^T Q zeta|, eq. (33b)', FROM_CONFIG),
+    'robust.p_scale': ('P = p_scale * I in H^T Q + Q H = -P, eq. (31)', FROM_CONFIG),
     'robust.mass_matrix_estimate': ("D_hat: 'nominal' model D(q) or 'constant' (eq. (14))",
-                                    'nominal', {'choices': ('nominal', 'constant')}),
-    'adaptive.lambda': ('Sliding-surface gain Lambda per axis (1/s), eq. (35)', [5.0, 5.0],
+                                    FROM_CONFIG, {'choices': ('nominal', 'constant')}),
+    'adaptive.lambda': ('Sliding-surface gain Lambda per axis (1/s), eq. (35)', FROM_CONFIG,
                         {'field': 'lambda_'}),
-    'adaptive.kd': ('Damping gain K_D on s per axis (N m s/rad), eq. (38)', [2.5, 2.5]),
+    'adaptive.kd': ('Damping gain K_D on s per axis (N m s/rad), eq. (38)', FROM_CONFIG),
     'adaptive.km': (f'Adaptation weights K_m, {N_PARAMETERS} values (Gamma = 1/K_m; .inf '
-                    'freezes a parameter), eq. (43)', [0.01] * N_PARAMETERS),
+                    'freezes a parameter), eq. (43)', FROM_CONFIG),
     'adaptive.bound_ratio': ('Projection box of pi_hat around the nominal model (factor > 1)',
-                             2.0),
+                             FROM_CONFIG),
 }
 
 
@@ -61,7 +61,9 @@ for _name in PAPER_DEFAULT_GAINS:
                              '(config/gains_tuned.yaml holds the tuned set)', *_rest)
 
 #: The laws' parameters of the controller node (:mod:`gimbal_ros.schema`).
-LAW_SCHEMA = Schema('gimbal_controller', LAW_PARAMETERS)
+LAW_SCHEMA = Schema('gimbal_controller', LAW_PARAMETERS, configs=(
+    ('', CommonConfig), ('inverse_dynamics.', PidGains), ('robust.', PidGains),
+    ('robust.', RobustConfig), ('adaptive.', AdaptiveConfig)))
 
 
 def settings_from_flat(values: Mapping[str, Any]) -> LawSettings:
