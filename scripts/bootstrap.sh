@@ -43,8 +43,10 @@ build_hash=$(cd ros2_ws/src && find . -type f ! -name '*.pyc' ! -path '*/__pycac
 if [ "$build_hash" != "$(cat ros2_ws/.bootstrap-stamp-build 2>/dev/null || true)" ] \
    || [ ! -f ros2_ws/install/setup.bash ]; then
   echo "[bootstrap] colcon build"
-  (cd ros2_ws && colcon build --event-handlers console_cohesion- summary+ >/tmp/gimbal-colcon-$$.log 2>&1) \
-    || { cat /tmp/gimbal-colcon-$$.log; exit 1; }
+  colcon_log=$(mktemp -t gimbal-colcon.XXXXXX)   # shown and kept only if the build fails
+  (cd ros2_ws && colcon build --event-handlers console_cohesion- summary+ >"$colcon_log" 2>&1) \
+    || { cat "$colcon_log"; echo "[bootstrap] colcon build failed; its log: $colcon_log"; exit 1; }
+  rm -f "$colcon_log"
   echo "$build_hash" > ros2_ws/.bootstrap-stamp-build
 fi
 # Compile (or, when the numba cache is current, just load) the kernels the nodes run, so that no

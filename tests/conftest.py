@@ -24,6 +24,14 @@ def rng():
     return np.random.default_rng(20261213)
 
 
+@pytest.fixture(autouse=True, scope='session')
+def _node_logs_in_pytest_tmp(tmp_path_factory):
+    """The output of every node a test starts goes to pytest's temporary directory (it keeps
+    the last three runs), not loose into /tmp."""
+    os.environ['GIMBAL_NODE_LOG_DIR'] = str(tmp_path_factory.mktemp('node_logs'))
+    yield
+
+
 @pytest.fixture(autouse=True)
 def _no_node_outlives_its_test():
     """Stop any node a test started and left running (e.g. an assertion between its start and

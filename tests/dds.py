@@ -1,8 +1,11 @@
 """Helpers for tests that start real nodes over DDS (localhost only, private domain)."""
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
 import subprocess
+import tempfile
 import threading
 import time
 
@@ -88,6 +91,22 @@ def _fmt(value) -> str:
     return str(value)
 
 
+#: Where a :class:`NodeProcess` writes its node's output by default: ``$GIMBAL_NODE_LOG_DIR``
+#: (conftest.py sets it to a directory of pytest's, which keeps its last three runs), else (a
+#: benchmark) a temporary directory removed at exit. Nothing is left to pile up in /tmp.
+LOG_DIR: str | None = None
+
+
+def _log_dir() -> str:
+    global LOG_DIR
+    if LOG_DIR is None:
+        LOG_DIR = os.environ.get('GIMBAL_NODE_LOG_DIR') or ''
+        if not LOG_DIR:
+            LOG_DIR = tempfile.mkdtemp(prefix='gimbal-node-logs-')
+            atexit.register(shutil.rmtree, LOG_DIR, True)
+    return LOG_DIR
+
+
 #: Every NodeProcess started; conftest.py stops those a test left running (a test that fails
 #: between starting nodes and stopping them must not leave a node on the domain for the next).
 STARTED: list = []
@@ -96,7 +115,7 @@ STARTED: list = []
 class NodeProcess:
     """A node started as its installed executable (what ``ros2 run`` runs)."""
 
-    def __init__(self, pkg, exe, params=None, params_file=None, log_dir='/tmp', env=None,
+    def __init__(self, pkg, exe, params=None, params_file=None, log_dir=None, env=None,
                  prefix=()):
         STARTED.append(self)
         args = [*prefix, executable(pkg, exe), '--ros-args']
@@ -105,7 +124,8 @@ class NodeProcess:
         for k, v in (params or {}).items():
             args += ['-p', f'{k}:={_fmt(v)}']
         env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST', **(env or {}))
-        self.log_path = os.path.join(log_dir, f'{exe}-{os.getpid()}-{time.time_ns()}.log')
+        self.log_path = os.path.join(log_dir or _log_dir(),
+                                     f'{exe}-{os.getpid()}-{time.time_ns()}.log')
         self.log = open(self.log_path, 'w')
         self.proc = subprocess.Popen(args, stdout=self.log, stderr=subprocess.STDOUT, env=env)
 
