@@ -68,6 +68,7 @@ def test_schema_defaults_equal_the_core_config_defaults():
 
 @dataclass(frozen=True)
 class _Toy:
+    required_rad: float
     gain: float = 2
     limits_rad: tuple = (0, 1.5)
     count: int = 3
@@ -77,19 +78,22 @@ class _Toy:
 def test_a_config_held_default_is_taken_from_the_config_and_written_nowhere_else():
     toy = Schema('toy', {'toy.gain': ('g', FROM_CONFIG), 'toy.limits_rad': ('l', FROM_CONFIG),
                          'toy.n': ('n', FROM_CONFIG, {'field': 'count'}),
-                         'other': ('o', 0.5)}, configs=[('toy.', _Toy)])
+                         'toy.required_rad': ('r', 0.25), 'other': ('o', 0.5)},
+                 configs=[('toy.', _Toy)])
     # A float field's integral default is a double parameter; a tuple with a float, double[].
+    # A field without a default takes the table's value.
     assert toy.defaults == {'toy.gain': 2.0, 'toy.limits_rad': [0.0, 1.5], 'toy.n': 3,
-                            'other': 0.5}
+                            'toy.required_rad': 0.25, 'other': 0.5}
     assert type(toy['toy.gain'].default) is float and toy['toy.limits_rad'].type_name == \
         'double[]' and toy['toy.n'].type_name == 'integer'
-    assert toy.config(_Toy, {'toy.n': 5}, 'toy.') == _Toy(count=5, limits_rad=(0.0, 1.5))
+    assert toy.config(_Toy, {'toy.n': 5}, 'toy.') == _Toy(0.25, count=5, limits_rad=(0.0, 1.5))
     assert toy.with_defaults(other=1.0).merged(Schema('x', {})).configs == toy.configs
     with pytest.raises(SchemaError, match=r"toy.mode: the default is _Toy.mode's; write "
                        'FROM_CONFIG'):
         Schema('toy', {'toy.mode': ('m', 'a')}, configs=[('toy.', _Toy)])
-    with pytest.raises(SchemaError, match='toy.other: FROM_CONFIG, but none of the configs'):
-        Schema('toy', {'toy.other': ('o', FROM_CONFIG)}, configs=[('toy.', _Toy)])
+    for name in ('toy.other', 'toy.required_rad'):
+        with pytest.raises(SchemaError, match=f'{name}: FROM_CONFIG, but none of the configs'):
+            Schema('toy', {name: ('o', FROM_CONFIG)}, configs=[('toy.', _Toy)])
     with pytest.raises(SchemaError, match=r"\('x.', _Toy\) is not one of the configs"):
         toy.config(_Toy, {}, 'x.')
 

@@ -186,9 +186,12 @@ class Schema:
         self.params: dict[str, Param] = {p.name: p for p in params}
 
     def _default(self, name: str, written: Any, field: str | None) -> Any:
-        """The default of parameter ``name``: ``written``, or its config field's default."""
+        """The default of parameter ``name``: its config field's default, or ``written`` where
+        no config holds one (a field without a default takes the table's value)."""
         held = [(cls, f) for prefix, cls in self.configs if name.startswith(prefix)
-                for f in dataclasses.fields(cls) if f.name == (field or name[len(prefix):])]
+                for f in dataclasses.fields(cls) if f.name == (field or name[len(prefix):])
+                and (f.default is not dataclasses.MISSING or
+                     f.default_factory is not dataclasses.MISSING)]
         where = ' and '.join(f'{cls.__name__}.{f.name}' for cls, f in held)
         if held and written is not FROM_CONFIG:
             raise SchemaError(f'{self.node_name}.{name}: the default is {where}\'s; write '
@@ -196,7 +199,7 @@ class Schema:
         if not held:
             if written is FROM_CONFIG:
                 raise SchemaError(f'{self.node_name}.{name}: FROM_CONFIG, but none of the '
-                                  'configs has the field')
+                                  'configs has a default for it')
             return written
         values = [_parameter_value(f) for _, f in held]
         if any(repr(v) != repr(values[0]) for v in values):
@@ -293,12 +296,8 @@ class Schema:
 def _parameter_value(field: dataclasses.Field) -> Any:
     """A config field's default as a ROS parameter value: a list for a tuple or an array, a
     float for an integral default of a ``float`` field (the parameter's type follows it)."""
-    if field.default is not dataclasses.MISSING:
-        value = field.default
-    elif field.default_factory is not dataclasses.MISSING:
-        value = field.default_factory()
-    else:
-        raise SchemaError(f'{field.name}: the config field has no default')
+    value = (field.default if field.default is not dataclasses.MISSING else
+             field.default_factory())
     if hasattr(value, 'tolist'):
         value = value.tolist()
     if isinstance(value, tuple):
