@@ -100,10 +100,10 @@ LOG_DIR: str | None = None
 def _log_dir() -> str:
     global LOG_DIR
     if LOG_DIR is None:
-        LOG_DIR = os.environ.get('GIMBAL_NODE_LOG_DIR') or ''
-        if not LOG_DIR:
-            LOG_DIR = tempfile.mkdtemp(prefix='gimbal-node-logs-')
-            atexit.register(shutil.rmtree, LOG_DIR, True)
+        LOG_DIR = os.environ.get('GIMBAL_NODE_LOG_DIR')
+    if not LOG_DIR:
+        LOG_DIR = tempfile.mkdtemp(prefix='gimbal-node-logs-')
+        atexit.register(shutil.rmtree, LOG_DIR, True)
     return LOG_DIR
 
 

@@ -189,7 +189,7 @@ class Schema:
         """The default of parameter ``name``: its config field's default, or ``written`` where
         no config holds one (a field without a default takes the table's value)."""
         held = [(cls, f) for prefix, cls in self.configs if name.startswith(prefix)
-                for f in dataclasses.fields(cls) if f.name == (field or name[len(prefix):])
+                for f in dataclasses.fields(cls) if f.name == _field_name(name, prefix, field)
                 and (f.default is not dataclasses.MISSING or
                      f.default_factory is not dataclasses.MISSING)]
         where = ' and '.join(f'{cls.__name__}.{f.name}' for cls, f in held)
@@ -266,7 +266,7 @@ class Schema:
         for p in self:
             if not p.name.startswith(prefix):
                 continue
-            key = p.field or p.name[len(prefix):]
+            key = _field_name(p.name, prefix, p.field)
             if key not in fields:
                 continue
             value = p.normalize(values.get(p.name, p.default))
@@ -291,6 +291,12 @@ class Schema:
             lines.append(f'| `{p.name}` | {p.type_name} | `{_default_text(p.default)}` | '
                          f'{rule} | {description}{flags} |')
         return '\n'.join(lines)
+
+
+def _field_name(name: str, prefix: str, field: str | None) -> str:
+    """The config field parameter ``name`` maps to under ``prefix``: its ``field`` option, else
+    its name without the prefix."""
+    return field or name[len(prefix):]
 
 
 def _parameter_value(field: dataclasses.Field) -> Any:
