@@ -16,21 +16,21 @@ import time
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
 
 from gimbal_ros.cdr import (Float64ArrayCodec, StreamDecoder, decode_float64_array,
-                            decode_imu, decode_joint_state, encode_diagnostic_array)
+                            encode_diagnostic_array)
 from gimbal_ros.decimation import StampDecimator
 from gimbal_ros.diagnostics import OK, STALE, WARN, RollingStats
 from gimbal_ros.gc_pauses import process_gc_pauses
 from gimbal_ros.messages import (MAX_ACCELERATION_RAD_S2, MAX_ANGLE_RAD, MAX_RATE_RAD_S,
-                                 TORQUE_LAYOUT, MessageError, Throttle, bounded, finite_array,
+                                 TORQUE_LAYOUT, MessageError, bounded, finite_array,
                                  float_array, labelled_array, parse_joint_state,
                                  quaternion_matrix, stamp_to_ns, stamp_to_s, vector3)
+from gimbal_ros.loop_node import LoopNode
 from gimbal_ros.parameters import declare_all, guarded
-from gimbal_ros.runtime import apply_realtime_priority, steady_clock
+from gimbal_ros.runtime import steady_clock
 from gimbal_ros.qos import LOOP_QOS, STREAM_QOS
 from gimbal_ros.start_gate import StartGate
 
@@ -48,23 +48,16 @@ STATE_FIELDS = ('law_index', 'e_az_rad', 'e_el_rad', 'e_dot_az_rad_s', 'e_dot_el
                 'tau_az_nm', 'tau_el_nm', 'sat_az', 'sat_el', 'compute_time_s', 'stamp_s')
 
 
-class GimbalControllerNode(Node):
+class GimbalControllerNode(LoopNode):
     """Thin adapter: messages, clocks and parameters around :class:`LawSelector`."""
 
     def __init__(self, **kwargs):
-        super().__init__('gimbal_controller', **kwargs)
-        self.throttle = Throttle(self.get_logger())
-        # One decoder per 1 kHz stream: its messages are alike (gimbal_ros.cdr.StreamDecoder).
-        self.decode_state, self.decode_imu = (StreamDecoder(decode_joint_state),
-                                              StreamDecoder(decode_imu))
+        super().__init__('gimbal_controller', NODE_SCHEMA, **kwargs)
         self.decode_reference = StreamDecoder(decode_float64_array)
-        node_values = declare_all(self, NODE_SCHEMA)
-        apply_realtime_priority(self, node_values['realtime_priority'],
-                                realtime=not self.get_parameter('use_sim_time').value)
+        node_values = self.node_values = self.values
         nominal = controller_model(node_values)
         self.schema = controller_schema(nominal)
         self.law_values = declare_all(self, self.schema.subset(LAW_SCHEMA))
-        self.node_values = node_values
         try:
             settings = settings_from_flat(self.law_values)
             self.core = build_core(nominal, settings, node_values)

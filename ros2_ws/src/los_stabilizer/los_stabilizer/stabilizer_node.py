@@ -40,7 +40,6 @@ import math
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, PoseStamped, QuaternionStamped, Vector3Stamped
-from rclpy.node import Node
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
@@ -49,17 +48,17 @@ from gimbal_model.checks import all_finite
 from gimbal_model.kinematics import inverse_kinematics, los_vector
 from gimbal_model.params import load_params
 from gimbal_model.frames import CAMERA_FRAME as PAYLOAD_FRAME
-from gimbal_ros.cdr import (Float64ArrayCodec, StreamDecoder, decode_imu, decode_joint_state,
-                            encode_diagnostic_array)
+from gimbal_ros.cdr import Float64ArrayCodec, StreamDecoder, decode_imu, encode_diagnostic_array
 from gimbal_ros.messages import (MAX_RATE_RAD_S, REFERENCE_LAYOUT, TIMED_TARGET_LABEL,
-                                 MessageError, Throttle, is_timed_target,
+                                 MessageError, is_timed_target,
                                  quaternion_matrix, vector3,
                                  finite_array, labelled_array,
                                  parse_joint_state, stamp_to_ns, stamp_to_s)
-from gimbal_ros.parameters import declare_all, guarded
+from gimbal_ros.loop_node import LoopNode
+from gimbal_ros.parameters import guarded
 from gimbal_ros.decimation import StampDecimator
 from gimbal_ros.diagnostics import OK, WARN
-from gimbal_ros.runtime import apply_realtime_priority, steady_clock
+from gimbal_ros.runtime import steady_clock
 from gimbal_ros.start_gate import StartGate
 from gimbal_ros.qos import CONTROL_QOS, STREAM_QOS
 
@@ -86,19 +85,12 @@ def _remember(recent: dict, key: int, value, keep: int = 50) -> None:
         del recent[next(iter(recent))]
 
 
-class LosStabilizerNode(Node):
+class LosStabilizerNode(LoopNode):
     """Thin adapter around :class:`OuterLoop`."""
 
     def __init__(self, **kwargs):
-        super().__init__('los_stabilizer', **kwargs)
-        self.throttle = Throttle(self.get_logger())
-        # One decoder per 1 kHz stream: its messages are alike (gimbal_ros.cdr.StreamDecoder).
-        self.decode_state, self.decode_imu = (StreamDecoder(decode_joint_state),
-                                              StreamDecoder(decode_imu))
+        super().__init__('los_stabilizer', STABILIZER_SCHEMA, **kwargs)
         self.decode_payload = StreamDecoder(decode_imu)
-        self.values = declare_all(self, STABILIZER_SCHEMA)
-        apply_realtime_priority(self, self.values['realtime_priority'],
-                                realtime=not self.get_parameter('use_sim_time').value)
         params = load_params(self.values['model.params_file'] or None)
         self.joint_limits = tuple(zip(params.lower_limit_rad, params.upper_limit_rad))
         try:
