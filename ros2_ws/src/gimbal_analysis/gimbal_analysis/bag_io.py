@@ -41,7 +41,6 @@ class BagData:
     ctl_t: np.ndarray = None         # time of each controller_state (see read_bag)
     ctl_fields: tuple = ()
     ctl: np.ndarray = None           # (M, k) controller_state, common fields only
-    law_extra: dict = field(default_factory=dict)
     tau_t: np.ndarray = None
     tau: np.ndarray = None
     ref_t: np.ndarray = None

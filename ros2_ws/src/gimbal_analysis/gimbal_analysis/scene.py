@@ -14,14 +14,13 @@ import numpy as np
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, \
     QosTime
 
-from gimbal_model.frames import FRAME_TREE, GimbalFrames
+from gimbal_model.frames import GimbalFrames
 from gimbal_model.rotations import quaternion_matrix, quaternion_xyzw
 from gimbal_model.urdf_io import default_urdf_path
 from gimbal_ros.cdr import decode_imu, decode_joint_state
 
 TF_TOPIC, DESCRIPTION_TOPIC = '/tf', '/robot_description'
 TF_TYPE, DESCRIPTION_TYPE = 'tf2_msgs/msg/TFMessage', 'std_msgs/msg/String'
-FRAMES = FRAME_TREE
 
 
 def _qos(depth: int, durability: QosDurability) -> Qos:

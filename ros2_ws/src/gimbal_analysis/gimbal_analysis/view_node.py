@@ -137,7 +137,6 @@ class GimbalView(Node):
             raise SystemExit(f'gimbal_view: cannot serve on {v["host"]}:{v["port"]}: {exc}') \
                 from None
         self.port = self.server.port
-        self._foxglove = foxglove
         for topic in dict.fromkeys((*v['topics'], self.base_topic)):
             self.create_subscription(message_class(STACK_TOPICS[topic]), topic,
                                      self._callback(topic), VIEW_QOS, raw=True)

@@ -132,7 +132,6 @@ class GimbalManagerProtocol:
         self.secondary = None  # (sysid, compid) or None
         self.home = tuple(home_lat_lon_alt)
         self.manual_max_rate_rad_s = float(manual_max_rate_rad_s)
-        self.denied = 0
 
     def in_control(self, sender) -> bool:
         """Whether ``sender`` (sysid, compid) may command: no primary yet, or the primary or
@@ -145,7 +144,6 @@ class GimbalManagerProtocol:
         (params 3, 4) each, ``-1`` leave, ``-2`` the sender, ``-3`` release, else that system.
         Both are checked before either changes. Returns the MAV_RESULT."""
         if not self.in_control(sender):
-            self.denied += 1
             return F.MAV_RESULT_DENIED
         keep = object()
         new = []

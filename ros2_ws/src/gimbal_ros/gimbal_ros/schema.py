@@ -239,10 +239,6 @@ class Schema:
         """The parameters of this schema named in ``names`` (a schema or names), in order."""
         return Schema(self.node_name, [p for p in self if p.name in names], self.configs)
 
-    def string_choices(self) -> dict[str, tuple[str, ...]]:
-        """``{name: choices}`` of every string parameter with choices."""
-        return {p.name: p.choices for p in self if p.choices is not None}
-
     def check(self, values: Mapping[str, Any]) -> None:
         """Check the values of known parameters (unknown names are not this schema's)."""
         for name, value in values.items():

@@ -33,21 +33,13 @@ class BaseMotionError(ValueError):
 
 
 @jitable
-def body_rate_and_acceleration(e, e_dot, e_ddot) -> tuple:
+def body_rate_from_trig(cr: float, sr: float, cp: float, sp: float, e_dot, e_ddot) -> tuple:
     """``omega_B = E(e) e_dot`` and its exact time derivative ``E_dot e_dot + E e_ddot``, as
-    two 3-tuples.
+    two 3-tuples, from the cosines and sines of roll and pitch.
 
     ZYX Euler angles: ``E = [[1, 0, -sp], [0, cr, sr cp], [0, -sr, cr cp]]`` (rows give
     ``p, q, r`` of the body rate); written out in scalars (called at every integrator stage).
     """
-    r, p = float(e[0]), float(e[1])
-    return body_rate_from_trig(math.cos(r), math.sin(r), math.cos(p), math.sin(p), e_dot,
-                               e_ddot)
-
-
-@jitable
-def body_rate_from_trig(cr: float, sr: float, cp: float, sp: float, e_dot, e_ddot) -> tuple:
-    """:func:`body_rate_and_acceleration` from the cosines and sines of roll and pitch."""
     rd, pd, yd = float(e_dot[0]), float(e_dot[1]), float(e_dot[2])
     rdd, pdd, ydd = float(e_ddot[0]), float(e_ddot[1]), float(e_ddot[2])
     omega = (rd - sp * yd, cr * pd + sr * cp * yd, -sr * pd + cr * cp * yd)
@@ -81,9 +73,10 @@ class SumOfSines:
         object.__setattr__(self, '_aw', a * w)
         object.__setattr__(self, '_aww', a * w * w)
 
-    def evaluate(self, t: float):
-        """``(e, e_dot, e_ddot)`` at ``t`` (s): each (3,) in rad, rad/s, rad/s^2."""
-        return sum_of_sines(t, self.amplitude_rad, self._w, self._aw, self._aww, self.phase_rad)
+    def kernel_arrays(self) -> tuple:
+        """The arguments after ``t`` of :func:`sum_of_sines`: ``A`` (rad), ``w`` (rad/s),
+        ``A w``, ``A w^2`` and the phase (rad), each (3, K), the products formed once."""
+        return self.amplitude_rad, self._w, self._aw, self._aww, self.phase_rad
 
 
 @jitable
@@ -419,8 +412,7 @@ class BaseMotion:
                           *tabulate(*read_record(cfg.bag, cfg.topic), gravity_m_s2, GRID_S))
             except RecordedMotionError as exc:
                 raise BaseMotionError(str(exc)) from None
-        self._kernel_args = BaseMotionArgs(PROFILE_CODES[cfg.profile], sines.amplitude_rad,
-                                           sines._w, sines._aw, sines._aww, sines.phase_rad,
+        self._kernel_args = BaseMotionArgs(PROFILE_CODES[cfg.profile], *sines.kernel_arrays(),
                                            window, *vib, *record, path.as_array())
         self._state_kernel = fixed_type_kernel(base_state_kernel, 0.0, self._kernel_args)
 

@@ -116,9 +116,6 @@ class ComputedTorqueLaw(ControlLaw):
     step itself is :func:`gimbal_control.laws.kernels.computed_torque_kernel`.
     """
 
-    #: Whether the Lyapunov robustifying term ``w`` is added (the robust law).
-    robust_term_enabled = False
-
     def __init__(self, nominal, common, gains):
         super().__init__(nominal, common)
         self.gains = gains

@@ -48,7 +48,6 @@ class RobustLaw(ComputedTorqueLaw):
 
     name = 'robust'
     extra_names = ('w_az', 'w_el', 'gtqz_norm', 'int_e_az', 'int_e_el')
-    robust_term_enabled = True
 
     def __init__(self, nominal, common: CommonConfig, gains: PidGains, robust: RobustConfig):
         super().__init__(nominal, common, gains)
