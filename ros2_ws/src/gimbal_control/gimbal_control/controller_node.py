@@ -54,13 +54,12 @@ class GimbalControllerNode(LoopNode):
     def __init__(self, **kwargs):
         super().__init__('gimbal_controller', NODE_SCHEMA, **kwargs)
         self.decode_reference = StreamDecoder(decode_float64_array)
-        node_values = self.node_values = self.values
-        nominal = controller_model(node_values)
+        nominal = controller_model(self.values)
         self.schema = controller_schema(nominal)
         self.law_values = declare_all(self, self.schema.subset(LAW_SCHEMA))
         try:
             settings = settings_from_flat(self.law_values)
-            self.core = build_core(nominal, settings, node_values)
+            self.core = build_core(nominal, settings, self.values)
         except ControllerConfigError as exc:
             raise SystemExit(f'gimbal_controller: invalid start-up parameters: {exc}') from exc
         self.selector = self.core.selector
@@ -83,7 +82,7 @@ class GimbalControllerNode(LoopNode):
         qos = STREAM_QOS
         self.pub_torque = self.create_publisher(Float64MultiArray, '/gimbal/torque_command', qos)
         self.pub_state = self.create_publisher(Float64MultiArray, '/gimbal/controller_state', qos)
-        self.state_decimator = StampDecimator(self.node_values['monitor_rate_hz'])
+        self.state_decimator = StampDecimator(self.values['monitor_rate_hz'])
         self.pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.published = {'/gimbal/torque_command': 0, '/gimbal/controller_state': 0}
         # Raw (serialized) subscriptions, read by gimbal_ros.cdr: no rclpy message objects.
@@ -105,7 +104,7 @@ class GimbalControllerNode(LoopNode):
         self.create_timer(1.0, self._publish_diagnostics, clock=steady)
         # Joint states are taken once the torque reaches its readers (the simulator, a
         # recorder): the simulator's state 0 waits for this subscription (min_subscribers).
-        self.gate = StartGate(self, [(self.pub_torque, node_values['min_torque_subscribers'])],
+        self.gate = StartGate(self, [(self.pub_torque, self.values['min_torque_subscribers'])],
                               self._subscribe_states)
         self.get_logger().info(f'controller {self.selector.active_name!r} ready')
 
@@ -139,7 +138,7 @@ class GimbalControllerNode(LoopNode):
             self.get_logger().info(f"switched to {changes['controller']!r} (bumpless)")
         for k in ('state_timeout_s', 'reference_timeout_s', 'reference_sync', 'monitor_rate_hz'):
             if k in changes:
-                self.node_values[k] = changes[k]
+                self.values[k] = changes[k]
         if 'monitor_rate_hz' in changes:
             self.state_decimator.set_rate(changes['monitor_rate_hz'])
         if 'gravity_compensation' in changes:
@@ -218,11 +217,11 @@ class GimbalControllerNode(LoopNode):
                                         f'<= {last:.6f})')
             return
         if self.last_state_clock is None:
-            timeout_s = self.node_values['state_timeout_s']
+            timeout_s = self.values['state_timeout_s']
             self.get_logger().info(f'first joint state (stamp {stamp:.6f} s): the state '
                                    f'watchdog ({timeout_s:g} s) is armed')
         now = self.last_state_clock = self._now_s()
-        if self.node_values['reference_sync'] and not self._inputs_ready(stamp):
+        if self.values['reference_sync'] and not self._inputs_ready(stamp):
             if self.pending_state is not None:  # reference never came: use the last one
                 self._control(*self.pending_state, now)
             self.pending_state = (state, stamp, t_rx)
@@ -260,7 +259,7 @@ class GimbalControllerNode(LoopNode):
             self.reference = (state[0].copy(), np.zeros(2), np.zeros(2))
             self.reference_time = now_s
             self.get_logger().info('no reference yet: holding the current position')
-        elif now_s - self.reference_time > self.node_values['reference_timeout_s'] and \
+        elif now_s - self.reference_time > self.values['reference_timeout_s'] and \
                 np.any(self.reference[1:]):
             self.throttle.warn('ref_timeout', 'reference timed out: holding its last position')
             self.reference = (self.reference[0], np.zeros(2), np.zeros(2))
@@ -269,12 +268,12 @@ class GimbalControllerNode(LoopNode):
     def _watchdog(self) -> None:
         if self.core.stopped or self.last_state_clock is None:
             return
-        if self._now_s() - self.last_state_clock > self.node_values['state_timeout_s']:
+        if self._now_s() - self.last_state_clock > self.values['state_timeout_s']:
             self.core.stop()
             self.pub_torque.publish(float_array(np.zeros(2), TORQUE_LAYOUT))
             self.published['/gimbal/torque_command'] += 1
             self.get_logger().warning(
-                f"no joint state for {self.node_values['state_timeout_s']} s: zero torque, "
+                f"no joint state for {self.values['state_timeout_s']} s: zero torque, "
                 'stopped until states return')
 
     def _publish_diagnostics(self) -> None:
