@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, MultiArrayLayout
@@ -144,13 +145,11 @@ class Throttle:
     that moves; in lockstep sim time may stand still)."""
 
     def __init__(self, logger, period_s: float = 1.0):
-        import time
-        self._time = time.monotonic
         self.logger, self.period, self.last, self.counts = logger, period_s, {}, {}
 
     def warn(self, key: str, text: str) -> None:
         self.counts[key] = self.counts.get(key, 0) + 1
-        now = self._time()
+        now = time.monotonic()
         if now - self.last.get(key, -1e9) >= self.period:
             suffix = f' ({self.counts[key]} so far)' if self.counts[key] > 1 else ''
             self.logger.warning(text + suffix)
