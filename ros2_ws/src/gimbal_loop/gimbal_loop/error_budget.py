@@ -1,8 +1,9 @@
 """The LOS error budget of a world: each error source alone, then all together, per law.
 
-``python -m gimbal_loop.error_budget [--world realistic] [--out DIR] [--duration S]`` runs the
-standard shake (0.05 rad at 1 Hz on roll, pitch and yaw, phases 0/1/2 rad; LOS held at azimuth
-0.3, polar angle 1.2; tuned gains; the controller's model 30 % off in inertia and the URDF's
+``python -m gimbal_loop.error_budget [--world realistic] [--gains tuned|paper] [--out DIR]
+[--duration S]`` runs the standard shake (0.05 rad at 1 Hz on roll, pitch and yaw, phases 0/1/2
+rad; LOS held at azimuth 0.3, polar angle 1.2; the tuned gains by default, the paper's section-6
+gains with ``--gains paper``; the controller's model 30 % off in inertia and the URDF's
 friction) on the compiled offline loop (the nodes' kernels, :mod:`gimbal_loop.compiled_loop`)
 with the ideal world plus one source of the chosen world at a time, then with the whole world
 (on the IMU's attitude, and on the stabilizer's own estimate), and writes ``error_budget.md``,
@@ -34,6 +35,7 @@ from los_stabilizer.payload_reference import STABILIZATION_MODES
 from .experiments import metrics, shake_scenario
 
 LAWS = ('inverse_dynamics', 'robust', 'adaptive')
+GAIN_SETS = ('tuned', 'paper')
 
 
 def _keys(values: dict, *prefixes) -> dict:
@@ -85,11 +87,14 @@ def sources(world: dict) -> dict[str, dict]:
 
 
 def run_budget(world_name: str = 'realistic', duration_s: float = 10.0, laws=LAWS,
-               stabilization: str = 'indirect') -> list[dict]:
+               stabilization: str = 'indirect', gains: str = 'tuned') -> list[dict]:
     """One row per (source, law): ``none`` (the ideal world), each source alone, ``all``, and
     ``all`` with the stabilizer estimating the attitude itself from the raw gyro and
     accelerometer (``attitude.source: estimate``) instead of taking the IMU's. In the
-    ``direct`` and ``hybrid`` modes the payload gyro of the world is one more source."""
+    ``direct`` and ``hybrid`` modes the payload gyro of the world is one more source.
+    ``gains``: the gain set of every law (:data:`GAIN_SETS`)."""
+    if gains not in GAIN_SETS:
+        raise ValueError(f'gains must be one of {GAIN_SETS}, got {gains!r}')
     world = world_values(world_name)
     extra = {}
     if stabilization in ('direct', 'hybrid'):
@@ -102,11 +107,10 @@ def run_budget(world_name: str = 'realistic', duration_s: float = 10.0, laws=LAW
         attitude = AttitudeSourceConfig('estimate' if name == own else 'imu')
         for law in laws:
             t0 = time.perf_counter()
-            m = metrics(shake_scenario(law, 'tuned', stabilization, duration_s, engine='compiled',
+            m = metrics(shake_scenario(law, gains, stabilization, duration_s, engine='compiled',
                                        world=cfg, attitude=attitude))
-            rows.append(dict(source=name, law=law, wall_s=time.perf_counter() - t0,
-                             parameters=flat,
-                             **m))
+            rows.append(dict(source=name, law=law, gains=gains,
+                             wall_s=time.perf_counter() - t0, parameters=flat, **m))
     return rows
 
 
@@ -123,7 +127,7 @@ def table(rows, laws=LAWS) -> str:
     return '\n'.join(lines)
 
 
-def bar_chart(rows, path: str, laws=LAWS) -> None:
+def bar_chart(rows, path: str, laws=LAWS, gains: str = 'tuned') -> None:
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -138,7 +142,7 @@ def bar_chart(rows, path: str, laws=LAWS) -> None:
     ax.set_yticks(y + 0.4 - width / 2, names)
     ax.invert_yaxis()
     ax.set_xscale('log')
-    ax.set_xlabel('true LOS error RMS (mrad), standard shake, tuned gains')
+    ax.set_xlabel(f'true LOS error RMS (mrad), standard shake, {gains} gains')
     ax.axvline(1.0, color='k', lw=0.8, ls='--')
     ax.legend()
     ax.grid(True, axis='x', which='both', alpha=0.3)
@@ -154,25 +158,29 @@ def main(argv=None) -> int:
     ap.add_argument('--duration', type=float, default=10.0, help='sim seconds per run (10)')
     ap.add_argument('--stabilization', default='indirect', choices=STABILIZATION_MODES[1:],
                     help='the stabilizer mode (default indirect, the paper\'s)')
+    ap.add_argument('--gains', default='tuned', choices=GAIN_SETS,
+                    help='gain set of every law (default tuned; paper: section 6)')
     ap.add_argument('--out', default=os.path.join('runs', time.strftime('%Y%m%d-%H%M%S')),
                     help='output folder (default runs/<timestamp>)')
     args = ap.parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
     t0 = time.perf_counter()
-    rows = run_budget(args.world, args.duration, stabilization=args.stabilization)
-    text = (f'# LOS error budget: world {args.world}, standard shake, {args.duration:g} s, tuned '
-            f'gains, stabilization {args.stabilization}\n\nEach source of the world alone on the '
-            f'ideal world, then all of them '
-            f'(compiled offline loop; `python -m gimbal_loop.error_budget --world '
-            f'{args.world}`). LOS RMS: the true LOS against the world target; jitter: the same '
-            f'error about its mean (the constant pointing offset removed).\n\n'
-            + table(rows) + '\n')
-    for name, ext in (('error_budget.md', text), ):
-        with open(os.path.join(args.out, name), 'w', encoding='utf-8') as fh:
-            fh.write(ext)
+    rows = run_budget(args.world, args.duration, stabilization=args.stabilization,
+                      gains=args.gains)
+    options = ''.join(f' --{k} {v}' for k, v, default in (
+        ('world', args.world, None), ('gains', args.gains, 'tuned'),
+        ('stabilization', args.stabilization, 'indirect')) if v != default)
+    text = (f'# LOS error budget: world {args.world}, standard shake, {args.duration:g} s, '
+            f'{args.gains} gains, stabilization {args.stabilization}\n\nEach source of the world '
+            f'alone on the ideal world, then all of them (compiled offline loop; '
+            f'`python -m gimbal_loop.error_budget{options}`). LOS RMS: the true LOS against the '
+            f'world target; jitter: the same error about its mean (the constant pointing offset '
+            f'removed).\n\n' + table(rows) + '\n')
+    with open(os.path.join(args.out, 'error_budget.md'), 'w', encoding='utf-8') as fh:
+        fh.write(text)
     with open(os.path.join(args.out, 'error_budget.json'), 'w', encoding='utf-8') as fh:
         json.dump(rows, fh, indent=2)
-    bar_chart(rows, os.path.join(args.out, 'error_budget.png'))
+    bar_chart(rows, os.path.join(args.out, 'error_budget.png'), gains=args.gains)
     print(text)
     print(f'wrote {args.out}/error_budget.{{md,json,png}} ({time.perf_counter() - t0:.0f} s)')
     return 0
