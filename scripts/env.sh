@@ -15,7 +15,7 @@ export GIMBAL_NUMBA_CACHE=${GIMBAL_NUMBA_CACHE:-$GIMBAL_ROOT/.cache/numba}
 # of a fresh cache in 57 s instead of 78 s (warm_kernels --jobs 2; the offline loop 46.5 s
 # instead of 65.0 s) and gives bit-identical results (no fastmath: 148 000 values of three
 # realistic-world runs equal); the per-step kernels are as fast within 0-3 % and the compiled
-# loop within the machine's spread (README, "Measured figures", twelfth session). A cache
+# loop within the machine's spread (docs/measurements.md, twelfth session). A cache
 # entry is loaded whatever the level it was compiled at.
 export NUMBA_OPT=${NUMBA_OPT:-1}
 
