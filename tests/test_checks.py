@@ -13,7 +13,8 @@ def _cases(rng):
     out = [np.array([]), np.array([1.0]), np.zeros(2), np.zeros((3, 3)), np.ones(40)]
     for n in (1, 2, 3, 6, 16, 17, 40):
         for _ in range(30):
-            out.append(rng.choice(SPECIAL, size=n) * rng.choice([1.0, 1e-3, 1e3]))
+            with np.errstate(over='ignore'):  # 1e308 * 1e3 -> inf: one more special value
+                out.append(rng.choice(SPECIAL, size=n) * rng.choice([1.0, 1e-3, 1e3]))
     for _ in range(30):
         out.append(rng.choice(SPECIAL, size=(3, 3)))
     return out
