@@ -52,7 +52,7 @@ import numpy as np
 
 from gimbal_control.core import imu_sample_for, make_controller_core
 from gimbal_control.laws import LAW_NAMES, LAWS, ControllerConfigError
-from gimbal_control.laws.settings import gain_file, read_parameter_file
+from gimbal_control.laws.settings import GAIN_SETS, gain_file, read_parameter_file
 from gimbal_model.rotations import quaternion_matrix
 
 from .bag_io import read_bag
@@ -69,7 +69,7 @@ def controller_values(gains: str | None = None, params_files=(), overrides=()) -
     of ``params_files``, then ``overrides`` (``name:=value`` strings, YAML-typed values)."""
     import yaml
     values: dict = {}
-    files = ([gain_file(gains) if gains in ('paper', 'tuned') else gains] if gains else []) + \
+    files = ([gain_file(gains) if gains in GAIN_SETS else gains] if gains else []) + \
         list(params_files)
     for path in files:
         try:

@@ -23,6 +23,7 @@ import math
 import os
 import time
 
+from gimbal_control.laws.settings import GAIN_SETS
 from gimbal_model.params import GimbalParams
 from gimbal_sim.parameters import simulator_config
 from gimbal_sim.simulator import SimulatorConfig
@@ -35,7 +36,6 @@ from los_stabilizer.payload_reference import STABILIZATION_MODES
 from .experiments import metrics, shake_scenario
 
 LAWS = ('inverse_dynamics', 'robust', 'adaptive')
-GAIN_SETS = ('tuned', 'paper')
 
 
 def _keys(values: dict, *prefixes) -> dict:

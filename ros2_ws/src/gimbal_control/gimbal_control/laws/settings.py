@@ -117,8 +117,14 @@ def law_values(flat: Mapping[str, Any]) -> dict[str, Any]:
     return {k: flat[k] for k in flat if k in LAW_PARAMETERS}
 
 
+#: The gain sets shipped in ``config/gains_<name>.yaml``: ``tuned`` (the defaults of
+#: ``run_stack.sh``) and ``paper`` (section 6).
+GAIN_SETS = ('tuned', 'paper')
+
+
 def gain_file(name: str) -> str:
-    """Path of the shipped gain set ``name`` (``paper`` or ``tuned``): share dir or source tree."""
+    """Path of the shipped gain set ``name`` (one of :data:`GAIN_SETS`): share dir or source
+    tree."""
     import os
     candidates = [os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', '..', 'config')]
     try:
