@@ -65,6 +65,10 @@ def true_los_error(d: BagData):
 
 
 def bag_metrics(d: BagData) -> dict:
+    """Metrics of one recorded run: tracking error, true LOS error (from the truth topics),
+    settling time after the last command, torque RMS, high-frequency RMS and total
+    variation, saturation, loop rate and missing steps, message counts, run validity.
+    """
     fields = d.ctl_fields
     col = {name: i for i, name in enumerate(fields)}
     ctl = d.ctl
@@ -125,6 +129,7 @@ def run_validity(d: BagData) -> dict:
 
 
 def validity_line(name: str, v: dict) -> str:
+    """One line of what run ``name`` says of itself (:func:`run_validity` result ``v``)."""
     missing = ', '.join(f'{t} {n}' for t, n in v['missing'].items()) or 'none'
     late = '?' if v['late_steps'] is None else v['late_steps']
     stale = '?' if v['stale_steps'] is None else v['stale_steps']
@@ -202,6 +207,7 @@ def _fmt_pair(v, f='{:.4f}'):
 
 
 def summary_row(name: str, m: dict) -> dict:
+    """The comparison-table row of run ``name`` from its :func:`bag_metrics` ``m``."""
     los = m.get('los_error_true_mrad', {})
     return {'run': name, 'world': m['run_validity'].get('world', '?'),
             'law': m.get('law', '?'),
@@ -216,6 +222,7 @@ def summary_row(name: str, m: dict) -> dict:
 
 
 def markdown_table(rows: list[dict]) -> str:
+    """The comparison table (``comparison.md``) of :func:`summary_row` rows."""
     head = ('| run | world | law | track RMS az/el (mrad) | track max az/el (mrad) '
             '| LOS RMS (mrad) | LOS max (mrad) | settle (s) | torque RMS az/el (N m) '
             '| torque HF RMS az/el (N m) | torque TV az/el (N m) | sat | rate (Hz) | missing |')
@@ -236,6 +243,7 @@ def markdown_table(rows: list[dict]) -> str:
 
 
 def plain_table(rows: list[dict]) -> str:
+    """The comparison table as fixed-width text (printed at the end of a run)."""
     w = max([3] + [len(r['run']) for r in rows])
     head = (f"{'run':{w}s} {'world':10s} {'law':17s} {'trk rms az/el mrad':>20s} "
             f"{'LOS rms mrad':>12s} "
@@ -325,6 +333,7 @@ def analyze(bags: list[str], out: str, plots: bool = True, progress: bool = True
 
 
 def main(argv=None) -> int:
+    """Command line of ``ros2 run gimbal_analysis analyze_bag``; returns the exit status."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('bags', nargs='+', help='bag folders (with metadata.yaml)')
     ap.add_argument('--out', default=None, help='output folder (default: next to the bag)')

@@ -86,6 +86,7 @@ class PlayerError(ValueError):
 
 
 def parse_args(argv):
+    """The player's options from ``argv`` (no ROS args)."""
     ap = argparse.ArgumentParser(prog='bag_player', description=__doc__.splitlines()[0])
     ap.add_argument('bag', help='rosbag2 folder')
     ap.add_argument('--rate', type=float, default=1.0, help='playback rate (default 1)')
@@ -289,6 +290,7 @@ class BagPlayer:
 
     # ------------------------------------------------------------------ playback
     def start(self) -> None:
+        """Start the reading thread."""
         self.thread.start()
 
     def _play(self) -> None:
@@ -383,6 +385,7 @@ class BagPlayer:
                       end='', file=sys.stderr, flush=True)
 
     def close(self) -> None:
+        """Stop playing: end and join the reading thread, close the bag."""
         self.done.set()
         with self.lock:
             self.lock.notify_all()
@@ -392,6 +395,7 @@ class BagPlayer:
 
 
 def main(argv=None) -> int:
+    """Command line of ``ros2 run gimbal_analysis bag_player``; returns the exit status."""
     import rclpy
     from rclpy.duration import Duration
     from rclpy.executors import ExternalShutdownException

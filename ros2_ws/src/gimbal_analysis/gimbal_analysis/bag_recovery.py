@@ -58,6 +58,7 @@ class RecoveryReport:
     stopped_at: str = ''             # why reading stopped (truncation), empty if at the footer
 
     def summary(self) -> str:
+        """One line: what the recovery kept, up to when, and where the file ended."""
         if self.complete:
             return f'{self.bag}: complete bag (metadata.yaml and MCAP summary); nothing to do'
         total = sum(self.messages.values())
@@ -161,6 +162,7 @@ def reindex(bag: str | os.PathLike, typestore=None) -> RecoveryReport:
 
 
 def main(argv=None) -> int:
+    """Command line of ``ros2 run gimbal_analysis reindex_bag``; returns the exit status."""
     ap = argparse.ArgumentParser(
         prog='reindex_bag',
         description='Make a bag left by a killed recorder readable (complete MCAP + '

@@ -93,6 +93,12 @@ def parse_commands(entries) -> list[tuple[float, str, list[float]]]:
 
 
 class ScenarioCommander(Node):
+    """Publishes a scenario's timed commands (``commands``) to the stabilizer at their times.
+
+    Each command goes out once enough readers are matched (``min_command_subscribers``),
+    ``lead_s`` before its time and stamped with it; the node exits when done if
+    ``exit_when_done``.
+    """
     def __init__(self, **kwargs):
         super().__init__('scenario_commander', **kwargs)
         v = declare_all(self, PARAMETERS)
@@ -203,6 +209,7 @@ class ScenarioCommander(Node):
 
 
 def main(args=None) -> None:
+    """Entry point of ``ros2 run gimbal_analysis scenario_commander``."""
     from gimbal_ros.runtime import spin_node
     spin_node(ScenarioCommander, args)
 

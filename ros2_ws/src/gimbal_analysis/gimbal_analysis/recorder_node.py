@@ -394,6 +394,7 @@ class BagRecorder(Node):
 
 
 def main(args=None) -> None:
+    """Entry point of ``ros2 run gimbal_analysis bag_recorder``."""
     from gimbal_ros.runtime import spin_node
     # The writer thread (MCAP writes, chunk flushes, a new topic's connection) would hold the
     # GIL for up to the default 5 ms switch interval while messages wait to be taken: the

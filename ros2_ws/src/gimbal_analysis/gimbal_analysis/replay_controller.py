@@ -322,6 +322,7 @@ def replay(path: str, law: str = 'recorded', values: dict | None = None) -> dict
 
 
 def plot(result: dict, out_png: str) -> None:
+    """Replayed against recorded torque per axis, and their difference, saved to ``out_png``."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -345,6 +346,7 @@ def plot(result: dict, out_png: str) -> None:
 
 
 def main(argv=None) -> int:
+    """Command line of ``ros2 run gimbal_analysis replay_controller``; returns the status."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter,
                                  epilog='\n'.join(__doc__.splitlines()[2:]))

@@ -21,11 +21,13 @@ from gimbal_ros.accounting import ACCOUNTING_KEY, parse_published
 
 
 def bag_metadata(bag: str) -> dict:
+    """The ``rosbag2_bagfile_information`` of the bag folder ``bag``'s ``metadata.yaml``."""
     with open(os.path.join(bag, 'metadata.yaml')) as fh:
         return yaml.safe_load(fh)['rosbag2_bagfile_information']
 
 
 def stored_counts(meta: dict) -> dict[str, int]:
+    """Messages stored per topic, from the bag's metadata ``meta``."""
     return {t['topic_metadata']['name']: int(t['message_count'])
             for t in meta['topics_with_message_count']}
 
@@ -37,6 +39,7 @@ def recorder_accounting(meta: dict) -> dict:
 
 
 def published_counts(run_dir: str) -> dict[str, int]:
+    """Messages published per topic, summed over the ``published:`` lines of the run's logs."""
     out: dict[str, int] = {}
     for log in sorted(glob.glob(os.path.join(run_dir, '*.log'))):
         with open(log, errors='replace') as fh:
@@ -59,6 +62,7 @@ def compare(run_dir: str) -> list[dict]:
 
 
 def main(argv=None) -> int:
+    """Command line of ``python -m gimbal_analysis.stream_counts``; returns the exit status."""
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('run_dir')
     ap.add_argument('--exact', action='store_true',

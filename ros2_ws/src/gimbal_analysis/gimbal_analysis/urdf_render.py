@@ -101,6 +101,7 @@ def render(path: str, poses=DEFAULT_POSES, dpi: int = 120) -> str:
 
 
 def main(argv=None) -> int:
+    """Command line of ``ros2 run gimbal_analysis render_urdf``; returns the exit status."""
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--out', required=True, help='PNG to write')
     ap.add_argument('--q', nargs=2, type=float, metavar=('AZ', 'EL'), action='append',

@@ -103,6 +103,7 @@ def shipped_layout_path() -> str:
 
 
 def main(argv=None) -> int:
+    """Command line of ``python -m gimbal_analysis.view_layout``; returns the exit status."""
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--write', metavar='PATH', help='write the layout there (default: stdout)')
     args = ap.parse_args(argv)

@@ -233,6 +233,7 @@ class GimbalView(Node):
         return SceneUpdate(entities=entities)
 
     def destroy_node(self):
+        """Stop the WebSocket server and log what it served, then destroy the node."""
         server = getattr(self, 'server', None)
         if server is not None:
             server.stop()
@@ -248,6 +249,7 @@ class GimbalView(Node):
 
 
 def main(args=None) -> None:
+    """Entry point of ``ros2 run gimbal_analysis gimbal_view``."""
     from gimbal_ros.runtime import spin_node
     spin_node(GimbalView, args)
 

@@ -76,6 +76,7 @@ class StampPairing:
         self.exact = self.later = 0
 
     def state(self, stamp_ns: int, payload) -> list:
+        """Offer a joint state of stamp ``stamp_ns``; returns the pairs now complete."""
         raw = self.bases.get(stamp_ns)
         if raw is not None:
             self.exact += 1
@@ -84,6 +85,7 @@ class StampPairing:
         return []
 
     def base(self, stamp_ns: int, raw: bytes) -> list:
+        """Offer a base sample of stamp ``stamp_ns``; returns the pairs now complete."""
         self.bases[stamp_ns] = raw
         while len(self.bases) > self.keep:
             self.bases.popitem(last=False)

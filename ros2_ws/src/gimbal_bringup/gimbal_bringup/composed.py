@@ -28,6 +28,8 @@ class ComposedSimNode(GimbalSimNode):
 
 
 def main(args=None) -> None:
+    """Entry point of ``ros2 run gimbal_bringup gimbal_stack``: the three loop nodes in one
+    process and one executor."""
     # The consumers first, so that the simulator's start gate finds them at once.
     spin_nodes((GimbalControllerNode, LosStabilizerNode, ComposedSimNode), args)
 

@@ -32,6 +32,7 @@ def node_schemas() -> dict:
 
 
 def generated_block() -> str:
+    """The README's generated block: every node's parameter table between the markers."""
     parts = [BEGIN]
     for executable, schema in node_schemas().items():
         parts += ['', f'#### `{schema.node_name}` (`ros2 run {executable}`)', '',
@@ -50,6 +51,7 @@ def replace_block(text: str) -> str:
 
 
 def main(argv=None) -> int:
+    """Command line of ``python -m gimbal_bringup.param_docs``; returns the exit status."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     mode = ap.add_mutually_exclusive_group(required=True)
     mode.add_argument('--write', metavar='README', help='rewrite the block in this file')

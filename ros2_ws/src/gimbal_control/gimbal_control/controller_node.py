@@ -302,6 +302,7 @@ class GimbalControllerNode(LoopNode):
 
 
 def main(args=None) -> None:
+    """Entry point of ``ros2 run gimbal_control gimbal_controller_node``."""
     from gimbal_ros.runtime import spin_node
     spin_node(GimbalControllerNode, args)
 

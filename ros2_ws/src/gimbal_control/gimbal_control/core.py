@@ -71,6 +71,9 @@ class ControllerCore:
         self.stopped = True
 
     def set_gravity(self, gravity: GravityCompensation) -> None:
+        """Take ``gravity`` as the source of the model's gravity; the laws compensate
+        ``gravity.gravity_base`` (the upright base's) until its first IMU sample.
+        """
         self.gravity = gravity
         self.selector.set_gravity_base(gravity.gravity_base)  # upright until a sample
 

@@ -58,6 +58,7 @@ class GravityCompensation:
 
     @property
     def active(self) -> bool:
+        """True unless ``upright``: IMU samples change the compensated gravity."""
         return self.code != GRAVITY_UPRIGHT
 
     def update(self, controller, rotation_world_from_base, specific_force_m_s2) -> None:

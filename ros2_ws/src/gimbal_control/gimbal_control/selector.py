@@ -48,6 +48,7 @@ class LawSelector:
 
     @property
     def active(self):
+        """The active law (a :class:`ControlLaw`)."""
         return self.laws[self.active_name]
 
     def select(self, name: str) -> None:
@@ -88,6 +89,7 @@ class LawSelector:
             law.set_gravity_base(self._gravity_base)
 
     def reset(self) -> None:
+        """Reset every law and drop the transfer offset and the last torque."""
         for law in self.laws.values():
             law.reset()
         self.offset[:] = 0.0
@@ -95,6 +97,12 @@ class LawSelector:
         self._pending = False
 
     def compute(self, state, reference, dt: float) -> ControlOutput:
+        """The active law's :meth:`ControlLaw.compute`, plus the bumpless-transfer offset.
+
+        At the first step after a switch the offset is ``tau_before - tau_new``; it then decays
+        as ``exp(-dt / bumpless_time_constant_s)``. The sum is clipped to the torque limit and
+        ``saturated`` is set from it.
+        """
         out = self.active.compute(state, reference, dt)
         if self._pending and self.last_torque is not None:
             self.offset = self.last_torque - out.torque_nm

@@ -72,6 +72,7 @@ def _seeds(text: str) -> list[int]:
 
 
 def main(argv=None) -> int:
+    """Command line of ``python -m gimbal_loop.attitude_study``; returns the exit status."""
     ap = argparse.ArgumentParser(prog='python -m gimbal_loop.attitude_study',
                                  description=__doc__.split('\n\n')[0])
     ap.add_argument('--world', default='realistic')

@@ -45,6 +45,7 @@ class ClosedLoopRun:
 
     @property
     def error_rad(self) -> np.ndarray:
+        """Joint tracking error ``q_ref - q`` per step (rad), shape (n, 2)."""
         return self.q_ref_rad - self.q_rad
 
 

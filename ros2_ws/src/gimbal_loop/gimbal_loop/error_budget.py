@@ -128,6 +128,9 @@ def table(rows, laws=LAWS) -> str:
 
 
 def bar_chart(rows, path: str, laws=LAWS, gains: str = 'tuned') -> None:
+    """Horizontal bar chart of the budget's LOS RMS (mrad) per source and law, saved to
+    ``path`` (PNG); ``gains`` names the gain set on the axis.
+    """
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -152,6 +155,7 @@ def bar_chart(rows, path: str, laws=LAWS, gains: str = 'tuned') -> None:
 
 
 def main(argv=None) -> int:
+    """Command line of ``python -m gimbal_loop.error_budget``; returns the exit status."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--world', default='realistic',
                     help='world preset or file (default realistic)')

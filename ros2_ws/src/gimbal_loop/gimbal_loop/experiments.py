@@ -42,6 +42,9 @@ LOS_TARGET = (0.3, 1.2)
 
 
 def plant_and_model(inertia_error: float = 1.3):
+    """``(truth, model)``: the URDF's gimbal, and the controller's model of it with every
+    inertia scaled by ``inertia_error`` (the paper's 30 % model error by default).
+    """
     truth = GimbalParams.from_urdf()
     return truth, truth.scaled_inertia(inertia_error)
 
@@ -162,6 +165,9 @@ def metrics(run) -> dict:
 
 
 def run_all() -> list[dict]:
+    """Every experiment of the offline suite: the trapezoid with both gain sets and every
+    law, the shake with and without stabilization; one metrics row each, with its wall time.
+    """
     rows = []
     for gains in ('paper', 'tuned'):
         for law in LAW_NAMES:
@@ -218,6 +224,7 @@ def filter_study(taus_s=(0.005, 0.01, 0.02, 0.04, 0.08), duration_s: float = 6.0
 
 
 def table(rows) -> str:
+    """The rows of :func:`run_all` as a fixed-width text table."""
     head = (f"{'scenario':26s} {'gains':6s} {'law':17s} {'trk rms az/el mrad':>20s} "
             f"{'LOS rms mrad':>12s} {'tau TV az/el N m':>18s} {'tau HF az/el N m':>17s} "
             f"{'sat':>5s}")
@@ -233,6 +240,7 @@ def table(rows) -> str:
 
 
 def main(argv=None) -> int:
+    """Command line of ``ros2 run gimbal_loop paper_experiments_offline``; returns the status."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--out', default=os.path.join('runs', time.strftime('%Y%m%d-%H%M%S')),
                     help='output folder (default runs/<timestamp>)')

@@ -319,6 +319,7 @@ def plot_inner_loop(responses: list[dict], path: str) -> None:
 
 
 def main(argv=None) -> int:
+    """Command line of ``ros2 run gimbal_loop isolation``; returns the exit status."""
     from gimbal_control.laws import LAW_NAMES
     from gimbal_sim.worlds import WORLDS
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])

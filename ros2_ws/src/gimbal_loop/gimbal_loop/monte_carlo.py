@@ -280,6 +280,7 @@ def write_outputs(results: list[dict], rows: list[dict], out_dir: str, meta: dic
 
 
 def main(argv=None) -> int:
+    """Command line of ``ros2 run gimbal_loop monte_carlo``; returns the exit status."""
     from gimbal_control.laws import LAW_NAMES
     from gimbal_sim.worlds import WORLDS
     from los_stabilizer.payload_reference import STABILIZATION_MODES

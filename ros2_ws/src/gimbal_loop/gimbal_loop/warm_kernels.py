@@ -168,6 +168,7 @@ def warm(jobs: int = 1) -> list[tuple[str, float]]:
 
 
 def main(argv=None) -> int:
+    """Command line of ``ros2 run gimbal_loop warm_kernels``; returns the exit status."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--jobs', type=int, default=min(os.cpu_count() or 1, len(PARALLEL)),
                         help='processes that compile at once (default: the cores, at most '

@@ -65,6 +65,14 @@ class OuterLoopReference:
         self.last = None
 
     def __call__(self, t_s: float, imu_samples, measured, payload_samples=()) -> Reference:
+        """Feed ``imu_samples`` (base IMU) to the outer loop, the one of stamp ``t_s`` (s) with
+        the payload gyro sample of that stamp if any; return the reference after the last.
+
+        Raises
+        ------
+        RuntimeError
+            No IMU sample has come yet: there is no reference.
+        """
         payload = {p.t_s: p.angular_velocity_rad_s for p in payload_samples}
         for s in imu_samples:
             rot = self.loop.base_attitude(s.t_s, s.rotation_world_from_base,
@@ -87,6 +95,7 @@ class FunctionReference:
         self.fn = fn
 
     def __call__(self, t_s: float, imu_samples, measured, payload_samples=()) -> Reference:
+        """``fn(t_s, [q, q_dot])`` of the measured state; the samples are not used."""
         return self.fn(t_s, np.concatenate(measured))
 
 
@@ -112,6 +121,23 @@ class ClosedLoop:
         self.gravity = gravity
 
     def step(self) -> StepOutput:
+        """One step of the loop, in the order every path follows.
+
+        1. sensors: the base IMU samples due, the encoder's joint measurement and the payload
+           IMU samples of the current state; 2. the outer loop's reference from them; 3. the
+           controller's torque (its gravity from the last IMU sample, if any); 4. the plant
+           steps with that torque.
+
+        Returns
+        -------
+        StepOutput
+            The step's time, true state before the step, measurement, reference and output.
+
+        Raises
+        ------
+        FloatingPointError
+            The plant state became non-finite.
+        """
         sim = self.sim
         k, t, x = sim.k, sim.t_s, sim.x.copy()
         sim.imu_due(k)                                        # 1. sensors

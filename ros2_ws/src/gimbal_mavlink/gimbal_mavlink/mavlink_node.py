@@ -329,6 +329,7 @@ class MavlinkGimbal(Node):
             float(delta_yaw), math.nan, self.v['gimbal_device_id'])
 
     def destroy_node(self):
+        """Log the MAVLink message counts, close the connection, then destroy the node."""
         self.get_logger().info(f'MAVLink: {self.counts}')
         try:
             self.conn.close()
@@ -338,6 +339,7 @@ class MavlinkGimbal(Node):
 
 
 def main(args=None) -> None:
+    """Entry point of ``ros2 run gimbal_mavlink mavlink_gimbal``."""
     from gimbal_ros.runtime import spin_node
     spin_node(MavlinkGimbal, args)
 

@@ -212,6 +212,7 @@ class GimbalManagerProtocol:
 
     @staticmethod
     def roi_none() -> list[Action]:
+        """DO_SET_ROI_NONE: end the region of interest (the setpoint is then held where it is)."""
         return [Action('roi', None, 'world')]
 
     @staticmethod

@@ -59,6 +59,28 @@ class GimbalPlant:
         return self.params.base_motion(t)
 
     def __call__(self, t: float, x: np.ndarray, u: np.ndarray, params=None) -> np.ndarray:
+        """``x_dot = [q_dot, q_ddot]``, ``q_ddot = D(q)^-1 (tau_j - b(q, q_dot, base))`` (eq. (5)).
+
+        ``D`` from CRBA, the bias ``b`` (Coriolis, gravity and the base motion's terms) from
+        RNEA (:meth:`TruthModel.forward_dynamics`); ``tau_j`` the joint torque of the saturated
+        ``u`` (``joint_torque``, else ``u`` minus the truth model's friction).
+
+        Parameters
+        ----------
+        t : float
+            Time (s): the base motion's instant.
+        x : ndarray (4,)
+            ``[q_az, q_el, q_dot_az, q_dot_el]`` (rad, rad/s).
+        u : ndarray (2,)
+            Motor torque command (N m), saturated at ``torque_limit_nm``.
+        params : object, optional
+            Ignored: the plant's own :class:`PlantParams` are bound.
+
+        Returns
+        -------
+        ndarray (4,)
+            ``x_dot`` (rad/s, rad/s^2).
+        """
         p = self.params
         tau = np.clip(u, -p.torque_limit_nm, p.torque_limit_nm)
         if p.joint_torque is None:

@@ -84,6 +84,7 @@ class JointStateCodec:
         self.values = struct.Struct(f'<{n}d')
 
     def encode(self, stamp_ns: int, position, velocity, effort) -> bytes:
+        """Serialized JointState of stamp ``stamp_ns`` (ns): positions, velocities, efforts."""
         buf, pack = self.buf, self.values.pack_into
         _STAMP.pack_into(buf, self.stamp_at, *_split_ns(stamp_ns))
         pack(buf, self.position_at, *position)
@@ -108,6 +109,7 @@ class Float64ArrayCodec:
         self.values = struct.Struct(f'<{n}d')
 
     def encode(self, values) -> bytes:
+        """Serialized Float64MultiArray of ``values`` (as many as the codec was made for)."""
         self.values.pack_into(self.buf, self.data_at, *values)
         return bytes(self.buf)
 
@@ -133,6 +135,7 @@ class ImuCodec:
 
     def encode(self, stamp_ns: int, quaternion_xyzw, angular_velocity,
                linear_acceleration) -> bytes:
+        """Serialized Imu of stamp ``stamp_ns`` (ns): orientation, rate, acceleration."""
         buf = self.buf
         _STAMP.pack_into(buf, self.stamp_at, *_split_ns(stamp_ns))
         struct.pack_into('<4d', buf, self.orientation_at, *quaternion_xyzw)
@@ -150,6 +153,7 @@ class ClockCodec:
         self.buf = b.buf
 
     def encode(self, stamp_ns: int) -> bytes:
+        """Serialized rosgraph_msgs/Clock of ``stamp_ns`` (ns)."""
         _STAMP.pack_into(self.buf, self.stamp_at, *_split_ns(stamp_ns))
         return bytes(self.buf)
 
@@ -195,6 +199,7 @@ def _append_strings(buf: bytearray, texts) -> None:
 
 # ---------------------------------------------------------------------------------- reading
 class Stamp:
+    """A parsed ``builtin_interfaces/Time``."""
     __slots__ = ('sec', 'nanosec')
 
     def __init__(self, sec: int, nanosec: int) -> None:
@@ -202,6 +207,7 @@ class Stamp:
 
 
 class Header:
+    """A parsed ``std_msgs/Header``."""
     __slots__ = ('stamp', 'frame_id')
 
     def __init__(self, stamp: Stamp, frame_id: str) -> None:
@@ -217,15 +223,18 @@ class Vec:
 
 
 class JointStateView:
+    """The fields of a parsed JointState the nodes read (positions etc. as tuples)."""
     __slots__ = ('header', 'name', 'position', 'velocity', 'effort')
 
 
 class ImuView:
+    """The fields of a parsed Imu the nodes read."""
     __slots__ = ('header', 'orientation', 'orientation_covariance0', 'angular_velocity',
                  'linear_acceleration')
 
 
 class ArrayView:
+    """A parsed Float64MultiArray: its ``data`` only."""
     __slots__ = ('data',)
 
     def __init__(self, data: tuple) -> None:
@@ -453,6 +462,13 @@ class StreamDecoder:
         self._template_structure = None
 
     def __call__(self, raw: bytes):
+        """The view of the serialized message ``raw``, as ``decoder(raw)`` would give it.
+
+        Raises
+        ------
+        CdrError
+            ``raw`` is malformed (from ``decoder``; no layout is learnt from it).
+        """
         if len(raw) == self.size:
             values = self._struct.unpack(raw)
             if self._structure(values) == self._template_structure:

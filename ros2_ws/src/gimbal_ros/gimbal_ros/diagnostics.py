@@ -28,6 +28,7 @@ class RollingStats:
         return self._count
 
     def add(self, value: float) -> None:
+        """Append ``value``, dropping the oldest sample once ``n`` are held."""
         i = self._next
         self._buf[i] = value
         self._next = i + 1 if i + 1 < len(self._buf) else 0

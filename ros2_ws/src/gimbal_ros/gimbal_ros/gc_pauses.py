@@ -47,6 +47,7 @@ class GcPauses:
         return self
 
     def uninstall(self) -> None:
+        """Stop timing the collections (remove the ``gc.callbacks`` hook)."""
         if self._installed:
             gc.callbacks.remove(self._on_gc)
             self._installed = False

@@ -45,6 +45,7 @@ def is_timed_target(msg) -> bool:
 
 
 def float_array(values, msg_layout: MultiArrayLayout) -> Float64MultiArray:
+    """A Float64MultiArray of ``values`` with the layout ``msg_layout``."""
     msg = Float64MultiArray()
     msg.layout = msg_layout
     msg.data = [float(v) for v in values]
@@ -121,6 +122,7 @@ def vector3(v, what: str, limit: float) -> np.ndarray:
 
 
 def stamp_to_s(stamp) -> float:
+    """Time (s) of a ``builtin_interfaces/Time``."""
     return stamp.sec + 1e-9 * stamp.nanosec
 
 
@@ -130,6 +132,7 @@ def stamp_to_ns(stamp) -> int:
 
 
 def s_to_stamp(t_s: float, stamp) -> None:
+    """Write the time ``t_s`` (s) into ``stamp`` (:func:`s_to_ns`, split into sec, nanosec)."""
     stamp.sec, stamp.nanosec = divmod(s_to_ns(t_s), 1_000_000_000)
 
 
@@ -148,6 +151,8 @@ class Throttle:
         self.logger, self.period, self.last, self.counts = logger, period_s, {}, {}
 
     def warn(self, key: str, text: str) -> None:
+        """Log ``text`` as a warning unless ``key`` was logged less than a period ago; every
+        call is counted, and the count is in the next line logged."""
         self.counts[key] = self.counts.get(key, 0) + 1
         now = time.monotonic()
         if now - self.last.get(key, -1e9) >= self.period:

@@ -79,6 +79,7 @@ def declare_all(node, schema: Schema, overrides: dict[str, Any] | None = None) -
 
 
 def result(ok: bool, reason: str = '') -> SetParametersResult:
+    """A ``SetParametersResult``: ``ok``, and the reason a rejection gives."""
     return SetParametersResult(successful=ok, reason=reason)
 
 

@@ -114,6 +114,7 @@ class Param:
 
     @property
     def type_name(self) -> str:
+        """The ROS parameter type of the default: ``bool``, ``integer``, ``double[]``, ..."""
         d = self.default
         if isinstance(d, (list, tuple)):
             inner = {bool: 'bool', int: 'integer', float: 'double', str: 'string'}
@@ -217,6 +218,7 @@ class Schema:
 
     @property
     def defaults(self) -> dict[str, Any]:
+        """Every parameter's default, by name."""
         return {p.name: p.default for p in self}
 
     def with_defaults(self, **defaults) -> 'Schema':

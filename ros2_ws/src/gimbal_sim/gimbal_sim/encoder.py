@@ -87,6 +87,7 @@ class Encoder:
         self._kernel = kernel(encoder_kernel)
 
     def reset(self) -> None:
+        """Forget the last reading and the rate filter (the next sample starts them again)."""
         self.state[:] = 0.0
 
     @property

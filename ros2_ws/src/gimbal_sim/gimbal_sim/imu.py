@@ -451,6 +451,9 @@ class ImuModel:
                 prev = pose(leg_args, t0 + n * dt)
 
     def truth(self, t: float, base: BaseState) -> ImuSample:
+        """The error-free sample at ``t`` (s) of the base state ``base``: true attitude, body rate
+        (rad/s, base frame) and specific force (m/s^2, base frame).
+        """
         return ImuSample(t, np.asarray(base.rotation_world_from_base),
                          np.asarray(base.angular_velocity_base_rad_s, dtype=float),
                          specific_force(base, self.gravity))

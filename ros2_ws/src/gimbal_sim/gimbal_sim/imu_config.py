@@ -159,10 +159,12 @@ class ImuConfig:
 
     @property
     def gyro_sigma_rad_s(self) -> float:
+        """Per-sample gyro white-noise std (rad/s): noise density times ``sqrt(rate_hz)``."""
         return self.gyro_noise_density_rad_s_sqrt_hz * math.sqrt(self.rate_hz)
 
     @property
     def accel_sigma_m_s2(self) -> float:
+        """Per-sample accelerometer white-noise std (m/s^2): density times ``sqrt(rate_hz)``."""
         return self.accel_noise_density_m_s2_sqrt_hz * math.sqrt(self.rate_hz)
 
     @property
@@ -185,6 +187,7 @@ class ImuConfig:
 
     @property
     def draws_per_sample(self) -> int:
+        """Normal draws one sample takes from the random stream (by the error model in use)."""
         if self.ins:
             return DRAWS_INS
         return DRAWS_EXTENDED if self.extended else DRAWS_PER_SAMPLE

@@ -183,13 +183,9 @@ class GimbalSimNode(LockstepStepping, RealtimeStepping, Node):
         import rclpy
         rclpy.try_shutdown()
 
-    def close(self) -> None:
-        self.running = False
-        if getattr(self, 'thread', None) is not None:
-            self.thread.join(timeout=1.0)
-
 
 def main(args=None) -> None:
+    """Entry point of ``ros2 run gimbal_sim gimbal_sim_node``."""
     from gimbal_ros.runtime import spin_node
     spin_node(GimbalSimNode, args)
 

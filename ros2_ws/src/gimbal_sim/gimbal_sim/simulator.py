@@ -118,6 +118,7 @@ class SimulatorConfig:
 
     @property
     def dt_s(self) -> float:
+        """Step (s): ``1 / rate_hz``."""
         return 1.0 / self.rate_hz
 
     @property

@@ -95,6 +95,12 @@ class RealtimeStepping:
             self.rt_start_timer = self.create_timer(0.01, self._realtime_start_tick,
                                                     clock=steady_clock())
 
+    def close(self) -> None:
+        """Stop the real-time stepping thread, if any (called once the node is spun down)."""
+        self.running = False
+        if getattr(self, 'thread', None) is not None:
+            self.thread.join(timeout=1.0)
+
     def _realtime_start_tick(self) -> None:
         """``realtime_stepping: executor``: start the step timer once the peers are there."""
         if self.rt_timer is not None or not self._peers_ready():

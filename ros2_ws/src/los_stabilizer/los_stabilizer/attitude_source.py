@@ -104,6 +104,7 @@ class AttitudeSourceConfig:
 
     @property
     def estimate(self) -> bool:
+        """True when the stabilizer estimates the attitude itself (``source: estimate``)."""
         return self.source == 'estimate'
 
 
@@ -138,6 +139,7 @@ class AttitudeSource:
 
     @property
     def aligned(self) -> bool:
+        """True once the estimator has aligned (its attitude may be used)."""
         return bool(self.state[0])
 
     def update(self, t_s: float, rotation_world_from_base, gyro_rad_s,

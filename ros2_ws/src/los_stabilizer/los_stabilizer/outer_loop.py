@@ -92,6 +92,9 @@ class ScanConfig:
             raise ValueError('scan amplitudes and frequencies must be finite and >= 0')
 
     def offset(self, t: float):
+        """Scan offset at ``t`` (s): ``(A sin(w t), A w cos(w t), -A w^2 sin(w t))`` per axis
+        [az, el] (rad, rad/s, rad/s^2), ``w = 2 pi f``; zeros when not ``enabled``.
+        """
         if not self.enabled:
             return np.zeros(2), np.zeros(2), np.zeros(2)
         a = np.asarray(self.amplitude_rad)
@@ -265,6 +268,9 @@ class OuterLoop:
             raise TargetError(str(exc)) from exc
 
     def current_los_angles(self, q) -> np.ndarray:
+        """LOS angles ``[azimuth, polar]`` (rad, world frame) of the joint angles ``q`` under the
+        last base attitude the loop received (the inverse kinematics of section 3.3).
+        """
         u_w = self._last_rotation @ los_vector(q)
         return inverse_kinematics(u_w, float(q[0]))
 

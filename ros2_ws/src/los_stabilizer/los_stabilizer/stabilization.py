@@ -195,6 +195,7 @@ class AngularAccelerationEstimator:
         self._kernel = kernel(dirty_derivative_kernel)
 
     def reset(self) -> None:
+        """Forget the filtered rate (the next sample starts the filter again)."""
         self.omega_f[:] = 0.0
         self.state[0] = 0.0
 
@@ -214,6 +215,8 @@ class LosStabilizer:
         self._kernel = kernel(los_reference_kernel)
 
     def reset(self, azimuth_rad: float = 0.0) -> None:
+        """Reset the acceleration filter; the next azimuth takes the branch near
+        ``azimuth_rad``."""
         self.accel.reset()
         self.previous_azimuth = azimuth_rad
 

@@ -484,6 +484,7 @@ class LosStabilizerNode(LoopNode):
 
 
 def main(args=None) -> None:
+    """Entry point of ``ros2 run los_stabilizer los_stabilizer_node``."""
     from gimbal_ros.runtime import spin_node
     spin_node(LosStabilizerNode, args)
 

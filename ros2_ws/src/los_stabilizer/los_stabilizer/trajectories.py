@@ -45,15 +45,20 @@ class TrapezoidProfile:
 
     @property
     def peak_velocity_rad_s(self) -> float:
+        """Peak speed (rad/s): ``min(v_max, sqrt(|d| a_max))`` (a triangle when the cruise
+        speed is not reached).
+        """
         d, v, a = abs(self.distance_rad), self.max_velocity_rad_s, self.max_acceleration_rad_s2
         return min(v, math.sqrt(d * a))
 
     @property
     def accel_time_s(self) -> float:
+        """Length of the acceleration (and deceleration) phase (s): ``v_peak / a_max``."""
         return self.peak_velocity_rad_s / self.max_acceleration_rad_s2
 
     @property
     def duration_s(self) -> float:
+        """Length of the move (s): ``2 t_a + (|d| - v_peak t_a) / v_peak``; 0 for no move."""
         d, vp = abs(self.distance_rad), self.peak_velocity_rad_s
         if vp == 0.0:
             return 0.0
@@ -91,9 +96,11 @@ class MultiAxisTrapezoid:
 
     @property
     def duration_s(self) -> float:
+        """Length of the slowest axis's move (s)."""
         return max(ax.duration_s for ax in self.axes)
 
     def sample(self, t: float):
+        """Position, velocity and acceleration of every axis at ``t`` (s): three arrays."""
         out = np.array([ax.sample(t) for ax in self.axes])
         return out[:, 0], out[:, 1], out[:, 2]
 
@@ -141,12 +148,20 @@ class Slew:
         self.goal = p
 
     def set_limits(self, profile: str, limits: SlewLimits) -> None:
+        """Profile (one of :data:`PROFILES`) and limits of the next :meth:`retarget`.
+
+        Raises
+        ------
+        TrajectoryError
+            ``profile`` is not one of :data:`PROFILES`.
+        """
         if profile not in PROFILES:
             raise TrajectoryError(f'unknown profile {profile!r}; choose one of {PROFILES}')
         self.profile, self.limits = profile, limits
 
     @property
     def duration_s(self) -> float:
+        """Length of the current slew (s); 0 before one."""
         return 0.0 if self._trajectory is None else self._trajectory.duration
 
     def retarget(self, goal, t_s: float) -> float:

@@ -63,6 +63,7 @@ class AdaptiveLaw(ControlLaw):
         self._lower, self._upper = parameter_box(self.pi_initial, adaptive.bound_ratio)
 
     def reset(self) -> None:
+        """Return ``pi_hat`` to the nominal parameter vector (the adaptation starts over)."""
         self.pi_hat[:] = self.pi_initial
 
     def kernel_args(self) -> AdaptiveArgs:
@@ -78,6 +79,12 @@ class AdaptiveLaw(ControlLaw):
         return self._args
 
     def compute(self, state, reference, dt) -> ControlOutput:
+        """Slotine-Li torque ``tau = Y pi_hat - K_D s`` (eq. (37)-(38)) and one adaptation step.
+
+        ``pi_hat`` is integrated over ``dt`` with ``pi_hat_dot = -K_m^-1 Y^T s`` (eq. (43)), then
+        projected onto :func:`parameter_box`; ``extra`` holds the updated ``pi_hat``
+        (:attr:`extra_names`). Arguments as :meth:`ControlLaw.compute`.
+        """
         q_d, qd_d, qdd_d = reference
         out = self._out
         self._kernel(as_vector(state[0]), as_vector(state[1]), as_vector(q_d), as_vector(qd_d),

@@ -70,7 +70,22 @@ class ControlLaw(abc.ABC):
 
     @abc.abstractmethod
     def compute(self, state, reference, dt: float) -> ControlOutput:
-        """Torque for ``state`` tracking ``reference``; ``dt`` (s) >= 0 since the last call."""
+        """Torque for ``state`` tracking ``reference``, and the law's state advanced by ``dt``.
+
+        Parameters
+        ----------
+        state : tuple of array_like (2,)
+            ``(q, q_dot)``: joint angles (rad) and rates (rad/s), as measured.
+        reference : tuple of array_like (2,)
+            ``(q_d, qd_d, qdd_d)`` (rad, rad/s, rad/s^2).
+        dt : float
+            Time since the previous call (s), >= 0; 0 at the first call (nothing integrates).
+
+        Returns
+        -------
+        ControlOutput
+            Saturated torque, saturation flags, errors and the law's :attr:`extra_names`.
+        """
 
     @staticmethod
     def _output(out, extra) -> ControlOutput:
@@ -127,6 +142,7 @@ class ComputedTorqueLaw(ControlLaw):
         self._args = None  # kernel_args(), built once: frozen settings, state arrays in place
 
     def reset(self) -> None:
+        """Zero the error integral and forget the last torque and saturation (anti-windup)."""
         self.integral[:] = 0.0
         self._last_saturated[:] = 0.0
         self._last_tau[:] = 0.0

@@ -109,6 +109,9 @@ class PidGains:
 
     @property
     def h_matrix(self) -> np.ndarray:
+        """``H`` (6x6) of the error dynamics ``zeta_dot = H zeta`` (eq. (26)-(27)),
+        ``zeta = [e, e_dot, int e]``: :func:`pid_error_matrix`.
+        """
         return pid_error_matrix(self.kp, self.kd, self.ki)
 
 

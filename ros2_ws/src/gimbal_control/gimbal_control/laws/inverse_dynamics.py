@@ -15,4 +15,7 @@ class InverseDynamicsLaw(ComputedTorqueLaw):
     extra_names = ('int_e_az', 'int_e_el')
 
     def compute(self, state, reference, dt) -> ControlOutput:
+        """Computed-torque PID ``tau = D_hat(q) y + N_hat(q, q_dot)`` (eq. (6)-(8)); ``extra``
+        holds the error integral. Arguments as :meth:`ControlLaw.compute`.
+        """
         return self._output(self._step(state, reference, dt), self.integral.copy())

@@ -61,11 +61,18 @@ class RobustLaw(ComputedTorqueLaw):
                          if robust.mass_matrix_estimate == 'constant' else None)
 
     def robust_kernel_args(self) -> tuple:
+        """The kernel's robust-term arguments: enabled, ``G^T Q`` (2x6), ``rho``, ``epsilon``,
+        whether ``D_hat`` is the constant of eq. (14), and that ``D_hat`` (else ``I``, unused).
+        """
         const = self._d_const is not None
         return (True, self._gtq, self._rho, self._eps, const,
                 self._d_const if const else np.eye(2))
 
     def compute(self, state, reference, dt) -> ControlOutput:
+        """Robust inverse-dynamics torque (eq. (25)) with the robustifying term ``w`` of eq. (33);
+        ``extra`` holds ``w``, ``|G^T Q zeta|`` and the error integral (:attr:`extra_names`).
+        Arguments as :meth:`ControlLaw.compute`.
+        """
         out = self._step(state, reference, dt)
         extra = np.array([out[OUT_W], out[OUT_W + 1], out[OUT_NORM], self.integral[0],
                           self.integral[1]])
