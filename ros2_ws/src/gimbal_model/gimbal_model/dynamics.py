@@ -140,7 +140,8 @@ def mass_matrix_derivatives(m, q2: float) -> tuple:
 
 @jitable
 def coriolis_product(m, q2: float, qd, v) -> np.ndarray:
-    """``C(q, q_dot) v`` (N m) with ``C`` from the Christoffel symbols (module docstring)."""
+    """``C(q, q_dot) v`` (N m) with ``C`` from the Christoffel symbols, section 4.3 (module
+    docstring)."""
     d11p, d12p = mass_matrix_derivatives(m, q2)
     return np.array([0.5 * d11p * qd[1] * v[0] + (0.5 * d11p * qd[0] + d12p * qd[1]) * v[1],
                      -0.5 * d11p * qd[0] * v[0]])
@@ -148,7 +149,8 @@ def coriolis_product(m, q2: float, qd, v) -> np.ndarray:
 
 @jitable
 def friction_kernel(m, qd, smoothing_rad_s: float) -> np.ndarray:
-    """``F = F_c tanh(q_dot / v_s) + b q_dot`` (N m) with smooth-sign scale ``v_s`` (rad/s)."""
+    """``F = F_c tanh(q_dot / v_s) + b q_dot`` (N m) with smooth-sign scale ``v_s`` (rad/s): eq.
+    (5)'s ``F_c sgn(q_dot)`` without the discontinuity, plus viscous friction."""
     return np.array([m[MODEL_FC] * math.tanh(qd[0] / smoothing_rad_s) + m[MODEL_B] * qd[0],
                      m[MODEL_FC + 1] * math.tanh(qd[1] / smoothing_rad_s)
                      + m[MODEL_B + 1] * qd[1]])
@@ -219,19 +221,21 @@ class ClosedFormDynamics:
         return mass_matrix_derivatives(self.packed, float(q2))
 
     def mass_matrix_dot(self, q, qd) -> np.ndarray:
-        """``D_dot = dD/dq2 * q2_dot`` (kg m^2/s)."""
+        """``D_dot = dD/dq2 * q2_dot`` (kg m^2/s); ``D_dot - 2 C`` is skew (section 5.2, eq.
+        (36))."""
         d11p, d12p = self._mass_matrix_derivatives(q[1])
         return np.array([[d11p, d12p], [d12p, 0.0]]) * qd[1]
 
     def coriolis_matrix(self, q, qd) -> np.ndarray:
-        """Coriolis/centrifugal matrix ``C(q, q_dot)`` from the Christoffel symbols (kg m^2/s)."""
+        """Coriolis/centrifugal matrix ``C(q, q_dot)`` (kg m^2/s) from the Christoffel symbols,
+        ``c_ij = sum_k c_ijk q_k_dot`` (section 4.3, with the symbols of the module docstring)."""
         d11p, d12p = self._mass_matrix_derivatives(q[1])
         return np.array([[0.5 * d11p * qd[1], 0.5 * d11p * qd[0] + d12p * qd[1]],
                          [-0.5 * d11p * qd[0], 0.0]])
 
     def friction_torque(self, qd) -> np.ndarray:
         """Friction ``F(q_dot) = F_c tanh(q_dot / v_s) + b q_dot`` (N m), on the
-        relative joint rates."""
+        relative joint rates (eq. (5)'s ``F_c sgn(q_dot)``, smoothed, plus viscous)."""
         return friction_kernel(self.packed, np.asarray(qd, dtype=float), self._vs)
 
     def gravity_torque(self, q, gravity_base_m_s2=None) -> np.ndarray:
@@ -264,12 +268,14 @@ class ClosedFormDynamics:
         return self.mass_matrix(q) @ np.asarray(qdd) + self.nonlinear_torque(q, qd)
 
     def forward_dynamics(self, q, qd, tau) -> np.ndarray:
-        """``q_ddot = D^-1 (tau - N)`` (rad/s^2) on a static base."""
+        """``q_ddot = D^-1 (tau - N)`` (rad/s^2) on a static base: eq. (5) solved for
+        ``q_ddot``."""
         return solve_mass_matrix(self.packed, float(q[1]),
                                  np.asarray(tau, dtype=float) - self.nonlinear_torque(q, qd))
 
     def regressor_torque(self, q, qd, v, a) -> np.ndarray:
-        """``D(q) a + C(q, q_dot) v + F(q_dot) + g(q)`` (N m): what :func:`regressor` factors."""
+        """``D(q) a + C(q, q_dot) v + F(q_dot) + g(q)`` (N m): what :func:`regressor` factors as
+        ``Y pi`` (eq. (34); ``Y(q, q_dot, q_dot_r, q_ddot_r)`` of eq. (38) with ``v, a``)."""
         return self.mass_matrix(q) @ np.asarray(a) + self.coriolis_matrix(q, qd) @ np.asarray(v) \
             + self.friction_torque(qd) + self.gravity_torque(q)
 

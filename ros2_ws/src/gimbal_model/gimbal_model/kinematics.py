@@ -32,7 +32,7 @@ def rot_x(angle_rad: float) -> np.ndarray:
 
 
 def dh_transform(theta_rad: float, d_m: float, a_m: float, alpha_rad: float) -> np.ndarray:
-    """Standard D-H link transform ``A_i = Rz(theta) Tz(d) Tx(a) Rx(alpha)`` (4x4).
+    """Standard D-H link transform ``A_i = Rz(theta) Tz(d) Tx(a) Rx(alpha)`` (4x4), section 3.2.
 
     Parameters
     ----------
@@ -54,7 +54,8 @@ DH_TABLE = ((0.0, -math.pi / 2.0, 0.0), (0.0, math.pi / 2.0, 0.0))
 
 
 def link_transforms(q_rad) -> tuple[np.ndarray, np.ndarray]:
-    """Homogeneous transforms ``(T_0^1, T_0^2)`` (4x4) of the link frames in the base frame."""
+    """Homogeneous transforms ``(T_0^1, T_0^2)`` (4x4) of the link frames in the base frame:
+    Table 1's D-H parameters; ``T_0^2`` is eq. (1)."""
     (a1, al1, d1), (a2, al2, d2) = DH_TABLE
     t01 = dh_transform(q_rad[0], d1, a1, al1)
     return t01, t01 @ dh_transform(q_rad[1], d2, a2, al2)
@@ -181,7 +182,7 @@ def inverse_kinematics_unchecked(x: float, y: float, z: float, previous_azimuth_
 
 @jitable
 def los_jacobian(q_rad) -> np.ndarray:
-    """LOS Jacobian ``J = du/dq`` (3x2) with ``u_dot = J q_dot`` (base frame, per rad).
+    """LOS Jacobian ``J = du/dq`` (3x2), ``u_dot = J q_dot`` (base frame, per rad), section 3.4.
 
     ``J = [[-s1 s2, c1 c2], [c1 s2, s1 c2], [0, -s2]]``; its columns are orthogonal with norms
     ``|s2|`` and 1.
@@ -193,7 +194,7 @@ def los_jacobian(q_rad) -> np.ndarray:
 
 def joint_rates_from_los_rate(q_rad, u_dot, damping: float = 0.0,
                               singular_tol: float = 1e-9) -> np.ndarray:
-    """Joint rates ``q_dot`` (rad/s) that produce the LOS rate ``u_dot`` (1/s, base frame).
+    """Joint rates ``q_dot`` (rad/s) giving the LOS rate ``u_dot`` (1/s, base frame), section 3.4.
 
     Least squares on :func:`los_jacobian`: ``theta2_dot = e2 . u_dot`` with
     ``e2 = [c1 c2, s1 c2, -s2]`` and ``theta1_dot = s2 (t1 . u_dot) / (s2^2 + damping^2)`` with
