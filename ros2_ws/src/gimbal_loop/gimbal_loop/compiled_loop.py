@@ -173,9 +173,10 @@ def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseM
 
     Same timing and semantics as :func:`gimbal_loop.closed_loop.simulate` driven by
     :func:`gimbal_loop.experiments.shake_scenario`: at step ``k`` the IMU samples the base at
-    ``t_k``, the stabilizer turns it into ``(q_d, qd_d, qdd_d)``, the law sees the true state,
-    and its torque is held over the step (``substeps`` RK4 steps). ``law`` and ``imu`` are
-    advanced in place (integrals, ``pi_hat``, the IMU bias walk and random stream).
+    ``t_k``, the stabilizer turns it into ``(q_d, qd_d, qdd_d)``, the law sees the encoder's
+    measurement of the state, and its torque is held over the step (``substeps`` RK4 steps).
+    ``law`` and ``imu`` are advanced in place (integrals, ``pi_hat``, the IMU bias walk and
+    random stream).
 
     Parameters
     ----------
@@ -201,6 +202,14 @@ def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseM
         Initial ``[q, q_dot]``; default the reference at ``t = 0`` at rest.
     initial_azimuth_rad : float
         Azimuth the IK starts continuous with.
+    encoder : EncoderConfig, optional
+        The joint encoder the law reads (default ideal: the true state).
+    joint_world : JointWorld, optional
+        The truth's friction, cable and drive (:mod:`gimbal_sim.joint_world`; its state array
+        is advanced in place); default the ideal ones, the URDF's friction.
+    gravity_compensation : str
+        The law's gravity: ``upright`` (default), ``attitude`` or ``specific_force``
+        (:mod:`gimbal_control.gravity`, from the IMU samples).
     attitude : AttitudeSourceConfig, optional
         The outer loop's ``attitude.*`` (default: the IMU's attitude).
     payload_imu : PayloadImuConfig, optional

@@ -36,6 +36,10 @@ def _never_called(_msg) -> None:  # the node is not spun: its callbacks never ru
 class ReceptionTaker:
     """Subscriptions whose messages reach ``on_message(raw, received_ns)`` from one thread.
 
+    ``received_ns`` is the message info's ``received_timestamp`` (ns since the epoch, the
+    system clock, as ``Node.get_clock()`` without sim time); where the middleware gives 0, the
+    system clock when the message was taken.
+
     Parameters
     ----------
     name : str
@@ -44,10 +48,6 @@ class ReceptionTaker:
         The owner's context.
     namespace : str
         The owner's namespace.
-
-    ``received_ns`` is the message info's ``received_timestamp`` (ns since the epoch, the
-    system clock, as ``Node.get_clock()`` without sim time); where the middleware gives 0, the
-    system clock when the message was taken.
     """
 
     def __init__(self, name: str, context, namespace: str = ''):

@@ -74,7 +74,7 @@ class TimerSlots:
     slot after ``t``: the slots in between are skipped, never called. A step that follows a
     skip is on the timer's schedule again, not late.
 
-    Parameters
+    Attributes
     ----------
     period_s : float
         The timer's period (s).
