@@ -133,7 +133,7 @@ GATE_TOPIC = '/gimbal/joint_states'
 
 
 def rosbags_qos(profile):
-    """rosbags' ``Qos`` of an rclpy ``QoSProfile`` (the enums share rmw's numbers)."""
+    """The rosbags ``Qos`` of an rclpy ``QoSProfile`` (the enums share rmw's numbers)."""
     from rosbags.interfaces import (Qos, QosDurability, QosHistory, QosLiveliness,
                                     QosReliability, QosTime)
 

@@ -68,12 +68,14 @@ def simulate(truth_params, law, reference, duration_s: float, *, dt_s: float = 1
     reference : OuterLoop or callable
         The outer loop (IMU-driven, as the stabilizer node runs it), or a prescribed joint
         reference ``reference(t, [q, q_dot]) -> (q_d, qd_d, qdd_d)`` of the measured state.
-    duration_s, dt_s, substeps
-        Run length, control period and RK4 substeps per period.
+    duration_s, dt_s : float
+        Run length and control period (s).
+    substeps : int
+        RK4 substeps per period.
     x0 : array (4,), optional
         Initial ``[q, q_dot]``; default (prescribed reference only) the reference at ``t = 0``
         at rest.
-    base_motion, imu, encoder
+    base_motion, imu, encoder : BaseMotionConfig, ImuConfig, EncoderConfig, optional
         Configs of the simulator's base motion (default: static), IMU (default ``ImuConfig()``)
         and joint encoder (default ideal: the true state). The recorded ``q_rad`` is the true
         angle.

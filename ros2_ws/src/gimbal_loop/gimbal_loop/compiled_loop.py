@@ -192,8 +192,10 @@ def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseM
         Outer-loop settings.
     u_w, u_w_dot, u_w_ddot : array (3,)
         World LOS target and its derivatives (1, 1/s, 1/s^2).
-    duration_s, dt_s, substeps
-        Run length, control period (s) and RK4 substeps.
+    duration_s, dt_s : float
+        Run length and control period (s).
+    substeps : int
+        RK4 substeps per period.
     stabilize : bool or str
         The ``stabilization`` mode (:data:`los_stabilizer.payload_reference.STABILIZATION_MODES`;
         ``True``/``False``: ``indirect``/``off``). ``direct`` and ``hybrid`` take the payload

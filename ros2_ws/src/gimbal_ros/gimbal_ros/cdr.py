@@ -215,7 +215,7 @@ class Header:
 
 
 class Vec:
-    """x, y, z (and w): a Vector3 or a Quaternion."""
+    """A parsed Vector3 or Quaternion: x, y, z (and w)."""
     __slots__ = ('x', 'y', 'z', 'w')
 
     def __init__(self, x: float, y: float, z: float, w: float = 0.0) -> None:

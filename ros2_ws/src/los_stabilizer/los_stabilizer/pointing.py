@@ -234,6 +234,7 @@ class PointingManager:
     Parameters
     ----------
     cfg : PointingConfig
+        Modes, limits, timeouts and the neutral and retract poses.
     joint_limits_rad : ((az_lo, az_hi), (el_lo, el_hi))
         The URDF's joint limits: neutral and retract must lie within them.
     """

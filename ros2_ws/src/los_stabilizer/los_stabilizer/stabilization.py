@@ -106,7 +106,10 @@ def dirty_derivative_kernel(omega, dt: float, tau_s: float, omega_f, state) -> n
 @jitable
 def base_frame_los_kernel(u_w, u_w_dot, u_w_ddot, rotation_world_from_base, omega_b,
                           alpha_b) -> tuple:
-    """``(u_B, u_B_dot, u_B_ddot)`` of a world-frame LOS target seen from the moving base::
+    """``(u_B, u_B_dot, u_B_ddot)`` of a world-frame LOS target seen from the moving base.
+
+    ``R = R_WB`` the base attitude, ``w`` and ``alpha`` the base rate and acceleration (base
+    frame)::
 
         u_B = R^T u_W,  u_B_dot = R^T u_W_dot - w x u_B,
         u_B_ddot = R^T u_W_ddot - w x (R^T u_W_dot) - alpha x u_B - w x u_B_dot
