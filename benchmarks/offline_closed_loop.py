@@ -98,15 +98,17 @@ def bench_python(truth, repeat):
     stats = pstats.Stats(prof)
     # (file suffix, function) of each part; cumulative times overlap (the plant calls the
     # base motion, the outer loop calls the kinematics), so the shares do not sum to 100 %.
-    parts = {'plant (truth RK4)': ('integrators.py', 'integrate_zoh'),
+    parts = {'plant (truth RK4)': ('integrators.py', 'rk4_step'),
              'law': ('', 'compute'), 'outer loop': ('stabilization.py', 'reference'),
              'IMU': ('imu.py', 'measure'), 'base motion': ('base_motion.py', '__call__')}
     cum = {k: max((v[3] for (f, l, fn), v in stats.stats.items()
-                   if fn == name and f.endswith(suffix)), default=0.0)
+                   if fn == name and f.endswith(suffix)), default=None)
            for k, (suffix, name) in parts.items()}
     run_total = max(v[3] for (f, l, fn), v in stats.stats.items() if fn == 'simulate')
+    # A part whose function the run no longer calls says so, rather than 0 %.
     print('profile of one python robust run (cumulative share of simulate): ' +
-          ', '.join(f'{k} {100 * c / run_total:.0f} %' for k, c in cum.items()))
+          ', '.join(f'{k} ' + ('not in the profile' if c is None
+                               else f'{100 * c / run_total:.0f} %') for k, c in cum.items()))
 
 
 def main():
