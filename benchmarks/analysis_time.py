@@ -17,6 +17,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def main():
+    """Command line: the options of the module docstring."""
     ap = argparse.ArgumentParser()
     ap.add_argument('--bag', help='existing bag folder (default: record a 60 s run)')
     ap.add_argument('--repeat', type=int, default=5)

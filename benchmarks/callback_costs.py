@@ -61,6 +61,8 @@ class Timeline:
         self.window = (float('inf'), float('inf'))      # (start, end) s
 
     def timed(self, label: str, fn):
+        """``fn`` wrapped so that each call's start and end go into :attr:`calls` under
+        ``label``."""
         calls, pc = self.calls[label], time.perf_counter
 
         def call(*args, **kwargs):
@@ -76,6 +78,7 @@ class Timeline:
         return next((k for k in self.calls if k.startswith(prefix) and k.endswith(suffix)), None)
 
     def in_window(self, label: str) -> np.ndarray:
+        """The ``(start, end)`` (s) of ``label``'s calls inside the measured window, (n, 2)."""
         a = np.array(self.calls[label]).reshape(-1, 2)
         lo, hi = self.window
         return a[(a[:, 0] >= lo) & (a[:, 1] <= hi)]
@@ -144,6 +147,10 @@ def wrapper_cost_us(n: int = 20000) -> float:
 
 
 def report(timeline: Timeline, wall_s: float, cpu_s: float) -> None:
+    """Print the window's figures: per callback and per publishing topic calls per cycle,
+    mean / p50 / p99 / p99.9 (us) and share of the wall time, the executor thread's duty
+    and the process CPU (``cpu_s`` over ``wall_s``), then the stale steps and what they follow.
+    """
     rows = []
     for label in timeline.calls:
         a = timeline.in_window(label)
@@ -224,6 +231,7 @@ def startup_report(timeline: Timeline, first_s: float = 1.0, most: int = 10) -> 
 
 
 def main() -> None:
+    """Command line: the options of the module docstring."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--duration', type=float, default=20.0, help='measured window (s)')
     ap.add_argument('--warmup', type=float, default=3.0,

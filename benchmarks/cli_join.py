@@ -27,6 +27,9 @@ TRIPS = ('no joint state for', 'no torque command for')
 
 
 def client_main() -> None:
+    """One client (``--client``): discover the three nodes, list and read all their
+    parameters, take ``/gimbal/joint_states`` for 0.5 s, print how many came and exit.
+    """
     import rclpy
     from rcl_interfaces.srv import GetParameters, ListParameters
     from sensor_msgs.msg import JointState
@@ -59,10 +62,12 @@ def client_main() -> None:
 
 
 def trips(text: str) -> int:
+    """How many watchdog trips (:data:`TRIPS`) the log ``text`` holds."""
     return sum(text.count(t) for t in TRIPS)
 
 
 def main() -> None:
+    """Command line: the options of the module docstring."""
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--client', action='store_true', help=argparse.SUPPRESS)
     ap.add_argument('--clients', type=int, default=10)

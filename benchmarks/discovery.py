@@ -41,6 +41,9 @@ else:
 
 
 def one_try(env: dict, gap_s: float, topic: str) -> float:
+    """Start a subscriber process, wait ``gap_s``, start a publisher process on ``topic``;
+    return the publisher's time (s) from its creation to the match (environment ``env``).
+    """
     sub = subprocess.Popen([sys.executable, '-c', CHILD, 'sub', topic], env=env,
                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     try:
@@ -56,6 +59,7 @@ def one_try(env: dict, gap_s: float, topic: str) -> float:
 
 
 def main(argv=None) -> int:
+    """Command line: the options of the module docstring."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--tries', type=int, default=6)
     ap.add_argument('--gap', type=float, default=1.3,

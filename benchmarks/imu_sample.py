@@ -21,6 +21,7 @@ CASES = {
 
 
 def main() -> None:
+    """Command line: the options of the module docstring."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--samples', type=int, default=2000)
     ap.add_argument('--repeat', type=int, default=7)

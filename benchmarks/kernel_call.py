@@ -64,6 +64,7 @@ def cases(calls: int):
 
 
 def main() -> None:
+    """Command line: the options of the module docstring."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--calls', type=int, default=3000)
     ap.add_argument('--repeat', type=int, default=7)

@@ -33,6 +33,10 @@ SHAKE = {'base_motion.profile': 'sinusoid', 'base_motion.amplitude_rad': [0.05, 
 
 
 def one_run(stack: str, sim_seconds: float, out_dir: str):
+    """One repeat on ``stack`` (the ``--stack`` choices): start its nodes fresh, measure
+    ``sim_seconds`` of lockstep; returns ``(sim s per wall s, lockstep timeouts, CPU cores
+    per node)``. A recorder's bag goes under ``out_dir``.
+    """
     probe = Probe('bench_lockstep')
     samples = []  # (wall s, sim s, lockstep timeouts)
 
@@ -91,6 +95,7 @@ def _measure(probe, samples, nodes, sim_seconds):
 
 
 def main():
+    """Command line: the options of the module docstring."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--sim-seconds', type=float, default=20.0)
     ap.add_argument('--repeat', type=int, default=3)

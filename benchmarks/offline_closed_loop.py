@@ -37,11 +37,13 @@ WORLD = None  # --world: every model of a world preset on (gimbal_sim.worlds)
 
 
 def shake_run(law_name, truth, imu_cfg, duration_s=10.0, engine='python'):
+    """The standard shake on ``engine`` (``python`` or ``compiled``), tuned gains, stabilized."""
     return shake_scenario(law_name, 'tuned', True, duration_s, truth=truth,
                           imu_cfg=None if WORLD else imu_cfg, engine=engine, world=WORLD)
 
 
 def timed(fn, repeat):
+    """Median wall time (s) of ``repeat`` calls of ``fn``."""
     walls = []
     for _ in range(repeat):
         t0 = time.perf_counter()
@@ -71,6 +73,9 @@ def machine_floor(repeat=5, n=1_000_000):
 
 
 def bench_compiled(truth, repeat, duration_s):
+    """Print the compiled loop's first-call time, then per law its throughput over the whole
+    ``duration_s`` scenario and over the loop alone (set-up subtracted), medians of ``repeat``.
+    """
     t0 = time.perf_counter()
     shake_run('robust', truth, ImuConfig(), 0.01, 'compiled')
     print(f'compiled: first call (numba compile, or load from the cache in '
@@ -87,6 +92,9 @@ def bench_compiled(truth, repeat, duration_s):
 
 
 def bench_python(truth, repeat):
+    """Print the Python loop's throughput per law (5 s runs, medians of ``repeat``), then the
+    share of a step each part takes in one profiled robust run (cProfile, cumulative).
+    """
     for law in LAW_NAMES:
         med = timed(lambda: shake_run(law, truth, ImuConfig(), 5.0), repeat)
         print(f'throughput python   {law:17s}: {5.0 / med:6.2f} x real time (median of {repeat}, '
@@ -112,6 +120,7 @@ def bench_python(truth, repeat):
 
 
 def main():
+    """Command line: the options of the module docstring."""
     ap = argparse.ArgumentParser()
     ap.add_argument('--repeat', type=int, default=3)
     ap.add_argument('--engine', choices=('compiled', 'python', 'both'), default='both')

@@ -29,6 +29,8 @@ from dds import cpu_seconds  # noqa: E402
 
 
 def echo_main(raw: bool = False) -> None:
+    """The echo process (``--echo``): answer each ping with a Float64MultiArray (``raw``: take
+    and publish serialized messages, ``--raw``)."""
     import rclpy
     from rclpy.node import Node
     from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -149,6 +151,7 @@ def measure(duration_s: float = 8.0, rate_hz: float = 1000.0, quiet: bool = Fals
 
 
 def floor_line(f: dict) -> str:
+    """The one-line summary of :func:`measure`'s figures ``f`` that the other benchmarks print."""
     executor = os.environ.get('GIMBAL_EXECUTOR', 'events')
     return (f"machine floor (rclpy ping-pong at 1 kHz, {executor} executor): RTT p50 "
             f"{f['rtt_ms_p50']:.3f} ms, p99 {f['rtt_ms_p99']:.3f} ms, "
@@ -158,6 +161,7 @@ def floor_line(f: dict) -> str:
 
 
 def main() -> None:
+    """Command line: the options of the module docstring."""
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--echo', action='store_true', help=argparse.SUPPRESS)
     ap.add_argument('--raw', action='store_true', help='echo with serialized messages')

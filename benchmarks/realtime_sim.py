@@ -29,6 +29,7 @@ from dds import RELIABLE, NodeProcess, Probe, cpu_seconds  # noqa: E402
 
 
 def main():
+    """Command line: the options of the module docstring."""
     ap = argparse.ArgumentParser()
     ap.add_argument('--duration', type=float, default=30.0)
     ap.add_argument('--rt-priority', type=int, default=0,

@@ -35,6 +35,7 @@ GOAL_P99_MS = 1.0
 
 
 def record(out: Path, duration_s: float) -> Path:
+    """Record a ``duration_s`` s lockstep ``shake_hold`` run under ``out``; returns its bag."""
     proc = subprocess.run(['bash', os.path.join(ROOT, 'scripts', 'run_stack.sh'), '--out',
                            str(out), '--scenario', 'shake_hold', '--duration', str(duration_s)],
                           capture_output=True, text=True, env=ENV)
@@ -45,6 +46,10 @@ def record(out: Path, duration_s: float) -> Path:
 
 def one_round_trip(bag: Path, out: Path, rate: float, player_args, rt_priority=0,
                    recorder_slice_us=None) -> tuple:
+    """Play ``bag`` at ``rate`` with ``--clock`` into a fresh ``bag_recorder`` writing under
+    ``out``; returns the per-topic comparison of copy and original and the player's lateness
+    line.
+    """
     params = {'output_dir': str(out), 'wait_for_publishers_timeout_s': 0.0,
               'realtime_priority': rt_priority}
     if recorder_slice_us is not None:
@@ -68,6 +73,7 @@ def one_round_trip(bag: Path, out: Path, rate: float, player_args, rt_priority=0
 
 
 def main():
+    """Command line: the options of the module docstring."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--duration', type=float, default=10.0, help='bag seconds to record')
     ap.add_argument('--runs', type=int, default=3)
@@ -91,6 +97,9 @@ def main():
 
 
 def run(args, work: Path) -> None:
+    """The benchmark in ``work``: record (or take ``--bag``), ``--runs`` round trips between two
+    floor measurements, then the medians and whether the goal was met.
+    """
     import pingpong
     bag = Path(args.bag) if args.bag else record(work / 'original', args.duration)
     player_args = ['--delay', str(args.delay)]

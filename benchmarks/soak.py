@@ -17,6 +17,7 @@ from dds import RELIABLE, NodeProcess, Probe  # noqa: E402
 
 
 def rss_mb(pid: int) -> float:
+    """Resident memory (MiB) of process ``pid`` (``/proc/PID/status``)."""
     for line in open(f'/proc/{pid}/status'):
         if line.startswith('VmRSS:'):
             return int(line.split()[1]) / 1024.0
@@ -24,6 +25,7 @@ def rss_mb(pid: int) -> float:
 
 
 def main():
+    """Command line: the options of the module docstring."""
     ap = argparse.ArgumentParser()
     ap.add_argument('--minutes', type=float, default=10.0)
     ap.add_argument('--period', type=float, default=10.0)

@@ -1,5 +1,6 @@
-"""Every module of the packages, and every public class, function and method in them (and every
-``__call__``: a plant's ``f(t, x, u, params)`` is one), has a docstring of its own.
+"""Every module of the packages and of the benchmarks, and every public class, function and method
+in them (and every ``__call__``: a plant's ``f(t, x, u, params)`` is one), has a docstring of
+its own.
 
 Read from the source (``ast``), so nothing is imported. Nested functions (closures), private
 names and the other dunder methods are not checked; an override states what it does too,
@@ -12,9 +13,11 @@ import glob
 import os
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-MODULES = sorted(p for p in glob.glob(os.path.join(ROOT, 'ros2_ws', 'src', '*', '*', '**',
-                                                   '*.py'), recursive=True)
-                 if os.path.basename(p) != 'setup.py')
+MODULES = sorted([p for p in glob.glob(os.path.join(ROOT, 'ros2_ws', 'src', '*', '*', '**',
+                                                    '*.py'), recursive=True)
+                  if os.path.basename(p) != 'setup.py']
+                 + glob.glob(os.path.join(ROOT, 'benchmarks', '*.py'))
+                 + glob.glob(os.path.join(ROOT, 'scripts', '*.py')))
 
 
 def undocumented(source: str) -> list[str]:
