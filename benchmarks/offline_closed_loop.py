@@ -65,8 +65,8 @@ def _floor_kernel(n):
 
 
 def machine_floor(repeat=5, n=1_000_000):
-    """ns per (sine + small allocation) of :func:`_floor_kernel`, median of ``repeat``: the
-    machine's speed in the same minutes as the throughput figures, to compare them across
+    """Nanoseconds per (sine + small allocation) of :func:`_floor_kernel`, median of ``repeat``:
+    the machine's speed in the same minutes as the throughput figures, to compare them across
     machines and days (the same code runs 1.5x apart on two days of one machine kind)."""
     _floor_kernel(10)
     return 1e9 * timed(lambda: _floor_kernel(n), repeat) / n

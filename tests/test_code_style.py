@@ -1,9 +1,9 @@
 """Code style: flake8 (pycodestyle and pyflakes) with ROS 2's line length of 99 (the setting of
 ament_flake8, which every ament_python package's ``test_flake8`` runs), on every Python file
 of the packages, tests, benchmarks and scripts (configuration: ``.flake8``); numpydoc's
-docstring validation on the packages' modules (``numpydoc lint``, configuration:
-``pyproject.toml``); ShellCheck on the shell entry points (``scripts/*.sh``, ``.ci/run``),
-following what they source."""
+docstring validation on the packages' modules and the benchmarks (``numpydoc lint``,
+configuration: ``pyproject.toml``); ShellCheck on the shell entry points (``scripts/*.sh``,
+``.ci/run``), following what they source."""
 import glob
 import os
 import shutil
@@ -30,6 +30,7 @@ def test_numpydoc_lint_reports_nothing():
     modules = [p for p in glob.glob(os.path.join(ROOT, 'ros2_ws', 'src', '*', '*', '**', '*.py'),
                                     recursive=True) if os.path.basename(p) != 'setup.py']
     assert len(modules) > 100, modules
+    modules += glob.glob(os.path.join(ROOT, 'benchmarks', '*.py'))
     run = numpydoc_lint([os.path.relpath(p, ROOT) for p in sorted(modules)])
     assert run.returncode == 0, f'numpydoc lint (config pyproject.toml):\n{run.stdout}{run.stderr}'
 
