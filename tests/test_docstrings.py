@@ -4,9 +4,9 @@ its own.
 
 Read from the source (``ast``), so nothing is imported. Nested functions (closures), private
 names and the other dunder methods are not checked; an override states what it does too,
-rather than leaving the reader to find the base class. ``numpydoc lint`` (its ``GL08``) would
-check the same but also demands docstrings of closures and ``__post_init__``, and brings
-Sphinx into the test venv.
+rather than leaving the reader to find the base class. ``numpydoc lint``'s ``GL08`` would
+check the same but also demands docstrings of closures and ``__post_init__``, so it is left out
+of the numpydoc checks that ``tests/test_code_style.py`` runs, and this test does that part.
 """
 import ast
 import glob
