@@ -10,6 +10,8 @@ import shutil
 import subprocess
 import sys
 
+from test_docstrings import MODULES as DOCUMENTED_MODULES
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CHECKED = ('ros2_ws/src', 'tests', 'benchmarks', 'scripts')
 
@@ -27,11 +29,9 @@ def numpydoc_lint(paths) -> subprocess.CompletedProcess:
 
 
 def test_numpydoc_lint_reports_nothing():
-    modules = [p for p in glob.glob(os.path.join(ROOT, 'ros2_ws', 'src', '*', '*', '**', '*.py'),
-                                    recursive=True) if os.path.basename(p) != 'setup.py']
+    modules = DOCUMENTED_MODULES  # the packages' modules and the benchmarks
     assert len(modules) > 100, modules
-    modules += glob.glob(os.path.join(ROOT, 'benchmarks', '*.py'))
-    run = numpydoc_lint([os.path.relpath(p, ROOT) for p in sorted(modules)])
+    run = numpydoc_lint([os.path.relpath(p, ROOT) for p in modules])
     assert run.returncode == 0, f'numpydoc lint (config pyproject.toml):\n{run.stdout}{run.stderr}'
 
 
