@@ -75,7 +75,7 @@ def test_estimate_learns_the_tilt_bias_with_ki():
 
 
 @pytest.mark.parametrize('kwargs, reason', [
-    ({'source': 'ins'}, 'is not one of'), ({'source': 'estimate', 'kp_rad_s': -1.0}, '>= 0'),
+    ({'source': 'ins'}, 'must be one of'), ({'source': 'estimate', 'kp_rad_s': -1.0}, '>= 0'),
     ({'source': 'estimate', 'ki_rad_s2': math.nan}, 'finite')])
 def test_bad_settings_are_rejected_with_a_reason(kwargs, reason):
     with pytest.raises(AttitudeSourceError, match=reason):

@@ -1,10 +1,12 @@
-"""gimbal_model.checks: the per-step finite and magnitude checks give numpy's answers."""
+"""gimbal_model.checks: the per-step finite and magnitude checks give numpy's answers; the
+config checks accept what they should and say why they reject."""
 import math
 
 import numpy as np
 import pytest
 
-from gimbal_model.checks import all_finite, any_exceeds, require_finite_values, require_positive
+from gimbal_model.checks import (all_finite, any_exceeds, require_finite_values, require_one_of,
+                                 require_positive)
 
 SPECIAL = [0.0, -0.0, 1.0, -2.5, 1e308, -1e308, 5e-324, math.inf, -math.inf, math.nan]
 
@@ -85,3 +87,57 @@ def test_require_finite_values_checks_count_and_finiteness(value, ok):
     with pytest.raises(_Error) as err:
         require_finite_values(cfg, ('v',), 3, _Error, labels='[x, y, z]', prefix='p.')
     assert str(err.value) == f'p.v needs 3 finite values [x, y, z], got {list(value)}'
+
+
+@pytest.mark.parametrize('value, ok', [
+    ('b', True), ('c', True), ('B', False), ('', False), (None, False), (1, False)])
+def test_require_one_of_accepts_exactly_the_choices_and_lists_them(value, ok):
+    if ok:
+        require_one_of('ns.mode', value, ('b', 'c'), _Error)
+        return
+    with pytest.raises(_Error) as err:
+        require_one_of('ns.mode', value, ['b', 'c'], _Error, hint=' (or a file)')
+    assert str(err.value) == f"ns.mode must be one of ('b', 'c'), got {value!r} (or a file)"
+
+
+def _choice_fields():
+    """Every string field with choices of the core's config dataclasses, as pytest params of
+    (config, field, choices, error)."""
+    from gimbal_sim.base_motion import PROFILES, BaseMotionConfig, BaseMotionError
+    from gimbal_sim.flight_path import (FLIGHT_PATHS, ORBIT_DIRECTIONS, PATH_ATTITUDES,
+                                        FlightPathConfig, FlightPathError)
+    from gimbal_sim.imu_config import (ATTITUDE_OUTPUTS, ESTIMATORS, IMU_GRADES, ImuConfig,
+                                       ImuConfigError)
+    from gimbal_sim.joint_world import FRICTION_MODELS, FrictionConfig, JointWorldError
+    from gimbal_sim.payload_imu import PayloadImuConfig, PayloadImuError
+    from gimbal_sim.simulator import PLANT_BACKENDS, SimulatorConfig, SimulatorConfigError
+    from los_stabilizer.attitude_source import (ATTITUDE_SOURCES, AttitudeSourceConfig,
+                                                AttitudeSourceError)
+    from los_stabilizer.pointing import AXIS_MODES, LOSS_ACTIONS, PointingConfig, PointingError
+    cases = [
+        (BaseMotionConfig, 'profile', PROFILES, BaseMotionError),
+        (FlightPathConfig, 'profile', FLIGHT_PATHS, FlightPathError),
+        (FlightPathConfig, 'attitude', PATH_ATTITUDES, FlightPathError),
+        (FlightPathConfig, 'direction', ORBIT_DIRECTIONS, FlightPathError),
+        (ImuConfig, 'grade', IMU_GRADES, ImuConfigError),
+        (ImuConfig, 'attitude', ATTITUDE_OUTPUTS, ImuConfigError),
+        (ImuConfig, 'estimator', ESTIMATORS, ImuConfigError),
+        (FrictionConfig, 'model', FRICTION_MODELS, JointWorldError),
+        (PayloadImuConfig, 'grade', IMU_GRADES[1:], PayloadImuError),
+        (SimulatorConfig, 'plant_backend', PLANT_BACKENDS, SimulatorConfigError),
+        (AttitudeSourceConfig, 'source', ATTITUDE_SOURCES, AttitudeSourceError),
+        (PointingConfig, 'yaw_mode', AXIS_MODES, PointingError),
+        (PointingConfig, 'pitch_mode', AXIS_MODES, PointingError),
+        (PointingConfig, 'command_loss_action', LOSS_ACTIONS, PointingError),
+    ]
+    return [pytest.param(*case, id=f'{case[0].__name__}.{case[1]}') for case in cases]
+
+
+@pytest.mark.parametrize('config, name, choices, error', _choice_fields())
+def test_every_config_rejects_a_value_outside_its_choices_with_the_list(config, name, choices,
+                                                                        error):
+    config()   # the defaults are valid
+    with pytest.raises(error) as err:
+        config(**{name: 'no_such_choice'})
+    assert f"must be one of {tuple(choices)}, got 'no_such_choice'" in str(err.value)
+    assert issubclass(error, ValueError)

@@ -225,7 +225,7 @@ def test_bad_robust_and_adaptive_settings_are_rejected(nominal):
         AdaptiveConfig(km=[0.01] * 3)
     with pytest.raises(ControllerConfigError, match='Hurwitz'):
         make_law('robust', nominal, LawSettings(robust_pid=PidGains(ki=[0.0, 0.2])))
-    with pytest.raises(ControllerConfigError, match='unknown controller'):
+    with pytest.raises(ControllerConfigError, match='controller must be one of'):
         make_law('pid', nominal, LawSettings())
     with pytest.raises(ControllerConfigError, match='unknown law parameters'):
         settings_from_flat({'robust.rh0': 1.0})

@@ -85,7 +85,7 @@ def test_equal_times_keep_their_order_and_later_times_wait():
     ((0.1, 'joint_target', (0.1, 3.5)), 'outside the limits'),
     ((0.1, 'los_target', (math.nan, 1.0)), 'finite'),
     ((math.inf, 'joint_target', (0.1, 1.0)), 'must be finite'),
-    ((0.1, 'fly_away'), 'unknown command'),
+    ((0.1, 'fly_away'), 'command must be one of'),
 ])
 def test_what_cannot_be_scheduled_is_rejected_now(args, reason):
     loop = _loop()
@@ -138,5 +138,5 @@ def test_every_schedulable_command_is_applied_by_apply():
                                        'attitude_target', 'roi', 'pose', 'set_axis_modes'}
     loop = _loop()
     _run(loop, 2)
-    with pytest.raises(TargetError, match='unknown command'):
+    with pytest.raises(TargetError, match='command must be one of'):
         loop.apply(0.002, 'fly_away')

@@ -27,7 +27,7 @@ def test_ideal_world_is_the_simulator_default_and_the_others_are_not():
 
 
 def test_an_unknown_world_is_rejected_with_the_reason():
-    with pytest.raises(WorldError, match='unknown world'):
+    with pytest.raises(WorldError, match='world must be one of'):
         world_file('martian')
 
 

@@ -5,6 +5,8 @@ import math
 
 import numpy as np
 
+from gimbal_model.checks import require_one_of
+
 from .laws import LAW_NAMES, ControlOutput, ControllerConfigError, LawSettings, make_law
 from .laws.adaptive import AdaptiveLaw
 from .laws.base import ComputedTorqueLaw
@@ -31,9 +33,7 @@ class LawSelector:
 
     def __init__(self, nominal, settings: LawSettings, active: str = 'robust',
                  bumpless_time_constant_s: float = 0.2):
-        if active not in LAW_NAMES:
-            raise ControllerConfigError(f'unknown controller {active!r}; choose one of '
-                                        f'{LAW_NAMES}')
+        require_one_of('controller', active, LAW_NAMES, ControllerConfigError)
         if not bumpless_time_constant_s > 0:
             raise ControllerConfigError('bumpless_time_constant_s must be > 0')
         self.nominal = nominal
@@ -53,8 +53,7 @@ class LawSelector:
 
     def select(self, name: str) -> None:
         """Switch to law ``name`` at the next ``compute`` (raises on an unknown name)."""
-        if name not in LAW_NAMES:
-            raise ControllerConfigError(f'unknown controller {name!r}; choose one of {LAW_NAMES}')
+        require_one_of('controller', name, LAW_NAMES, ControllerConfigError)
         if name == self.active_name:
             return
         law = self.laws[name]

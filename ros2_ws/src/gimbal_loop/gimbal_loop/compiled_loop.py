@@ -30,6 +30,7 @@ from gimbal_control.laws.base import ComputedTorqueLaw
 from gimbal_control.laws.kernels import (OUT_NORM, OUT_SAT, OUT_SIZE, OUT_TAU, OUT_W,
                                          AdaptiveArgs, ComputedTorqueArgs, adaptive_kernel,
                                          computed_torque_kernel)
+from gimbal_model.checks import require_one_of
 from gimbal_model.frames import GimbalFrames
 from gimbal_model.jit import compiled
 from gimbal_model.kinematics import los_vector
@@ -233,10 +234,9 @@ def simulate_los_hold(truth_params: GimbalParams, law: ControlLaw, motion: BaseM
                                 'latency: payload_imu.rate_hz = 1 / dt_s, latency 0')
     if imu.cfg.latency_s != 0.0:
         raise CompiledLoopError('the compiled loop has no IMU latency queue; use latency_s = 0')
-    if law.name not in LAWS:
-        raise CompiledLoopError(f'unknown law {law.name!r}')
-    if gravity_compensation not in GRAVITY_COMPENSATION:
-        raise CompiledLoopError(f'gravity_compensation must be one of {GRAVITY_COMPENSATION}')
+    require_one_of('law', law.name, tuple(LAWS), CompiledLoopError)
+    require_one_of('gravity_compensation', gravity_compensation, GRAVITY_COMPENSATION,
+                   CompiledLoopError)
     n = int(round(duration_s / dt_s))
     law.reset()
     plant_params = CompiledPlant(truth_params, motion, joint_world, substeps).params

@@ -24,6 +24,7 @@ import os
 import time
 
 from gimbal_control.laws.settings import GAIN_SETS
+from gimbal_model.checks import require_one_of
 from gimbal_model.params import GimbalParams
 from gimbal_sim.parameters import simulator_config
 from gimbal_sim.simulator import SimulatorConfig
@@ -93,8 +94,7 @@ def run_budget(world_name: str = 'realistic', duration_s: float = 10.0, laws=LAW
     accelerometer (``attitude.source: estimate``) instead of taking the IMU's. In the
     ``direct`` and ``hybrid`` modes the payload gyro of the world is one more source.
     ``gains``: the gain set of every law (:data:`GAIN_SETS`)."""
-    if gains not in GAIN_SETS:
-        raise ValueError(f'gains must be one of {GAIN_SETS}, got {gains!r}')
+    require_one_of('gains', gains, GAIN_SETS, ValueError)
     world = world_values(world_name)
     extra = {}
     if stabilization in ('direct', 'hybrid'):

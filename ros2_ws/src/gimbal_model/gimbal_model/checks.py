@@ -1,4 +1,5 @@
-"""Finite and magnitude checks: per-step forms, and the invariant checks of the config dataclasses.
+"""Finite, magnitude and choice checks: per-step forms, and the invariant checks of the config
+dataclasses.
 
 ``np.all(np.isfinite(v))`` costs about 2-5 us on a 2- or 3-vector (the ``np.all`` dispatcher,
 a temporary array and a reduction); a step of the composed stack makes about 25 such checks.
@@ -40,6 +41,29 @@ def any_exceeds(values, limit: float) -> bool:
             return bool((np.abs(values) > limit).any())
         values = values.tolist()
     return any(abs(x) > limit for x in values)
+
+
+def require_one_of(name: str, value, choices, error: type[Exception], *,
+                   hint: str = '') -> None:
+    """Check that ``value`` is one of ``choices``: the check of every string setting with choices.
+
+    Parameters
+    ----------
+    name : str
+        What the value is, for the message: a field or parameter name with its namespace, e.g.
+        ``'imu.grade'``.
+    value : object
+        The value to check.
+    choices : tuple
+        The accepted values.
+    error : type of Exception
+        Raised when ``value`` is not one of them, with ``"<name> must be one of <choices>, got
+        <value>"`` and the ``hint``.
+    hint : str
+        Added to the message, e.g. what else is accepted.
+    """
+    if value not in choices:
+        raise error(f'{name} must be one of {tuple(choices)}, got {value!r}{hint}')
 
 
 def require_positive(config, names, error: type[Exception], *, allow_zero: bool = False,

@@ -26,6 +26,8 @@ import numba
 from numba import njit
 from numba.extending import register_jitable
 
+from .checks import require_one_of
+
 jitable = register_jitable
 
 #: The ament index resource type of the packages whose sources hold kernels.
@@ -39,8 +41,7 @@ _compiled = {}
 def kernel_mode() -> str:
     """``GIMBAL_KERNELS``: ``compiled`` (default) or ``interpreted``."""
     mode = os.environ.get('GIMBAL_KERNELS', 'compiled')
-    if mode not in KERNEL_MODES:
-        raise ValueError(f'GIMBAL_KERNELS must be one of {KERNEL_MODES}, got {mode!r}')
+    require_one_of('GIMBAL_KERNELS', mode, KERNEL_MODES, ValueError)
     return mode
 
 

@@ -14,7 +14,7 @@ from typing import NamedTuple
 import numpy as np
 
 from gimbal_model.base_state import BaseState
-from gimbal_model.checks import require_finite_values
+from gimbal_model.checks import require_finite_values, require_one_of
 from gimbal_model.jit import fixed_type_kernel, jitable
 from gimbal_model.rotations import euler_zyx_matrix, zyx_from_trig_into
 
@@ -354,9 +354,7 @@ class BaseMotionConfig:
     topic: str = '/sim/base_truth'
 
     def __post_init__(self):
-        if self.profile not in PROFILES:
-            raise BaseMotionError(f'unknown base_motion.profile {self.profile!r}; choose one '
-                                  f'of {PROFILES}')
+        require_one_of('base_motion.profile', self.profile, PROFILES, BaseMotionError)
         require_finite_values(self, ('amplitude_rad', 'frequency_hz', 'phase_rad'), 3,
                               BaseMotionError, labels='[roll, pitch, yaw]', prefix='base_motion.')
         if any(f < 0 for f in self.frequency_hz) or any(a < 0 for a in self.amplitude_rad):

@@ -39,6 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gimbal_model.checks import require_one_of
 from gimbal_model.jit import jitable
 
 FLIGHT_PATHS = ('none', 'straight', 'orbit')
@@ -94,19 +95,14 @@ class FlightPathConfig:
     heave_period_s: float = 12.0
 
     def __post_init__(self):
-        if self.attitude not in PATH_ATTITUDES:
-            raise FlightPathError(f'flight_path.attitude must be one of {PATH_ATTITUDES}, not '
-                                  f'{self.attitude!r}')
-        if self.direction not in ORBIT_DIRECTIONS:
-            raise FlightPathError(f'flight_path.direction must be one of {ORBIT_DIRECTIONS}, '
-                                  f'not {self.direction!r}')
+        require_one_of('flight_path.attitude', self.attitude, PATH_ATTITUDES, FlightPathError)
+        require_one_of('flight_path.direction', self.direction, ORBIT_DIRECTIONS,
+                       FlightPathError)
         if not (math.isfinite(self.heave_amplitude_m) and self.heave_amplitude_m >= 0
                 and math.isfinite(self.heave_period_s) and self.heave_period_s > 0):
             raise FlightPathError('flight_path: heave_amplitude_m >= 0 and heave_period_s > 0 '
                                   'required')
-        if self.profile not in FLIGHT_PATHS:
-            raise FlightPathError(f'flight_path.profile must be one of {FLIGHT_PATHS}, not '
-                                  f'{self.profile!r}')
+        require_one_of('flight_path.profile', self.profile, FLIGHT_PATHS, FlightPathError)
         values = (self.speed_m_s, self.altitude_m, self.radius_m, self.heading_rad,
                   self.pose_rate_hz, *self.center_m)
         if len(self.center_m) != 2 or not all(math.isfinite(v) for v in values):

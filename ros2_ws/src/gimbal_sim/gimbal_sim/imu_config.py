@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
-from gimbal_model.checks import require_finite_values, require_positive
+from gimbal_model.checks import require_finite_values, require_one_of, require_positive
 
 #: ``imu.attitude`` choices.
 ATTITUDE_OUTPUTS = ('noisy_truth', 'estimated')
@@ -128,19 +128,14 @@ class ImuConfig:
     seed: int = 7
 
     def __post_init__(self):
-        if self.grade not in IMU_GRADES:
-            raise ImuConfigError(f'imu.grade must be one of {IMU_GRADES}, got {self.grade!r}')
+        require_one_of('imu.grade', self.grade, IMU_GRADES, ImuConfigError)
         if self.grade != 'custom':
             for name, value in IMU_PRESETS[self.grade].items():
                 object.__setattr__(self, name, value)
         if not (math.isfinite(self.rate_hz) and self.rate_hz > 0):
             raise ImuConfigError('imu.rate_hz must be > 0')
-        if self.attitude not in ATTITUDE_OUTPUTS:
-            raise ImuConfigError(f'imu.attitude must be one of {ATTITUDE_OUTPUTS}, got '
-                                 f'{self.attitude!r}')
-        if self.estimator not in ESTIMATORS:
-            raise ImuConfigError(f'imu.estimator must be one of {ESTIMATORS}, got '
-                                 f'{self.estimator!r}')
+        require_one_of('imu.attitude', self.attitude, ATTITUDE_OUTPUTS, ImuConfigError)
+        require_one_of('imu.estimator', self.estimator, ESTIMATORS, ImuConfigError)
         require_positive(self, [f.name for f in fields(self)
                                 if isinstance(getattr(self, f.name), float)],
                          ImuConfigError, allow_zero=True, prefix='imu.')

@@ -49,7 +49,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gimbal_model.checks import require_positive
+from gimbal_model.checks import require_one_of, require_positive
 from gimbal_model.integrators import rk4_step
 from gimbal_model.jit import jitable
 from gimbal_model.params import GimbalParams
@@ -99,9 +99,7 @@ class FrictionConfig:
     bristle_damping_nm_s_rad: tuple = (2.0, 2.0)
 
     def __post_init__(self):
-        if self.model not in FRICTION_MODELS:
-            raise JointWorldError(f'friction.model must be one of {FRICTION_MODELS}, got '
-                                  f'{self.model!r}')
+        require_one_of('friction.model', self.model, FRICTION_MODELS, JointWorldError)
         fc = _pair('friction.coulomb_nm', self.coulomb_nm, 0.0)
         fs = _pair('friction.static_nm', self.static_nm, 0.0)
         if any(s < c for s, c in zip(fs, fc)):

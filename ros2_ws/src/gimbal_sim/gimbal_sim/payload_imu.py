@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gimbal_model.checks import require_one_of
 from gimbal_model.base_state import BaseState
 from gimbal_model.frames import CAMERA_FRAME
 from gimbal_model.jit import kernel
@@ -57,9 +58,7 @@ class PayloadImuConfig:
     seed: int = 17
 
     def __post_init__(self):
-        if self.grade not in IMU_GRADES[1:]:
-            raise PayloadImuError(f'payload_imu.grade must be one of {IMU_GRADES[1:]}, got '
-                                  f'{self.grade!r}')
+        require_one_of('payload_imu.grade', self.grade, IMU_GRADES[1:], PayloadImuError)
         if not self.rate_hz > 0:
             raise PayloadImuError(f'payload_imu.rate_hz must be > 0, got {self.rate_hz}')
 

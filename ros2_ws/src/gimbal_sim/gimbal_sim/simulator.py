@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gimbal_model.base_state import BaseState
-from gimbal_model.checks import all_finite
+from gimbal_model.checks import all_finite, require_one_of
 from gimbal_model.frames import GimbalFrames
 from gimbal_model.jit import kernel
 from gimbal_model.params import GimbalParams
@@ -98,9 +98,7 @@ class SimulatorConfig:
     monitor_rate_hz: float = 0.0
 
     def __post_init__(self):
-        if self.plant_backend not in PLANT_BACKENDS:
-            raise SimulatorConfigError(f'plant_backend must be one of {PLANT_BACKENDS}, got '
-                                       f'{self.plant_backend!r}')
+        require_one_of('plant_backend', self.plant_backend, PLANT_BACKENDS, SimulatorConfigError)
         if not (math.isfinite(self.rate_hz) and self.rate_hz > 0) or self.substeps < 1:
             raise SimulatorConfigError('rate_hz must be > 0 and substeps >= 1')
         if len(self.initial_position_rad) != 2 or len(self.initial_velocity_rad_s) != 2:

@@ -14,6 +14,8 @@ from dataclasses import replace
 
 import yaml
 
+from gimbal_model.checks import require_one_of
+
 from .parameters import SIM_SCHEMA, simulator_config
 from .simulator import SimulatorConfig
 
@@ -43,8 +45,7 @@ def world_file(name: str) -> str:
     if os.path.sep in name or name.endswith('.yaml'):
         path = name
     else:
-        if name not in WORLDS:
-            raise WorldError(f'unknown world {name!r}; choose one of {WORLDS} or give a file')
+        require_one_of('world', name, WORLDS, WorldError, hint=' (or the path of a file)')
         path = os.path.join(worlds_dir(), name + '.yaml')
     if not os.path.isfile(path):
         raise WorldError(f'world file {path} not found')

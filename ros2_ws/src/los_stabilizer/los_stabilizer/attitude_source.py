@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gimbal_model.checks import require_one_of
 from gimbal_model.attitude_filter import (complementary_filter_step, level_alignment,
                                           small_rotation)
 from gimbal_model.jit import jitable, kernel
@@ -93,9 +94,7 @@ class AttitudeSourceConfig:
     initial_heading_rad: float = 0.0
 
     def __post_init__(self):
-        if self.source not in ATTITUDE_SOURCES:
-            raise AttitudeSourceError(f'attitude source {self.source!r} is not one of '
-                                      f'{ATTITUDE_SOURCES}')
+        require_one_of('attitude source', self.source, ATTITUDE_SOURCES, AttitudeSourceError)
         for name in ('kp_rad_s', 'ki_rad_s2', 'initial_heading_rad'):
             if not math.isfinite(getattr(self, name)):
                 raise AttitudeSourceError(f'{name} must be finite')

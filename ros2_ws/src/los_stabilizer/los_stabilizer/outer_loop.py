@@ -38,6 +38,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from gimbal_model.checks import require_one_of
 from gimbal_model.jit import kernel
 from gimbal_model.kinematics import inverse_kinematics, los_vector, wrap_to_nearest
 from gimbal_model.vec3 import angle_between
@@ -222,8 +223,7 @@ class OuterLoop:
             return self.command_joint_target(*args, t)
         if command == 'los_target':
             return self.command_los_target(*args, t)
-        if command not in SCHEDULED_COMMANDS:
-            raise TargetError(f'unknown command {command!r}: one of {SCHEDULED_COMMANDS}')
+        require_one_of('command', command, SCHEDULED_COMMANDS, TargetError)
         return self.manage(t, command, *args)
 
     def schedule(self, t_apply: float, command: str, *args, tag: str = '') -> None:
@@ -236,8 +236,7 @@ class OuterLoop:
         t_apply = float(t_apply)
         if not math.isfinite(t_apply):
             raise TargetError(f'command time must be finite, got {t_apply}')
-        if command not in SCHEDULED_COMMANDS:
-            raise TargetError(f'unknown command {command!r}: one of {SCHEDULED_COMMANDS}')
+        require_one_of('command', command, SCHEDULED_COMMANDS, TargetError)
         if command in ('joint_target', 'los_target'):
             self._check_joint(*args)
         if len(self._scheduled) >= MAX_SCHEDULED:

@@ -41,7 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gimbal_model.checks import require_finite_values, require_positive
+from gimbal_model.checks import require_finite_values, require_one_of, require_positive
 from gimbal_model.kinematics import (inverse_kinematics, los_acceleration_bias, los_jacobian,
                                      los_vector, rot_z, wrap_to_nearest)
 from gimbal_model.rotations import quaternion_matrix, quaternion_xyzw
@@ -97,12 +97,10 @@ class PointingConfig:
 
     def __post_init__(self):
         for name in ('yaw_mode', 'pitch_mode'):
-            if getattr(self, name) not in AXIS_MODES:
-                raise PointingError(f'{name} must be one of {AXIS_MODES}, not '
-                                    f'{getattr(self, name)!r}')
+            require_one_of(name, getattr(self, name), AXIS_MODES, PointingError)
         check_axis_modes(self.yaw_mode, self.pitch_mode)
-        if self.command_loss_action not in LOSS_ACTIONS:
-            raise PointingError(f'command_loss_action must be one of {LOSS_ACTIONS}')
+        require_one_of('command_loss_action', self.command_loss_action, LOSS_ACTIONS,
+                       PointingError)
         require_positive(self, ('max_rate_rad_s', 'max_acceleration_rad_s2', 'gain_per_s',
                                 'rate_command_timeout_s'), PointingError)
         require_positive(self, ('command_loss_timeout_s',), PointingError, allow_zero=True)

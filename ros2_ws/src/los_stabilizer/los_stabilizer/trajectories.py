@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gimbal_model.checks import require_positive
+from gimbal_model.checks import require_one_of, require_positive
 
 
 class TrajectoryError(ValueError):
@@ -133,8 +133,7 @@ class Slew:
 
     def __init__(self, profile: str, limits: SlewLimits, start_position, start_velocity=None,
                  start_acceleration=None):
-        if profile not in PROFILES:
-            raise TrajectoryError(f'unknown profile {profile!r}; choose one of {PROFILES}')
+        require_one_of('trajectory profile', profile, PROFILES, TrajectoryError)
         from ruckig import InputParameter, Ruckig, Trajectory
         self._ruckig, self._trajectory_cls = Ruckig(2), Trajectory
         self._input = InputParameter(2)
@@ -155,8 +154,7 @@ class Slew:
         TrajectoryError
             ``profile`` is not one of :data:`PROFILES`.
         """
-        if profile not in PROFILES:
-            raise TrajectoryError(f'unknown profile {profile!r}; choose one of {PROFILES}')
+        require_one_of('trajectory profile', profile, PROFILES, TrajectoryError)
         self.profile, self.limits = profile, limits
 
     @property

@@ -8,6 +8,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
+from gimbal_model.checks import require_one_of
+
 from .adaptive import AdaptiveLaw
 from .base import ControlLaw, ControlOutput
 from .config import (AdaptiveConfig, CommonConfig, ControllerConfigError, PidGains,
@@ -55,13 +57,12 @@ def make_law(name: str, nominal, settings: LawSettings) -> ControlLaw:
     ControllerConfigError
         Unknown name, or settings the law cannot use (e.g. ``H`` not Hurwitz for ``robust``).
     """
+    require_one_of('controller', name, LAW_NAMES, ControllerConfigError)
     if name == 'inverse_dynamics':
         return InverseDynamicsLaw(nominal, settings.common, settings.inverse_dynamics)
     if name == 'robust':
         return RobustLaw(nominal, settings.common, settings.robust_pid, settings.robust)
-    if name == 'adaptive':
-        return AdaptiveLaw(nominal, settings.common, settings.adaptive)
-    raise ControllerConfigError(f'unknown controller {name!r}; choose one of {LAW_NAMES}')
+    return AdaptiveLaw(nominal, settings.common, settings.adaptive)
 
 
 __all__ = ['LAWS', 'LawInfo', 'LAW_NAMES', 'LawSettings', 'make_law', 'ControlLaw',
