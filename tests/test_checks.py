@@ -141,3 +141,20 @@ def test_every_config_rejects_a_value_outside_its_choices_with_the_list(config, 
         config(**{name: 'no_such_choice'})
     assert f"must be one of {tuple(choices)}, got 'no_such_choice'" in str(err.value)
     assert issubclass(error, ValueError)
+
+
+@pytest.mark.parametrize('field, value', [
+    ('ramp_s', math.nan), ('bandwidth_hz', math.nan), ('maneuver_duration_s', math.inf),
+    ('rms_rad', math.nan), ('rms_rad', -0.1), ('bandwidth_hz', 0.0)])
+def test_base_motion_rejects_a_non_finite_or_negative_setting(field, value):
+    # NaN passed the hand-written "x <= 0" checks these replaced.
+    from gimbal_sim.base_motion import BaseMotionConfig, BaseMotionError
+    with pytest.raises(BaseMotionError, match=rf'^base_motion\.{field} must be finite and'):
+        BaseMotionConfig(**{field: value})
+
+
+@pytest.mark.parametrize('value', [math.inf, math.nan, 0.0])
+def test_payload_imu_rejects_a_rate_that_is_not_finite_and_positive(value):
+    from gimbal_sim.payload_imu import PayloadImuConfig, PayloadImuError
+    with pytest.raises(PayloadImuError, match=r'^payload_imu\.rate_hz must be finite and > 0'):
+        PayloadImuConfig(rate_hz=value)

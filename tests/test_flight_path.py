@@ -110,13 +110,12 @@ def test_pose_cadence_and_position():
     assert not Simulator(SimulatorConfig(), load_params()).pose_due(0)
 
 
-@pytest.mark.parametrize('kwargs, match', [({'profile': 'spiral'}, 'one of'),
-                                           ({'radius_m': 0.0}, 'radius_m > 0'),
-                                           ({'center_m': (0.0,)}, 'center'),
-                                           ({'speed_m_s': math.nan}, 'finite'),
-                                           ({'direction': 'left'}, 'direction'),
-                                           ({'heave_period_s': 0.0}, 'heave_period_s > 0'),
-                                           ({'heave_amplitude_m': -1.0}, 'heave')])
+@pytest.mark.parametrize('kwargs, match', [
+    ({'profile': 'spiral'}, 'one of'), ({'radius_m': 0.0}, 'radius_m must be finite and > 0'),
+    ({'center_m': (0.0,)}, 'center'), ({'speed_m_s': math.nan}, 'finite'),
+    ({'direction': 'left'}, 'direction'),
+    ({'heave_period_s': 0.0}, 'heave_period_s must be finite and > 0'),
+    ({'heave_amplitude_m': -1.0}, 'heave')])
 def test_invalid_settings_say_why(kwargs, match):
     with pytest.raises(FlightPathError, match=match):
         FlightPathConfig(**kwargs)

@@ -19,6 +19,7 @@ from typing import Any, Mapping
 import numpy as np
 import yaml
 
+from .checks import require_positive
 from .errors import InvalidParameterError
 
 JOINT_NAMES = ('azimuth', 'elevation')
@@ -63,8 +64,7 @@ class LinkParams:
         object.__setattr__(self, 'com_m', _frozen_array(self.com_m, (3,), f'{self.name}.com_m'))
         inertia = _frozen_array(self.inertia_com_kgm2, (3, 3), f'{self.name}.inertia_com_kgm2')
         object.__setattr__(self, 'inertia_com_kgm2', inertia)
-        if not (np.isfinite(self.mass_kg) and self.mass_kg > 0.0):
-            raise InvalidParameterError(f'{self.name}.mass_kg must be > 0, got {self.mass_kg}')
+        require_positive(self, ('mass_kg',), InvalidParameterError, prefix=f'{self.name}.')
         if np.max(np.abs(inertia - inertia.T)) > 1e-12:
             raise InvalidParameterError(f'{self.name}.inertia_com_kgm2 is not symmetric')
         principal = np.linalg.eigvalsh(inertia)
@@ -129,17 +129,10 @@ class JointParams:
             raise InvalidParameterError(
                 f'{self.name}: lower_rad ({self.lower_rad}) must be < upper_rad '
                 f'({self.upper_rad})')
-        if self.effort_limit_nm <= 0.0:
-            raise InvalidParameterError(f'{self.name}.effort_limit_nm must be > 0')
-        if self.velocity_limit_rad_s <= 0.0:
-            raise InvalidParameterError(f'{self.name}.velocity_limit_rad_s must be > 0')
-        if self.coulomb_friction_nm < 0.0:
-            raise InvalidParameterError(
-                f'{self.name}.coulomb_friction_nm must be >= 0, got {self.coulomb_friction_nm}')
-        if self.viscous_friction_nm_s_rad < 0.0:
-            raise InvalidParameterError(
-                f'{self.name}.viscous_friction_nm_s_rad must be >= 0, got '
-                f'{self.viscous_friction_nm_s_rad}')
+        require_positive(self, ('effort_limit_nm', 'velocity_limit_rad_s'),
+                         InvalidParameterError, prefix=f'{self.name}.')
+        require_positive(self, ('coulomb_friction_nm', 'viscous_friction_nm_s_rad'),
+                         InvalidParameterError, allow_zero=True, prefix=f'{self.name}.')
 
 
 def _per_joint(attribute: str, doc: str) -> property:
@@ -177,10 +170,8 @@ class GimbalParams:
         if tuple(j.name for j in self.joints) != JOINT_NAMES:
             raise InvalidParameterError(f'joint names must be {JOINT_NAMES}, got '
                                         f'{tuple(j.name for j in self.joints)}')
-        if not (np.isfinite(self.friction_smoothing_rad_s) and self.friction_smoothing_rad_s > 0):
-            raise InvalidParameterError('friction_smoothing_rad_s must be > 0')
-        if not (np.isfinite(self.gravity_m_s2) and self.gravity_m_s2 >= 0):
-            raise InvalidParameterError('gravity_m_s2 must be >= 0')
+        require_positive(self, ('friction_smoothing_rad_s',), InvalidParameterError)
+        require_positive(self, ('gravity_m_s2',), InvalidParameterError, allow_zero=True)
 
     # ----------------------------------------------------------------- convenient views
     coulomb_friction_nm = _per_joint('coulomb_friction_nm',

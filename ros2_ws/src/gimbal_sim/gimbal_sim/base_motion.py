@@ -14,7 +14,7 @@ from typing import NamedTuple
 import numpy as np
 
 from gimbal_model.base_state import BaseState
-from gimbal_model.checks import require_finite_values, require_one_of
+from gimbal_model.checks import require_finite_values, require_one_of, require_positive
 from gimbal_model.jit import fixed_type_kernel, jitable
 from gimbal_model.rotations import euler_zyx_matrix, zyx_from_trig_into
 
@@ -359,11 +359,12 @@ class BaseMotionConfig:
                               BaseMotionError, labels='[roll, pitch, yaw]', prefix='base_motion.')
         if any(f < 0 for f in self.frequency_hz) or any(a < 0 for a in self.amplitude_rad):
             raise BaseMotionError('base_motion amplitudes and frequencies must be >= 0')
-        if self.ramp_s <= 0 or self.stop_s - self.start_s < 2 * self.ramp_s:
-            raise BaseMotionError('base_motion: need ramp_s > 0 and stop_s - start_s >= 2 ramp_s')
-        if self.rms_rad < 0 or self.bandwidth_hz <= 0 or self.maneuver_duration_s <= 0:
-            raise BaseMotionError('base_motion: rms_rad >= 0, bandwidth_hz > 0 and '
-                                  'maneuver_duration_s > 0 required')
+        require_positive(self, ('ramp_s', 'bandwidth_hz', 'maneuver_duration_s'), BaseMotionError,
+                         prefix='base_motion.')
+        require_positive(self, ('rms_rad',), BaseMotionError, allow_zero=True,
+                         prefix='base_motion.')
+        if not self.stop_s - self.start_s >= 2 * self.ramp_s:
+            raise BaseMotionError('base_motion: need stop_s - start_s >= 2 ramp_s')
         if self.profile == 'recorded' and not self.bag:
             raise BaseMotionError('base_motion.profile recorded needs base_motion.bag (a '
                                   'rosbag2 folder)')

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gimbal_model.checks import require_one_of
+from gimbal_model.checks import require_one_of, require_positive
 from gimbal_model.jit import jitable
 
 FLIGHT_PATHS = ('none', 'straight', 'orbit')
@@ -98,18 +98,15 @@ class FlightPathConfig:
         require_one_of('flight_path.attitude', self.attitude, PATH_ATTITUDES, FlightPathError)
         require_one_of('flight_path.direction', self.direction, ORBIT_DIRECTIONS,
                        FlightPathError)
-        if not (math.isfinite(self.heave_amplitude_m) and self.heave_amplitude_m >= 0
-                and math.isfinite(self.heave_period_s) and self.heave_period_s > 0):
-            raise FlightPathError('flight_path: heave_amplitude_m >= 0 and heave_period_s > 0 '
-                                  'required')
+        require_positive(self, ('speed_m_s', 'heave_amplitude_m'), FlightPathError,
+                         allow_zero=True, prefix='flight_path.')
+        require_positive(self, ('radius_m', 'pose_rate_hz', 'heave_period_s'), FlightPathError,
+                         prefix='flight_path.')
         require_one_of('flight_path.profile', self.profile, FLIGHT_PATHS, FlightPathError)
         values = (self.speed_m_s, self.altitude_m, self.radius_m, self.heading_rad,
                   self.pose_rate_hz, *self.center_m)
         if len(self.center_m) != 2 or not all(math.isfinite(v) for v in values):
             raise FlightPathError('flight_path: finite values and a center [x, y] required')
-        if self.speed_m_s < 0 or self.radius_m <= 0 or self.pose_rate_hz <= 0:
-            raise FlightPathError('flight_path: speed_m_s >= 0, radius_m > 0 and '
-                                  'pose_rate_hz > 0 required')
 
     @property
     def accelerates(self) -> bool:

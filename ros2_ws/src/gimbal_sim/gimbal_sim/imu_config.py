@@ -132,8 +132,7 @@ class ImuConfig:
         if self.grade != 'custom':
             for name, value in IMU_PRESETS[self.grade].items():
                 object.__setattr__(self, name, value)
-        if not (math.isfinite(self.rate_hz) and self.rate_hz > 0):
-            raise ImuConfigError('imu.rate_hz must be > 0')
+        require_positive(self, ('rate_hz',), ImuConfigError, prefix='imu.')
         require_one_of('imu.attitude', self.attitude, ATTITUDE_OUTPUTS, ImuConfigError)
         require_one_of('imu.estimator', self.estimator, ESTIMATORS, ImuConfigError)
         require_positive(self, [f.name for f in fields(self)
@@ -146,8 +145,7 @@ class ImuConfig:
             if every < 1.0 or abs(every - round(every)) > 1e-9:
                 raise ImuConfigError(f'imu.gnss_rate_hz ({self.gnss_rate_hz}) must divide '
                                      f'imu.rate_hz ({self.rate_hz})')
-            if self.gnss_velocity_noise_m_s <= 0.0:
-                raise ImuConfigError('imu.gnss_velocity_noise_m_s must be > 0')
+            require_positive(self, ('gnss_velocity_noise_m_s',), ImuConfigError, prefix='imu.')
         if self.bandwidth_hz and self.bandwidth_hz >= 0.5 * self.rate_hz:
             raise ImuConfigError(f'imu.bandwidth_hz ({self.bandwidth_hz}) must be below the '
                                  f'Nyquist rate ({0.5 * self.rate_hz} Hz) or 0')

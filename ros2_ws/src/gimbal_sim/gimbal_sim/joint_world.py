@@ -124,11 +124,11 @@ class CableConfig:
     hysteresis_angle_rad: float = 0.02
 
     def __post_init__(self):
-        require_positive(self, ('stiffness_nm_rad', 'hysteresis_nm', 'hysteresis_angle_rad'),
-                         JointWorldError, allow_zero=True, prefix='cable.')
-        if self.hysteresis_angle_rad <= 0.0 or not math.isfinite(self.neutral_rad):
-            raise JointWorldError('cable.hysteresis_angle_rad must be > 0 and cable.neutral_rad '
-                                  'finite')
+        require_positive(self, ('stiffness_nm_rad', 'hysteresis_nm'), JointWorldError,
+                         allow_zero=True, prefix='cable.')
+        require_positive(self, ('hysteresis_angle_rad',), JointWorldError, prefix='cable.')
+        if not math.isfinite(self.neutral_rad):
+            raise JointWorldError(f'cable.neutral_rad must be finite, got {self.neutral_rad}')
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gimbal_model.checks import require_one_of
+from gimbal_model.checks import require_one_of, require_positive
 from gimbal_model.base_state import BaseState
 from gimbal_model.frames import CAMERA_FRAME
 from gimbal_model.jit import kernel
@@ -59,8 +59,7 @@ class PayloadImuConfig:
 
     def __post_init__(self):
         require_one_of('payload_imu.grade', self.grade, IMU_GRADES[1:], PayloadImuError)
-        if not self.rate_hz > 0:
-            raise PayloadImuError(f'payload_imu.rate_hz must be > 0, got {self.rate_hz}')
+        require_positive(self, ('rate_hz',), PayloadImuError, prefix='payload_imu.')
 
     def imu_config(self) -> ImuConfig:
         """The error model of this grade (:class:`gimbal_sim.imu_config.ImuConfig`)."""

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gimbal_model.base_state import BaseState
-from gimbal_model.checks import all_finite, require_one_of
+from gimbal_model.checks import all_finite, require_one_of, require_positive
 from gimbal_model.frames import GimbalFrames
 from gimbal_model.jit import kernel
 from gimbal_model.params import GimbalParams
@@ -99,8 +99,9 @@ class SimulatorConfig:
 
     def __post_init__(self):
         require_one_of('plant_backend', self.plant_backend, PLANT_BACKENDS, SimulatorConfigError)
-        if not (math.isfinite(self.rate_hz) and self.rate_hz > 0) or self.substeps < 1:
-            raise SimulatorConfigError('rate_hz must be > 0 and substeps >= 1')
+        require_positive(self, ('rate_hz',), SimulatorConfigError)
+        if self.substeps < 1:
+            raise SimulatorConfigError(f'substeps must be >= 1, got {self.substeps}')
         if len(self.initial_position_rad) != 2 or len(self.initial_velocity_rad_s) != 2:
             raise SimulatorConfigError('initial_position_rad and initial_velocity_rad_s need 2 '
                                        'values')

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gimbal_model.checks import require_one_of
+from gimbal_model.checks import require_one_of, require_positive
 from gimbal_model.attitude_filter import (complementary_filter_step, level_alignment,
                                           small_rotation)
 from gimbal_model.jit import jitable, kernel
@@ -95,11 +95,10 @@ class AttitudeSourceConfig:
 
     def __post_init__(self):
         require_one_of('attitude source', self.source, ATTITUDE_SOURCES, AttitudeSourceError)
-        for name in ('kp_rad_s', 'ki_rad_s2', 'initial_heading_rad'):
-            if not math.isfinite(getattr(self, name)):
-                raise AttitudeSourceError(f'{name} must be finite')
-        if self.kp_rad_s < 0.0 or self.ki_rad_s2 < 0.0:
-            raise AttitudeSourceError('kp_rad_s and ki_rad_s2 must be >= 0')
+        require_positive(self, ('kp_rad_s', 'ki_rad_s2'), AttitudeSourceError, allow_zero=True)
+        if not math.isfinite(self.initial_heading_rad):
+            raise AttitudeSourceError(f'initial_heading_rad must be finite, got '
+                                      f'{self.initial_heading_rad}')
 
     @property
     def estimate(self) -> bool:

@@ -61,12 +61,10 @@ class CommonConfig:
     max_position_error_rad: float = 0.05
 
     def __post_init__(self):
-        if not (np.isfinite(self.max_position_error_rad) and self.max_position_error_rad > 0):
-            raise ControllerConfigError('max_position_error_rad must be > 0')
+        require_positive(self, ('max_position_error_rad', 'friction_smoothing_rad_s'),
+                         ControllerConfigError)
         object.__setattr__(self, 'torque_limit_nm',
                            _vec(self.torque_limit_nm, 2, 'torque_limit_nm', positive=True))
-        if not (np.isfinite(self.friction_smoothing_rad_s) and self.friction_smoothing_rad_s > 0):
-            raise ControllerConfigError('friction_smoothing_rad_s must be > 0')
 
 
 @dataclass(frozen=True)
