@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from gimbal_model.checks import (all_finite, any_exceeds, require_finite_values, require_one_of,
-                                 require_positive)
+from gimbal_model.checks import (all_finite, any_exceeds, frozen_array, require_finite_values,
+                                 require_one_of, require_positive)
 
 SPECIAL = [0.0, -0.0, 1.0, -2.5, 1e308, -1e308, 5e-324, math.inf, -math.inf, math.nan]
 
@@ -158,3 +158,41 @@ def test_payload_imu_rejects_a_rate_that_is_not_finite_and_positive(value):
     from gimbal_sim.payload_imu import PayloadImuConfig, PayloadImuError
     with pytest.raises(PayloadImuError, match=r'^payload_imu\.rate_hz must be finite and > 0'):
         PayloadImuConfig(rate_hz=value)
+
+
+def test_frozen_array_copies_reshapes_and_freezes():
+    given = np.array([[1.0, 2.0, 3.0]])
+    out = frozen_array(given, 3, 'v', _Error)
+    np.testing.assert_array_equal(out, [1.0, 2.0, 3.0])
+    assert out.shape == (3,) and not out.flags.writeable
+    assert given.flags.writeable, 'the caller\'s array must not be frozen'
+    np.testing.assert_array_equal(frozen_array(2.5, (2,), 'v', _Error, broadcast=True), [2.5, 2.5])
+    assert frozen_array(range(9), (3, 3), 'm', _Error)[2, 1] == 7.0
+
+
+@pytest.mark.parametrize('value, options, message', [
+    ([1.0, 2.0], {}, 'v: expected 3 values, got 2'),
+    (1.0, {}, 'v: expected 3 values, got 1'),
+    ([1.0, math.nan, 0.0], {}, 'v: values must be finite, got [1.0, nan, 0.0]'),
+    ([1.0, math.inf, 0.0], {}, 'v: values must be finite, got [1.0, inf, 0.0]'),
+    ([1.0, -math.inf, 0.0], {'allow_inf': True}, 'v: values must be finite, got [1.0, -inf, 0.0]'),
+    ([1.0, 0.0, 2.0], {'positive': True}, 'v: values must be > 0, got [1.0, 0.0, 2.0]'),
+    ([1.0, -1e-9, 2.0], {'nonnegative': True}, 'v: values must be >= 0, got [1.0, -1e-09, 2.0]')])
+def test_frozen_array_rejects_with_the_reason(value, options, message):
+    with pytest.raises(_Error) as err:
+        frozen_array(value, 3, 'v', _Error, **options)
+    assert str(err.value) == message
+
+
+def test_frozen_array_takes_plus_inf_only_when_allowed_and_the_gains_do_not_freeze_the_caller():
+    np.testing.assert_array_equal(frozen_array([1.0, math.inf, 0.0], 3, 'v', _Error,
+                                               allow_inf=True, nonnegative=True),
+                                  [1.0, math.inf, 0.0])
+    from gimbal_control.laws.config import AdaptiveConfig, PidGains
+    kp = np.array([30.0, 40.0])
+    gains = PidGains(kp=kp, kd=[1.0, 2.0], ki=0.0)
+    assert kp.flags.writeable and not gains.kp.flags.writeable
+    np.testing.assert_array_equal(gains.ki, [0.0, 0.0])
+    km = np.full(16, 0.01)
+    AdaptiveConfig(km=km)
+    assert km.flags.writeable

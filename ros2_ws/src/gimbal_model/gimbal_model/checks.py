@@ -43,6 +43,53 @@ def any_exceeds(values, limit: float) -> bool:
     return any(abs(x) > limit for x in values)
 
 
+def frozen_array(value, shape, name: str, error: type[Exception], *, broadcast: bool = False,
+                 positive: bool = False, nonnegative: bool = False,
+                 allow_inf: bool = False) -> np.ndarray:
+    """A read-only float copy of ``value`` in ``shape``, checked: the array fields of the
+    config dataclasses.
+
+    Parameters
+    ----------
+    value : array_like
+        The numbers (any nesting with ``prod(shape)`` of them; a scalar with ``broadcast``).
+    shape : int or tuple of int
+        The shape of the result.
+    name : str
+        The field, for the message.
+    error : type of Exception
+        Raised with ``"<name>: expected <n> values, got <m>"``, ``"<name>: values must be
+        finite, got [...]"`` or ``"<name>: values must be > 0 (>= 0), got [...]"``.
+    broadcast : bool
+        Accept one number for every element.
+    positive, nonnegative : bool
+        Require every element > 0, or >= 0.
+    allow_inf : bool
+        Accept ``+inf`` elements (e.g. an adaptation gain that freezes a parameter).
+
+    Returns
+    -------
+    numpy.ndarray
+        A new array (``value`` itself is never frozen), not writeable.
+    """
+    shape = (shape,) if isinstance(shape, int) else tuple(shape)
+    size = int(np.prod(shape))
+    arr = np.array(value, dtype=float)
+    if broadcast and arr.size == 1:
+        arr = np.full(shape, float(arr.reshape(-1)[0]))
+    if arr.size != size:
+        raise error(f'{name}: expected {size} values, got {arr.size}')
+    arr = arr.reshape(shape)
+    if not (np.isfinite(arr) | (allow_inf & (arr == np.inf))).all():
+        raise error(f'{name}: values must be finite, got {arr.tolist()}')
+    if positive and (arr <= 0).any():
+        raise error(f'{name}: values must be > 0, got {arr.tolist()}')
+    if nonnegative and (arr < 0).any():
+        raise error(f'{name}: values must be >= 0, got {arr.tolist()}')
+    arr.setflags(write=False)
+    return arr
+
+
 def require_one_of(name: str, value, choices, error: type[Exception], *,
                    hint: str = '') -> None:
     """Check that ``value`` is one of ``choices``: the check of every string setting with choices.

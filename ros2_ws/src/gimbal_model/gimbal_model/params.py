@@ -19,23 +19,12 @@ from typing import Any, Mapping
 import numpy as np
 import yaml
 
-from .checks import require_positive
+from .checks import frozen_array, require_positive
 from .errors import InvalidParameterError
 
 JOINT_NAMES = ('azimuth', 'elevation')
 LINK_NAMES = ('azimuth_link', 'elevation_link')
 STANDARD_GRAVITY_M_S2 = 9.80665
-
-
-def _frozen_array(value, shape, what) -> np.ndarray:
-    if np.size(value) != int(np.prod(shape)):
-        raise InvalidParameterError(f'{what}: expected {int(np.prod(shape))} numbers, got '
-                                    f'{np.size(value)}')
-    arr = np.array(value, dtype=float).reshape(shape)
-    if not np.all(np.isfinite(arr)):
-        raise InvalidParameterError(f'{what}: must be finite, got {arr.tolist()}')
-    arr.setflags(write=False)
-    return arr
 
 
 @dataclass(frozen=True)
@@ -61,8 +50,10 @@ class LinkParams:
     inertia_com_kgm2: np.ndarray
 
     def __post_init__(self):
-        object.__setattr__(self, 'com_m', _frozen_array(self.com_m, (3,), f'{self.name}.com_m'))
-        inertia = _frozen_array(self.inertia_com_kgm2, (3, 3), f'{self.name}.inertia_com_kgm2')
+        com = frozen_array(self.com_m, 3, f'{self.name}.com_m', InvalidParameterError)
+        object.__setattr__(self, 'com_m', com)
+        inertia = frozen_array(self.inertia_com_kgm2, (3, 3), f'{self.name}.inertia_com_kgm2',
+                               InvalidParameterError)
         object.__setattr__(self, 'inertia_com_kgm2', inertia)
         require_positive(self, ('mass_kg',), InvalidParameterError, prefix=f'{self.name}.')
         if np.max(np.abs(inertia - inertia.T)) > 1e-12:

@@ -5,28 +5,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from gimbal_model.checks import require_positive
+from gimbal_model.checks import frozen_array, require_positive
 
 
 class ControllerConfigError(ValueError):
     """A gain or setting of a control law is invalid (the message says which and why)."""
 
 
-def _vec(value, n, name, *, positive=False, nonnegative=False, allow_inf=False) -> np.ndarray:
-    arr = np.atleast_1d(np.asarray(value, dtype=float))
-    if arr.size == 1 and n > 1:
-        arr = np.full(n, float(arr[0]))
-    if arr.shape != (n,):
-        raise ControllerConfigError(f'{name}: expected {n} values, got {arr.size}')
-    finite = np.isfinite(arr) | (allow_inf & (arr == np.inf))
-    if not np.all(finite):
-        raise ControllerConfigError(f'{name}: values must be finite, got {arr.tolist()}')
-    if positive and np.any(arr <= 0):
-        raise ControllerConfigError(f'{name}: values must be > 0, got {arr.tolist()}')
-    if nonnegative and np.any(arr < 0):
-        raise ControllerConfigError(f'{name}: values must be >= 0, got {arr.tolist()}')
-    arr.setflags(write=False)
-    return arr
+def _vec(value, n, name, **checks) -> np.ndarray:
+    """``n`` gains (one number is taken for all): :func:`gimbal_model.checks.frozen_array`."""
+    return frozen_array(value, n, name, ControllerConfigError, broadcast=True, **checks)
 
 
 def pid_error_matrix(kp, kd, ki) -> np.ndarray:
