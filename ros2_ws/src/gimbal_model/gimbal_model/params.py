@@ -112,8 +112,7 @@ class JointParams:
     viscous_friction_nm_s_rad: float = 0.0
 
     def __post_init__(self):
-        for attr in ('lower_rad', 'upper_rad', 'effort_limit_nm', 'velocity_limit_rad_s',
-                     'coulomb_friction_nm', 'viscous_friction_nm_s_rad'):
+        for attr in ('lower_rad', 'upper_rad'):   # the limits and friction: require_positive
             if not np.isfinite(getattr(self, attr)):
                 raise InvalidParameterError(f'{self.name}.{attr} must be finite')
         if not self.lower_rad < self.upper_rad:

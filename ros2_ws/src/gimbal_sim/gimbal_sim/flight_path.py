@@ -103,8 +103,7 @@ class FlightPathConfig:
         require_positive(self, ('radius_m', 'pose_rate_hz', 'heave_period_s'), FlightPathError,
                          prefix='flight_path.')
         require_one_of('flight_path.profile', self.profile, FLIGHT_PATHS, FlightPathError)
-        values = (self.speed_m_s, self.altitude_m, self.radius_m, self.heading_rad,
-                  self.pose_rate_hz, *self.center_m)
+        values = (self.altitude_m, self.heading_rad, *self.center_m)   # the rest: above
         if len(self.center_m) != 2 or not all(math.isfinite(v) for v in values):
             raise FlightPathError('flight_path: finite values and a center [x, y] required')
 
